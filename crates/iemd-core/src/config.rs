@@ -1,0 +1,167 @@
+//! The one configuration of the library, shared by the Rust API, the CLI
+//! (`--config FILE`, `iemd config --print-default`) and the Python keyword
+//! arguments. Every field has a documented default; unknown fields are an
+//! error, so a misspelt option never passes silently.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Error;
+
+/// Top-level configuration: one section per pipeline stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// Empirical mode decomposition.
+    pub emd: EmdConfig,
+}
+
+impl Config {
+    /// Checks every section; returns the first out-of-range value.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.emd.validate()
+    }
+}
+
+/// When the sifting of one IMF stops.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
+pub enum StopRule {
+    /// Rilling, Flandrin and Goncalves (2003): with the envelope mean m and
+    /// amplitude a = (U - L)/2, sigma = |m|/a; stop when sigma < `theta1` on
+    /// all but a fraction `alpha` of the samples and sigma < `theta2` on all
+    /// of them, and |#extrema - #zero crossings| <= 1.
+    Rilling { theta1: f64, theta2: f64, alpha: f64 },
+    /// Huang et al. (1998) Cauchy-type criterion: stop when
+    /// SD = sum (h_prev - h)^2 / sum h_prev^2 falls below `sd`.
+    Cauchy { sd: f64 },
+    /// Huang et al. (2003) S-number: stop when |#extrema - #zero crossings|
+    /// <= 1 and both counts have stayed unchanged for `s` consecutive siftings.
+    SNumber { s: usize },
+    /// Exactly `siftings` siftings per IMF.
+    Fixed { siftings: usize },
+}
+
+impl Default for StopRule {
+    fn default() -> Self {
+        StopRule::Rilling {
+            theta1: 0.05,
+            theta2: 0.5,
+            alpha: 0.05,
+        }
+    }
+}
+
+/// Empirical mode decomposition settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EmdConfig {
+    /// Sifting stop rule. Default: Rilling (0.05, 0.5, 0.05).
+    pub stop: StopRule,
+    /// Cap on the siftings of one IMF; on the cap the proto-IMF is accepted and
+    /// the stop reason recorded. Default 50.
+    pub max_siftings: usize,
+    /// Most IMFs to extract (the rest stays in the residue); `None`: no limit.
+    pub max_imfs: Option<usize>,
+    /// Extrema mirrored at each end for the envelopes. Default 2 (Rilling 2003,
+    /// PyEMD `nbsym=2`).
+    pub mirror_extrema: usize,
+}
+
+impl Default for EmdConfig {
+    fn default() -> Self {
+        EmdConfig {
+            stop: StopRule::default(),
+            max_siftings: 50,
+            max_imfs: None,
+            mirror_extrema: 2,
+        }
+    }
+}
+
+fn bad(field: &'static str, value: impl ToString, reason: &'static str) -> Error {
+    Error::Config {
+        field,
+        value: value.to_string(),
+        reason,
+    }
+}
+
+fn check_fraction(field: &'static str, v: f64) -> Result<(), Error> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(bad(field, v, "must be a finite number greater than 0"))
+    }
+}
+
+impl EmdConfig {
+    /// Checks the ranges of every field.
+    pub fn validate(&self) -> Result<(), Error> {
+        match self.stop {
+            StopRule::Rilling {
+                theta1,
+                theta2,
+                alpha,
+            } => {
+                check_fraction("emd.stop.theta1", theta1)?;
+                check_fraction("emd.stop.theta2", theta2)?;
+                if !(alpha.is_finite() && (0.0..1.0).contains(&alpha)) {
+                    return Err(bad("emd.stop.alpha", alpha, "must lie in [0, 1)"));
+                }
+            }
+            StopRule::Cauchy { sd } => check_fraction("emd.stop.sd", sd)?,
+            StopRule::SNumber { s } => {
+                if s == 0 {
+                    return Err(bad("emd.stop.s", s, "must be at least 1"));
+                }
+            }
+            StopRule::Fixed { siftings } => {
+                if siftings == 0 {
+                    return Err(bad("emd.stop.siftings", siftings, "must be at least 1"));
+                }
+            }
+        }
+        if self.max_siftings == 0 {
+            return Err(bad("emd.max_siftings", self.max_siftings, "must be at least 1"));
+        }
+        if self.max_imfs == Some(0) {
+            return Err(bad("emd.max_imfs", 0, "must be at least 1 (or null for no limit)"));
+        }
+        if self.mirror_extrema == 0 || self.mirror_extrema > 16 {
+            return Err(bad("emd.mirror_extrema", self.mirror_extrema, "must lie in 1..=16"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_round_trips_through_json() {
+        let c = Config::default();
+        let s = serde_json::to_string(&c).unwrap();
+        let back: Config = serde_json::from_str(&s).unwrap();
+        assert_eq!(c, back);
+        assert!(s.contains("\"rule\":\"rilling\""));
+    }
+
+    #[test]
+    fn partial_json_fills_defaults_and_unknown_fields_fail() {
+        let c: Config = serde_json::from_str(r#"{"emd":{"max_siftings":7}}"#).unwrap();
+        assert_eq!(c.emd.max_siftings, 7);
+        assert_eq!(c.emd.mirror_extrema, 2);
+        assert!(serde_json::from_str::<Config>(r#"{"emd":{"max_sifting":7}}"#).is_err());
+    }
+
+    #[test]
+    fn validate_rejects_out_of_range() {
+        let mut c = Config::default();
+        c.emd.max_siftings = 0;
+        assert!(matches!(c.validate(), Err(Error::Config { field: "emd.max_siftings", .. })));
+        let mut c = Config::default();
+        c.emd.stop = StopRule::Rilling { theta1: f64::NAN, theta2: 0.5, alpha: 0.05 };
+        assert!(c.validate().is_err());
+    }
+}

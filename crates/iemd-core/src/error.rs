@@ -1,0 +1,56 @@
+//! The one error type of the library. Every fallible public function returns
+//! `Result<_, Error>`; the CLI prints the message as it is and the Python
+//! bindings map each variant to one exception type.
+
+use thiserror::Error;
+
+/// Everything that can go wrong in `iemd-core`, each variant naming the problem.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Error {
+    /// The input series has no samples.
+    #[error("input is empty: at least one sample is needed")]
+    EmptyInput,
+    /// The input is shorter than the operation needs.
+    #[error("input too short: {len} samples, {what} needs at least {min}")]
+    TooShort {
+        len: usize,
+        min: usize,
+        what: &'static str,
+    },
+    /// A NaN or infinite sample.
+    #[error("non-finite value {value} at index {index}{}", axis.map(|a| format!(" of axis {a}")).unwrap_or_default())]
+    NonFinite {
+        index: usize,
+        axis: Option<usize>,
+        value: f64,
+    },
+    /// The sampling rate is not a finite positive number.
+    #[error("invalid sampling rate {0} Hz: it must be finite and greater than 0")]
+    SampleRate(f64),
+    /// The axes of a multi-axis input differ in length.
+    #[error("axes differ in length: axis 0 has {first} samples, axis {axis} has {len}")]
+    AxisLength {
+        first: usize,
+        axis: usize,
+        len: usize,
+    },
+    /// A configuration value is out of its range.
+    #[error("invalid configuration: {field} = {value}: {reason}")]
+    Config {
+        field: &'static str,
+        value: String,
+        reason: &'static str,
+    },
+}
+
+/// Checks that every sample is finite; names the first one that is not.
+pub fn check_finite(x: &[f64], axis: Option<usize>) -> Result<(), Error> {
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(Error::NonFinite {
+            index,
+            axis,
+            value: x[index],
+        }),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,15 @@
+//! `iemd_core`: denoising of MEMS gyroscope signals by Interval Empirical Mode
+//! Decomposition (Liu et al., Mathematical Problems in Engineering 2020,
+//! 3019152).
+//!
+//! One module per pipeline stage; data flows one way:
+//! [`emd`] (decompose) -> screen -> model -> filter -> reconstruct.
+
+pub mod config;
+pub mod emd;
+pub mod error;
+pub mod parallel;
+
+pub use config::{Config, EmdConfig, StopRule};
+pub use emd::{decompose, decompose_axes, Decomposition, DecompositionStop, ImfDiagnostics, SiftStop};
+pub use error::Error;

@@ -1,0 +1,35 @@
+//! Every parallelism decision of the library lives here.
+//!
+//! Work is parallel across independent items only (the axes of a recording),
+//! each item is computed by the same sequential code, so results are
+//! bit-identical whatever the number of threads. Set `IEMD_PARALLELISM=false`
+//! (or `0`, `off`) to run everything on the calling thread; the number of
+//! threads otherwise follows rayon (`RAYON_NUM_THREADS`, or a pool the caller
+//! installs, as the CLI's `--threads` does).
+
+use rayon::prelude::*;
+
+const ENV_SWITCH: &str = "IEMD_PARALLELISM";
+
+/// Whether parallel execution is enabled (on unless `IEMD_PARALLELISM` says off).
+pub fn enabled() -> bool {
+    match std::env::var(ENV_SWITCH) {
+        Ok(v) => !matches!(v.trim().to_ascii_lowercase().as_str(), "0" | "false" | "off" | "no"),
+        Err(_) => true,
+    }
+}
+
+/// `items.iter().map(f).collect()`, across threads when parallelism is enabled.
+/// The output order is the input order.
+pub fn map<T, R, F>(items: &[T], f: F) -> Vec<R>
+where
+    T: Sync,
+    R: Send,
+    F: Fn(&T) -> R + Sync + Send,
+{
+    if enabled() && items.len() > 1 {
+        items.par_iter().map(f).collect()
+    } else {
+        items.iter().map(f).collect()
+    }
+}
