@@ -11,5 +11,7 @@ pub mod error;
 pub mod parallel;
 
 pub use config::{Config, EmdConfig, StopRule};
-pub use emd::{decompose, decompose_axes, Decomposition, DecompositionStop, ImfDiagnostics, SiftStop};
+pub use emd::{
+    Decomposition, DecompositionStop, ImfDiagnostics, SiftStop, decompose, decompose_axes,
+};
 pub use error::Error;

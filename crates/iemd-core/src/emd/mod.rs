@@ -34,8 +34,8 @@ pub mod spline;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{EmdConfig, StopRule};
-use crate::error::{check_finite, Error};
-use extrema::{find_extrema, zero_crossings};
+use crate::error::{Error, check_finite};
+use extrema::Extrema;
 use spline::SplineScratch;
 
 /// Why the sifting of one IMF stopped.
@@ -152,21 +152,28 @@ pub fn check_axes(axes: &[&[f64]]) -> Result<(), Error> {
 /// All buffers of a decomposition, allocated once.
 struct Sifter<'a> {
     cfg: &'a EmdConfig,
+    /// The proto-IMF being sifted.
     h: Vec<f64>,
+    /// The upper envelope, then (overwritten in place) the envelope mean;
+    /// both envelopes carry `spline::PAD` samples of padding.
     upper: Vec<f64>,
     lower: Vec<f64>,
-    maxima: Vec<i64>,
-    minima: Vec<i64>,
+    /// Extrema of `h` (or of the residue between IMFs).
+    ext: Extrema,
     knot_t: Vec<i64>,
     knot_y: Vec<f64>,
     spline: SplineScratch,
 }
 
-/// Counts of the current proto-IMF.
-#[derive(Clone, Copy)]
-struct Counts {
-    extrema: usize,
-    zero_crossings: usize,
+/// What one pass over the envelopes measures, for every stop rule at once.
+#[derive(Default)]
+struct EnvelopeStats {
+    /// Samples with |m| > theta1 a, and with |m| > theta2 a (Rilling).
+    above1: usize,
+    above2: usize,
+    /// sum m^2 and sum h^2 (Cauchy SD).
+    mean_energy: f64,
+    energy: f64,
 }
 
 impl<'a> Sifter<'a> {
@@ -174,10 +181,9 @@ impl<'a> Sifter<'a> {
         Sifter {
             cfg,
             h: vec![0.0; n],
-            upper: vec![0.0; n],
-            lower: vec![0.0; n],
-            maxima: Vec::new(),
-            minima: Vec::new(),
+            upper: vec![0.0; n + spline::PAD],
+            lower: vec![0.0; n + spline::PAD],
+            ext: Extrema::default(),
             knot_t: Vec::new(),
             knot_y: Vec::new(),
             spline: SplineScratch::default(),
@@ -188,24 +194,22 @@ impl<'a> Sifter<'a> {
         let mut residue = x.to_vec();
         let mut imfs = Vec::new();
         let mut diagnostics = Vec::new();
+        self.ext.scan(&residue);
         let stop = loop {
             if self.cfg.max_imfs.is_some_and(|m| imfs.len() >= m) {
                 break DecompositionStop::MaxImfs;
             }
-            find_extrema(&residue, &mut self.maxima, &mut self.minima);
-            let n_ext = self.maxima.len() + self.minima.len();
-            if n_ext == 0 {
-                break DecompositionStop::Monotonic;
+            match self.ext.count() {
+                0 => break DecompositionStop::Monotonic,
+                1 | 2 => break DecompositionStop::FewExtrema,
+                _ => {}
             }
-            if n_ext < 3 {
-                break DecompositionStop::FewExtrema;
-            }
-            let diag = self.sift(&residue);
-            for (r, h) in residue.iter_mut().zip(&self.h) {
-                *r -= h;
-            }
+            // `self.ext` holds the extrema of the residue, which is where h starts.
+            self.h.copy_from_slice(&residue);
+            diagnostics.push(self.sift());
+            // r <- r - IMF, and the extrema of the new residue, in one pass.
+            self.ext.subtract_and_scan(&mut residue, &self.h);
             imfs.push(self.h.clone());
-            diagnostics.push(diag);
         };
         Decomposition {
             imfs,
@@ -215,35 +219,38 @@ impl<'a> Sifter<'a> {
         }
     }
 
-    /// Sifts one IMF out of `r` into `self.h`.
-    fn sift(&mut self, r: &[f64]) -> ImfDiagnostics {
-        self.h.copy_from_slice(r);
+    /// Sifts `self.h` into an IMF; `self.ext` holds the extrema of `self.h`
+    /// on entry and on exit.
+    fn sift(&mut self) -> ImfDiagnostics {
         let mut siftings = 0usize;
-        // S-number state: previous counts and how long they have held.
+        // S-number state: the counts of the previous sifting and how long they held.
         let mut prev: Option<(usize, usize)> = None;
         let mut steady = 0usize;
         let stop = loop {
-            find_extrema(&self.h, &mut self.maxima, &mut self.minima);
-            let counts = Counts {
-                extrema: self.maxima.len() + self.minima.len(),
-                zero_crossings: zero_crossings(&self.h),
-            };
-            if counts.extrema < 3 || self.maxima.is_empty() || self.minima.is_empty() {
+            let (n_ext, n_zc) = (self.ext.count(), self.ext.zero_crossings);
+            if n_ext < 3 || self.ext.maxima().is_empty() || self.ext.minima().is_empty() {
                 break SiftStop::FewExtrema;
             }
-            let proper = counts.extrema.abs_diff(counts.zero_crossings) <= 1;
-            self.envelopes();
+            let proper = n_ext.abs_diff(n_zc) <= 1;
+            let (theta1, theta2) = match self.cfg.stop {
+                StopRule::Rilling { theta1, theta2, .. } => (theta1, theta2),
+                _ => (f64::INFINITY, f64::INFINITY),
+            };
+            let st = self.envelope_mean(theta1, theta2);
             let done = match self.cfg.stop {
-                StopRule::Rilling {
-                    theta1,
-                    theta2,
-                    alpha,
-                } => proper && self.rilling_holds(theta1, theta2, alpha),
-                StopRule::Cauchy { sd } => siftings > 0 && self.cauchy_sd() < sd,
+                StopRule::Rilling { alpha, .. } => {
+                    proper && st.above2 == 0 && st.above1 as f64 <= alpha * self.h.len() as f64
+                }
+                StopRule::Cauchy { sd } => {
+                    siftings > 0 && (st.energy == 0.0 || st.mean_energy / st.energy < sd)
+                }
                 StopRule::SNumber { s } => {
-                    let now = (counts.extrema, counts.zero_crossings);
-                    steady = if proper && prev == Some(now) { steady + 1 } else { 0 };
-                    prev = Some(now);
+                    steady = if proper && prev == Some((n_ext, n_zc)) {
+                        steady + 1
+                    } else {
+                        0
+                    };
+                    prev = Some((n_ext, n_zc));
                     steady >= s
                 }
                 StopRule::Fixed { siftings: n } => siftings >= n,
@@ -254,78 +261,89 @@ impl<'a> Sifter<'a> {
             if siftings >= self.cfg.max_siftings {
                 break SiftStop::Cap;
             }
-            // h <- h - (U + L)/2, in place.
-            for ((h, u), l) in self.h.iter_mut().zip(&self.upper).zip(&self.lower) {
-                *h -= 0.5 * (u + l);
-            }
+            // h <- h - m, and the extrema of the new h, in one pass.
+            let n = self.h.len();
+            self.ext.subtract_and_scan(&mut self.h, &self.upper[..n]);
             siftings += 1;
         };
-        find_extrema(&self.h, &mut self.maxima, &mut self.minima);
         ImfDiagnostics {
             siftings,
             stop,
-            extrema: self.maxima.len() + self.minima.len(),
-            zero_crossings: zero_crossings(&self.h),
+            extrema: self.ext.count(),
+            zero_crossings: self.ext.zero_crossings,
         }
     }
 
-    /// Rilling's two-threshold test on the current envelopes.
-    fn rilling_holds(&self, theta1: f64, theta2: f64, alpha: f64) -> bool {
-        let mut above1 = 0usize;
-        for (u, l) in self.upper.iter().zip(&self.lower) {
-            let mean = 0.5 * (u + l).abs();
-            let amp = 0.5 * (u - l).abs();
-            // mean > theta * amp is sigma > theta without the division; amp = 0
-            // with mean != 0 counts as above (sigma = inf), 0/0 does not.
-            if mean > theta2 * amp {
-                return false;
+    /// Builds both envelopes of `self.h` (end mirroring, splines), leaves the
+    /// envelope mean m = (U + L)/2 in `self.upper`, and measures what the stop
+    /// rules need, in a last pass over U, L and h that vectorises.
+    fn envelope_mean(&mut self, theta1: f64, theta2: f64) -> EnvelopeStats {
+        let k = self.cfg.mirror_extrema;
+        let (maxima, minima) = (self.ext.maxima(), self.ext.minima());
+        let (lsym, lmax, lmin) = mirror_plan(&self.h, maxima, minima, k, End::Left);
+        let (rsym, rmax, rmin) = mirror_plan(&self.h, maxima, minima, k, End::Right);
+        let n = self.h.len();
+        for (ext, l, r, out) in [
+            (maxima, &lmax, &rmax, &mut self.upper),
+            (minima, &lmin, &rmin, &mut self.lower),
+        ] {
+            build_knots(
+                &self.h,
+                ext,
+                (lsym, l),
+                (rsym, r),
+                &mut self.knot_t,
+                &mut self.knot_y,
+            );
+            self.spline.fit(&self.knot_t, &self.knot_y);
+            self.spline.eval_padded(&self.knot_t, &self.knot_y, out, n);
+        }
+        let mut st = EnvelopeStats::default();
+        let (u, l) = (&mut self.upper[..n], &self.lower[..n]);
+        if let StopRule::Cauchy { .. } = self.cfg.stop {
+            // Four partial sums in a fixed order: vectorises, and stays
+            // deterministic.
+            let (mut me, mut en) = ([0.0f64; 4], [0.0f64; 4]);
+            for (i, (uv, &lv)) in u.iter().zip(l).enumerate() {
+                let mv = 0.5 * (uv + lv);
+                me[i % 4] += mv * mv;
+                en[i % 4] += self.h[i] * self.h[i];
             }
-            above1 += (mean > theta1 * amp) as usize;
+            st.mean_energy = me.iter().sum();
+            st.energy = en.iter().sum();
         }
-        (above1 as f64) <= alpha * self.h.len() as f64
+        let (mut above1, mut above2) = (0usize, 0usize);
+        for (uv, &lv) in u.iter_mut().zip(l) {
+            let m = 0.5 * (*uv + lv);
+            let a = 0.5 * (*uv - lv).abs();
+            // |m| > theta a is sigma = |m|/a > theta without the division; a = 0
+            // with m != 0 counts as above (sigma = inf), 0/0 does not.
+            above1 += (m.abs() > theta1 * a) as usize;
+            above2 += (m.abs() > theta2 * a) as usize;
+            *uv = m;
+        }
+        (st.above1, st.above2) = (above1, above2);
+        st
     }
+}
 
-    /// SD of the coming sifting step: sum m^2 / sum h^2, with m the envelope mean.
-    fn cauchy_sd(&self) -> f64 {
-        let (mut num, mut den) = (0.0, 0.0);
-        for ((h, u), l) in self.h.iter().zip(&self.upper).zip(&self.lower) {
-            let m = 0.5 * (u + l);
-            num += m * m;
-            den += h * h;
-        }
-        if den > 0.0 { num / den } else { 0.0 }
+/// Knots of one envelope: the reflected extrema at the left end, the extrema,
+/// the reflected extrema at the right end, strictly increasing.
+fn build_knots(
+    h: &[f64],
+    ext: &[i64],
+    left: (i64, &Few),
+    right: (i64, &Few),
+    kt: &mut Vec<i64>,
+    ky: &mut Vec<f64>,
+) {
+    kt.clear();
+    ky.clear();
+    push_mirrored(h, left.0, left.1, kt, ky);
+    for &i in ext {
+        push_knot(i, h[i as usize], kt, ky);
     }
-
-    /// Upper and lower envelopes of `self.h` from the extrema in
-    /// `self.maxima` / `self.minima`, with end mirroring.
-    fn envelopes(&mut self) {
-        let (lsym, lmax, lmin) = mirror_plan(
-            &self.h,
-            &self.maxima,
-            &self.minima,
-            self.cfg.mirror_extrema,
-            End::Left,
-        );
-        let (rsym, rmax, rmin) = mirror_plan(
-            &self.h,
-            &self.maxima,
-            &self.minima,
-            self.cfg.mirror_extrema,
-            End::Right,
-        );
-        for (which, (lsel, rsel)) in [(true, (lmax, rmax)), (false, (lmin, rmin))] {
-            let ext = if which { &self.maxima } else { &self.minima };
-            self.knot_t.clear();
-            self.knot_y.clear();
-            push_mirrored(&self.h, lsym, &lsel, &mut self.knot_t, &mut self.knot_y);
-            for &i in ext {
-                push_knot(i, self.h[i as usize], &mut self.knot_t, &mut self.knot_y);
-            }
-            push_mirrored(&self.h, rsym, &rsel, &mut self.knot_t, &mut self.knot_y);
-            let out = if which { &mut self.upper } else { &mut self.lower };
-            self.spline.interpolate(&self.knot_t, &self.knot_y, out);
-        }
-    }
+    push_mirrored(h, right.0, right.1, kt, ky);
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -408,7 +426,13 @@ fn mirror_plan(h: &[f64], maxima: &[i64], minima: &[i64], k: usize, end: End) ->
     }
     // The reflected points must reach beyond the first sample; if they do not,
     // reflect about the first sample instead.
-    let reach = |s: &Few, c: i64| s.as_slice().iter().map(|&i| 2 * c - i).min().unwrap_or(i64::MAX);
+    let reach = |s: &Few, c: i64| {
+        s.as_slice()
+            .iter()
+            .map(|&i| 2 * c - i)
+            .min()
+            .unwrap_or(i64::MAX)
+    };
     if sym != 0 && (reach(&smax, sym) > 0 || reach(&smin, sym) > 0) {
         if sym == mx[0] {
             smax = Few::take(mx, 0, k);

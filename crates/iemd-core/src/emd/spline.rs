@@ -25,33 +25,45 @@
 //! use the first or last segment's polynomial. Cost: O(m + n), no allocation
 //! once the scratch buffers have grown to size.
 
-/// Scratch space reused across spline fits.
+/// Scratch space reused across spline fits: knot slopes, secants, and the
+/// tridiagonal system.
 #[derive(Debug, Default, Clone)]
 pub struct SplineScratch {
     slope: Vec<f64>,
     secant: Vec<f64>,
-    diag: Vec<f64>,
+    inv_h: Vec<f64>,
+    inv_diag: Vec<f64>,
     upper: Vec<f64>,
     rhs: Vec<f64>,
 }
 
 impl SplineScratch {
     /// Fits the not-a-knot spline through `(t, y)` and writes it at samples
-    /// `0..out.len()`. `t` must be strictly increasing and `t.len() == y.len() >= 1`.
+    /// `0..out.len()` (a convenience that allocates; sifting uses [`Self::eval_padded`]). `t` must be strictly increasing and `t.len() == y.len() >= 1`.
     pub fn interpolate(&mut self, t: &[i64], y: &[f64], out: &mut [f64]) {
+        self.fit(t, y);
+        let n = out.len();
+        let mut padded = vec![0.0; n + PAD];
+        self.eval_padded(t, y, &mut padded, n);
+        out.copy_from_slice(&padded[..n]);
+    }
+
+    /// Computes the knot slopes of the spline through `(t, y)`.
+    pub fn fit(&mut self, t: &[i64], y: &[f64]) {
         let m = t.len();
         debug_assert!(m >= 1 && y.len() == m);
         debug_assert!(t.windows(2).all(|w| w[0] < w[1]));
-        if m == 1 {
-            out.fill(y[0]);
-            return;
-        }
+        self.inv_h.clear();
         self.secant.clear();
-        self.secant
-            .extend((0..m - 1).map(|i| (y[i + 1] - y[i]) / (t[i + 1] - t[i]) as f64));
+        for i in 0..m.saturating_sub(1) {
+            let ih = 1.0 / (t[i + 1] - t[i]) as f64;
+            self.inv_h.push(ih);
+            self.secant.push((y[i + 1] - y[i]) * ih);
+        }
         self.slope.clear();
         self.slope.resize(m, 0.0);
         match m {
+            1 => {}
             2 => {
                 self.slope[0] = self.secant[0];
                 self.slope[1] = self.secant[0];
@@ -59,7 +71,6 @@ impl SplineScratch {
             3 => self.parabola_slopes(t),
             _ => self.not_a_knot_slopes(t),
         }
-        self.evaluate(t, y, out);
     }
 
     /// Slopes of the parabola through three knots.
@@ -67,81 +78,105 @@ impl SplineScratch {
         let h0 = (t[1] - t[0]) as f64;
         let h1 = (t[2] - t[1]) as f64;
         let (d0, d1) = (self.secant[0], self.secant[1]);
-        // Second derivative of the parabola, constant: 2 (d1 - d0) / (h0 + h1).
+        // Half the (constant) second derivative: (d1 - d0) / (h0 + h1).
         let c = (d1 - d0) / (h0 + h1);
         self.slope[0] = d0 - c * h0;
         self.slope[1] = d0 + c * h0;
         self.slope[2] = d1 + c * h1;
     }
 
-    /// Assembles and solves the not-a-knot tridiagonal system (m >= 4).
+    /// Assembles and solves the not-a-knot tridiagonal system (m >= 4) by the
+    /// Thomas algorithm; no pivoting is needed, the system being diagonally
+    /// dominant apart from the two end rows, whose elimination is stable for
+    /// positive knot spacings (de Boor, ch. IV).
     fn not_a_knot_slopes(&mut self, t: &[i64]) {
         let m = t.len();
         let h = |i: usize| (t[i + 1] - t[i]) as f64;
         let d = &self.secant;
-        self.diag.clear();
+        self.inv_diag.clear();
         self.upper.clear();
         self.rhs.clear();
-        // lower[i] is the coefficient of s_{i-1} in row i; kept implicit below.
-        let mut lower = 0.0;
-        // Row 0 (not-a-knot left).
+        // Row 0 (not-a-knot at t_1).
         let (h0, h1) = (h(0), h(1));
-        self.diag.push(h1);
+        self.inv_diag.push(1.0 / h1);
         self.upper.push(h0 + h1);
         self.rhs
             .push(((h0 + 2.0 * (h0 + h1)) * h1 * d[0] + h0 * h0 * d[1]) / (h0 + h1));
-        // Forward elimination, row by row (Thomas algorithm).
+        // Rows 1..m-1: (lower, diagonal, upper, right-hand side), eliminated forward.
         for i in 1..m {
-            let (l, di, ui, ri) = if i < m - 1 {
+            let (lower, diag, upper, r) = if i < m - 1 {
                 let (hp, hi) = (h(i - 1), h(i));
                 (hi, 2.0 * (hp + hi), hp, 3.0 * (hi * d[i - 1] + hp * d[i]))
             } else {
+                // Row m-1 (not-a-knot at t_{m-2}).
                 let (hp, hl) = (h(m - 3), h(m - 2));
-                (
-                    hp + hl,
-                    hp,
-                    0.0,
-                    (hl * hl * d[m - 3] + (2.0 * (hp + hl) + hl) * hp * d[m - 2]) / (hp + hl),
-                )
+                let r = (hl * hl * d[m - 3] + (2.0 * (hp + hl) + hl) * hp * d[m - 2]) / (hp + hl);
+                (hp + hl, hp, 0.0, r)
             };
-            lower = l;
-            let w = lower / self.diag[i - 1];
-            self.diag.push(di - w * self.upper[i - 1]);
-            self.upper.push(ui);
-            let r = ri - w * self.rhs[i - 1];
+            let w = lower * self.inv_diag[i - 1];
+            self.inv_diag.push(1.0 / (diag - w * self.upper[i - 1]));
+            self.upper.push(upper);
+            let r = r - w * self.rhs[i - 1];
             self.rhs.push(r);
         }
-        let _ = lower;
         // Back substitution.
-        self.slope[m - 1] = self.rhs[m - 1] / self.diag[m - 1];
+        self.slope[m - 1] = self.rhs[m - 1] * self.inv_diag[m - 1];
         for i in (0..m - 1).rev() {
-            self.slope[i] = (self.rhs[i] - self.upper[i] * self.slope[i + 1]) / self.diag[i];
+            self.slope[i] = (self.rhs[i] - self.upper[i] * self.slope[i + 1]) * self.inv_diag[i];
         }
     }
 
-    /// Horner evaluation of each segment's cubic on its samples.
-    fn evaluate(&self, t: &[i64], y: &[f64], out: &mut [f64]) {
-        let n = out.len() as i64;
+    /// Writes the spline last fitted through `(t, y)` at samples 0..n into
+    /// `out[..n]`. `out` must hold at least `n + PAD` values: every segment
+    /// writes its first `PAD` samples unconditionally (the next segment
+    /// overwrites what lies beyond its end), so that the short segments of the
+    /// first IMFs, 2 to 4 samples long, cost no mispredicted loop exit.
+    pub fn eval_padded(&self, t: &[i64], y: &[f64], out: &mut [f64], n: usize) {
+        assert!(
+            out.len() >= n + PAD,
+            "spline output needs {PAD} samples of padding"
+        );
+        let n = n as i64;
+        if t.len() == 1 {
+            out[..n as usize].fill(y[0]);
+            return;
+        }
         let segs = t.len() - 1;
         for i in 0..segs {
             let lo = if i == 0 { 0 } else { t[i].clamp(0, n) };
-            let hi = if i == segs - 1 { n } else { t[i + 1].clamp(0, n) };
+            let hi = if i == segs - 1 {
+                n
+            } else {
+                t[i + 1].clamp(0, n)
+            };
             if lo >= hi {
                 continue;
             }
-            let hseg = (t[i + 1] - t[i]) as f64;
+            let ih = self.inv_h[i];
             let (s0, s1, di) = (self.slope[i], self.slope[i + 1], self.secant[i]);
-            let c2 = (3.0 * di - 2.0 * s0 - s1) / hseg;
-            let c3 = (s0 + s1 - 2.0 * di) / (hseg * hseg);
+            let c2 = (3.0 * di - 2.0 * s0 - s1) * ih;
+            let c3 = (s0 + s1 - 2.0 * di) * ih * ih;
             let y0 = y[i];
-            let mut u = (lo - t[i]) as f64;
-            for o in &mut out[lo as usize..hi as usize] {
+            let u0 = (lo - t[i]) as f64;
+            let lo = lo as usize;
+            let block: &mut [f64; PAD] = (&mut out[lo..lo + PAD]).try_into().unwrap();
+            for (j, o) in block.iter_mut().enumerate() {
+                let u = u0 + j as f64;
                 *o = y0 + u * (s0 + u * (c2 + u * c3));
-                u += 1.0;
+            }
+            let len = hi as usize - lo;
+            if len > PAD {
+                for (j, o) in out[lo + PAD..hi as usize].iter_mut().enumerate() {
+                    let u = u0 + (j + PAD) as f64;
+                    *o = y0 + u * (s0 + u * (c2 + u * c3));
+                }
             }
         }
     }
 }
+
+/// Padding that [`SplineScratch::eval_padded`] needs past the last sample.
+pub const PAD: usize = 4;
 
 #[cfg(test)]
 mod tests {
@@ -161,7 +196,11 @@ mod tests {
         let y: Vec<f64> = t.iter().map(|&v| p(v as f64)).collect();
         let out = fit(&t, &y, 28);
         for (i, o) in out.iter().enumerate() {
-            assert!((o - p(i as f64)).abs() < 1e-10, "sample {i}: {o} vs {}", p(i as f64));
+            assert!(
+                (o - p(i as f64)).abs() < 1e-10,
+                "sample {i}: {o} vs {}",
+                p(i as f64)
+            );
         }
     }
 
