@@ -7,6 +7,8 @@
 
 pub mod config;
 pub mod emd;
+pub mod kalman;
+pub mod model;
 pub mod error;
 pub mod parallel;
 
