@@ -13,12 +13,60 @@ use crate::error::Error;
 pub struct Config {
     /// Empirical mode decomposition.
     pub emd: EmdConfig,
+    /// Screening of the IMFs (Bhattacharyya j, ACF k).
+    pub screen: ScreenConfig,
 }
 
 impl Config {
     /// Checks every section; returns the first out-of-range value.
     pub fn validate(&self) -> Result<(), Error> {
-        self.emd.validate()
+        self.emd.validate()?;
+        self.screen.validate()
+    }
+}
+
+/// Kernel bandwidth rule of the densities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Bandwidth {
+    /// 0.9 min(sd, IQR/1.349) N^-1/5.
+    #[default]
+    Silverman,
+    /// 1.06 sd N^-1/5.
+    Scott,
+}
+
+/// Screening settings (the paper's Bhattacharyya and ACF tests).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScreenConfig {
+    /// Bandwidth rule of the kernel densities. Default Silverman.
+    pub bandwidth: Bandwidth,
+    /// Points of the common density grid. Default 512.
+    pub kde_grid: usize,
+    /// ACF variance below which an IMF is noise-like. Default 0.01 (the paper).
+    pub acf_threshold: f64,
+    /// Largest lag of the ACF variance; `None`: all lags 1..N-1. Default `None`.
+    pub acf_max_lag: Option<usize>,
+}
+
+impl Default for ScreenConfig {
+    fn default() -> Self {
+        ScreenConfig { bandwidth: Bandwidth::Silverman, kde_grid: 512, acf_threshold: 0.01, acf_max_lag: None }
+    }
+}
+
+impl ScreenConfig {
+    /// Checks the ranges of every field.
+    pub fn validate(&self) -> Result<(), Error> {
+        if !(16..=1 << 20).contains(&self.kde_grid) {
+            return Err(bad("screen.kde_grid", self.kde_grid, "must lie in 16..=1048576"));
+        }
+        check_fraction("screen.acf_threshold", self.acf_threshold)?;
+        if self.acf_max_lag == Some(0) {
+            return Err(bad("screen.acf_max_lag", 0, "must be at least 1 (or null for all lags)"));
+        }
+        Ok(())
     }
 }
 

@@ -11,6 +11,7 @@ pub mod kalman;
 pub mod model;
 pub mod error;
 pub mod parallel;
+pub mod screen;
 
 pub use config::{Config, EmdConfig, StopRule};
 pub use emd::{

@@ -1,0 +1,245 @@
+//! Screening of the IMFs (paper section 3): where the noise IMFs end (the
+//! Bhattacharyya distance j) and where the signal IMFs begin (the ACF variance
+//! k).
+//!
+//! * Densities: a Gaussian kernel density estimate of the centred signal and of
+//!   each IMF on one common grid of G points (default 512) spanning all the
+//!   series plus three bandwidths; each series is linearly binned onto the grid
+//!   and the bin counts are convolved with the sampled kernel by FFT (rustfft),
+//!   so a density costs O(N + G log G). Bandwidth per series: Silverman,
+//!   0.9 min(sd, IQR/1.349) N^-1/5, or Scott, 1.06 sd N^-1/5 (the IQR from a
+//!   selection, O(N)). Each density is normalised to sum p dx = 1.
+//! * L(i) = -ln( sum_g sqrt(p_x(g) p_i(g)) dx ), i = 1..n, and
+//!   j = argmax_{i=1..n-1} |L(i+1) - L(i)| (1-based): IMF_1..IMF_j are noise.
+//!   The signal is centred first: a large mean rate would otherwise set every
+//!   distance apart.
+//! * ACF: the biased, normalised autocorrelation of each IMF by FFT (zero
+//!   padding to at least 2N, rustfft), rho(0) = 1; its variance over the lags
+//!   1..=M (M = N - 1 unless `acf_max_lag` is set) is below the threshold
+//!   (default 0.01) for noise-like IMFs. k = the last IMF below the threshold
+//!   (0 when none is): IMF_{j+1}..IMF_k are mixed, IMF_{k+1}..IMF_n signal.
+//!   Cost O(N log N) per IMF.
+
+use rustfft::{num_complex::Complex, FftPlanner};
+use serde::{Deserialize, Serialize};
+
+use crate::config::{Bandwidth, ScreenConfig};
+
+/// What screening found; every intermediate value is kept.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Screening {
+    /// Bhattacharyya distance L(i) between the signal's density and IMF_i's.
+    pub bhattacharyya: Vec<f64>,
+    /// Noise boundary j: IMF_1..IMF_j are noise (0 when there are < 2 IMFs).
+    pub j: usize,
+    /// Variance of each IMF's normalised ACF over the lags used.
+    pub acf_variance: Vec<f64>,
+    /// Lags 1..=acf_lags entered the ACF variance.
+    pub acf_lags: usize,
+    /// Signal boundary k: IMF_{k+1}..IMF_n are signal.
+    pub k: usize,
+}
+
+/// Class of an IMF after screening.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Class {
+    Noise,
+    Mixed,
+    Signal,
+}
+
+impl Screening {
+    /// Class of IMF i (0-based): noise for i < j, mixed for j <= i < k, else signal.
+    pub fn class(&self, i: usize) -> Class {
+        if i < self.j {
+            Class::Noise
+        } else if i < self.k {
+            Class::Mixed
+        } else {
+            Class::Signal
+        }
+    }
+}
+
+/// Screens the IMFs of `x`.
+pub fn screen(x: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig) -> Screening {
+    let n = x.len();
+    let m = x.iter().sum::<f64>() / n.max(1) as f64;
+    let xc: Vec<f64> = x.iter().map(|v| v - m).collect();
+    let bhattacharyya = bhattacharyya_distances(&xc, imfs, cfg);
+    let j = largest_jump(&bhattacharyya);
+    let acf_lags = cfg.acf_max_lag.unwrap_or(usize::MAX).min(n.saturating_sub(1));
+    let mut planner = FftPlanner::new();
+    let acf_variance: Vec<f64> = imfs.iter().map(|imf| acf_variance(imf, acf_lags, &mut planner)).collect();
+    let k = acf_variance.iter().rposition(|&v| v < cfg.acf_threshold).map_or(0, |i| i + 1);
+    Screening { bhattacharyya, j, acf_variance, acf_lags, k }
+}
+
+/// j = argmax_{i=1..n-1} |L(i+1) - L(i)| (1-based); 0 with fewer than two IMFs.
+pub fn largest_jump(l: &[f64]) -> usize {
+    (0..l.len().saturating_sub(1))
+        .max_by(|&a, &b| (l[a + 1] - l[a]).abs().total_cmp(&(l[b + 1] - l[b]).abs()))
+        .map_or(0, |i| i + 1)
+}
+
+/// Kernel bandwidth of one series by the configured rule.
+pub fn bandwidth(x: &[f64], rule: Bandwidth) -> f64 {
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    let sd = (x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
+    match rule {
+        Bandwidth::Scott => 1.06 * sd * n.powf(-0.2),
+        Bandwidth::Silverman => {
+            let mut s = x.to_vec();
+            // Quartiles by selection: O(N).
+            let i1 = ((s.len() - 1) as f64 * 0.25) as usize;
+            let i3 = ((s.len() - 1) as f64 * 0.75) as usize;
+            let q1 = *s.select_nth_unstable_by(i1, f64::total_cmp).1;
+            let q3 = *s.select_nth_unstable_by(i3, f64::total_cmp).1;
+            let iqr = q3 - q1;
+            let spread = if iqr > 0.0 { sd.min(iqr / 1.349) } else { sd };
+            0.9 * spread * n.powf(-0.2)
+        }
+    }
+}
+
+/// Binned Gaussian KDE of `x` on the grid `lo + g dx`, g = 0..G, normalised.
+fn kde_on_grid(x: &[f64], h: f64, lo: f64, dx: f64, g: usize, planner: &mut FftPlanner<f64>) -> Vec<f64> {
+    // Linear binning.
+    let mut counts = vec![0.0; g];
+    for &v in x {
+        let pos = (v - lo) / dx;
+        let i = pos.floor();
+        let f = pos - i;
+        let i = i as isize;
+        if i >= 0 && (i as usize) < g {
+            counts[i as usize] += 1.0 - f;
+        }
+        if i + 1 >= 0 && ((i + 1) as usize) < g {
+            counts[(i + 1) as usize] += f;
+        }
+    }
+    // Kernel sampled at the grid offsets; a bandwidth below the grid step
+    // degenerates to the binning itself.
+    let width = ((4.0 * h / dx).ceil() as usize).min(g);
+    let nfft = (g + 2 * width + 1).next_power_of_two();
+    let mut a: Vec<Complex<f64>> = counts.iter().map(|&c| Complex::new(c, 0.0)).collect();
+    a.resize(nfft, Complex::new(0.0, 0.0));
+    let mut k = vec![Complex::new(0.0, 0.0); nfft];
+    if h > 0.0 && width > 0 {
+        for o in 0..=width {
+            let w = (-0.5 * (o as f64 * dx / h).powi(2)).exp();
+            k[o] = Complex::new(w, 0.0);
+            if o > 0 {
+                k[nfft - o] = Complex::new(w, 0.0);
+            }
+        }
+    } else {
+        k[0] = Complex::new(1.0, 0.0);
+    }
+    let fwd = planner.plan_fft_forward(nfft);
+    let inv = planner.plan_fft_inverse(nfft);
+    fwd.process(&mut a);
+    fwd.process(&mut k);
+    for (x, y) in a.iter_mut().zip(&k) {
+        *x *= y;
+    }
+    inv.process(&mut a);
+    let mut p: Vec<f64> = a[..g].iter().map(|c| c.re.max(0.0)).collect();
+    let total: f64 = p.iter().sum::<f64>() * dx;
+    if total > 0.0 {
+        p.iter_mut().for_each(|v| *v /= total);
+    }
+    p
+}
+
+/// L(i) for every IMF against the centred signal, on one common grid.
+pub fn bhattacharyya_distances(xc: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig) -> Vec<f64> {
+    if imfs.is_empty() || xc.len() < 2 {
+        return vec![f64::NAN; imfs.len()];
+    }
+    let series: Vec<&[f64]> = std::iter::once(xc).chain(imfs.iter().map(|v| v.as_slice())).collect();
+    let hs: Vec<f64> = series.iter().map(|s| bandwidth(s, cfg.bandwidth)).collect();
+    let hmax = hs.iter().cloned().fold(0.0, f64::max);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in &series {
+        for &v in s.iter() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    lo -= 3.0 * hmax;
+    hi += 3.0 * hmax;
+    let g = cfg.kde_grid.max(16);
+    let dx = if hi > lo { (hi - lo) / (g - 1) as f64 } else { 1.0 };
+    let mut planner = FftPlanner::new();
+    let px = kde_on_grid(series[0], hs[0], lo, dx, g, &mut planner);
+    series[1..]
+        .iter()
+        .zip(&hs[1..])
+        .map(|(s, &h)| {
+            let pi = kde_on_grid(s, h, lo, dx, g, &mut planner);
+            let bc: f64 = px.iter().zip(&pi).map(|(a, b)| (a * b).sqrt()).sum::<f64>() * dx;
+            -bc.max(f64::MIN_POSITIVE).ln()
+        })
+        .collect()
+}
+
+/// Biased normalised ACF rho(0..=maxlag) by FFT. O(N log N).
+pub fn acf(x: &[f64], maxlag: usize, planner: &mut FftPlanner<f64>) -> Vec<f64> {
+    let n = x.len();
+    let m = x.iter().sum::<f64>() / n.max(1) as f64;
+    let nfft = (2 * n).max(2).next_power_of_two();
+    let mut a: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v - m, 0.0)).collect();
+    a.resize(nfft, Complex::new(0.0, 0.0));
+    planner.plan_fft_forward(nfft).process(&mut a);
+    a.iter_mut().for_each(|c| *c = Complex::new(c.norm_sqr(), 0.0));
+    planner.plan_fft_inverse(nfft).process(&mut a);
+    let c0 = a[0].re;
+    (0..=maxlag.min(n.saturating_sub(1)))
+        .map(|k| if c0 > 0.0 { a[k].re / c0 } else if k == 0 { 1.0 } else { 0.0 })
+        .collect()
+}
+
+/// Variance of rho(1..=maxlag) (population variance about its mean).
+fn acf_variance(x: &[f64], maxlag: usize, planner: &mut FftPlanner<f64>) -> f64 {
+    let r = acf(x, maxlag, planner);
+    let v = &r[1.min(r.len())..];
+    if v.is_empty() {
+        return 0.0;
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / v.len() as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn acf_matches_direct_sum() {
+        let x: Vec<f64> = (0..300).map(|i| ((i * 31 % 17) as f64).sin() + 0.01 * i as f64).collect();
+        let r = acf(&x, 20, &mut FftPlanner::new());
+        let m = x.iter().sum::<f64>() / 300.0;
+        let c = |k: usize| (0..300 - k).map(|t| (x[t] - m) * (x[t + k] - m)).sum::<f64>();
+        for k in 0..=20 {
+            assert!((r[k] - c(k) / c(0)).abs() < 1e-12, "lag {k}");
+        }
+    }
+
+    #[test]
+    fn kde_integrates_to_one_and_identical_series_have_zero_distance() {
+        let x: Vec<f64> = (0..5000).map(|i| ((i * 7919 % 1000) as f64 / 1000.0 - 0.5) * 2.0).collect();
+        let cfg = ScreenConfig::default();
+        let d = bhattacharyya_distances(&x, &[x.clone(), x.iter().map(|v| v * 0.1).collect()], &cfg);
+        assert!(d[0].abs() < 1e-9, "{d:?}");
+        assert!(d[1] > 0.3, "{d:?}");
+    }
+
+    #[test]
+    fn largest_jump_is_one_based() {
+        assert_eq!(largest_jump(&[0.1, 0.2, 1.5, 1.6]), 2);
+        assert_eq!(largest_jump(&[0.3]), 0);
+    }
+}
