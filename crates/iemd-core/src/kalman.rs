@@ -107,8 +107,76 @@ fn stationary_covariance(ar: &ArModel) -> Vec<f64> {
     }
 }
 
-/// Inverts a symmetric positive definite matrix (p <= ~20) by Gauss-Jordan
-/// with partial pivoting; `None` when singular.
+fn matmul(a: &[f64], b: &[f64], p: usize) -> Vec<f64> {
+    let mut c = vec![0.0; p * p];
+    for i in 0..p {
+        for k in 0..p {
+            let aik = a[i * p + k];
+            if aik != 0.0 {
+                for j in 0..p {
+                    c[i * p + j] += aik * b[k * p + j];
+                }
+            }
+        }
+    }
+    c
+}
+
+fn transpose(a: &[f64], p: usize) -> Vec<f64> {
+    let mut t = vec![0.0; p * p];
+    for i in 0..p {
+        for j in 0..p {
+            t[j * p + i] = a[i * p + j];
+        }
+    }
+    t
+}
+
+/// Steady-state prediction covariance by the structure-preserving doubling
+/// algorithm (Chu, Fan, Lin 2005): with A_0 = F', G_0 = H'H / R, H_0 = Q,
+///   W = (I + G_k H_k)^-1, A_{k+1} = A_k W A_k, G_{k+1} = G_k + A_k W G_k A_k',
+///   H_{k+1} = H_k + A_k' H_k W A_k,
+/// H_k converges quadratically to P. O(p^3) per step, a few tens of steps even
+/// for near-unit-root models (where the plain iteration needs thousands).
+/// R is floored at 1e-12 q so that G_0 exists. `None` if it does not converge.
+fn doubling(phi: &[f64], q: f64, r: f64) -> Option<Vec<f64>> {
+    let p = phi.len();
+    let mut f = vec![0.0; p * p];
+    f[..p].copy_from_slice(phi);
+    for i in 1..p {
+        f[i * p + i - 1] = 1.0;
+    }
+    let mut a = transpose(&f, p);
+    let mut g = vec![0.0; p * p];
+    g[0] = 1.0 / r.max(1e-12 * q).max(f64::MIN_POSITIVE);
+    let mut h = vec![0.0; p * p];
+    h[0] = q;
+    for _ in 0..64 {
+        let mut ig = matmul(&g, &h, p);
+        (0..p).for_each(|i| ig[i * p + i] += 1.0);
+        let w = invert(&ig, p)?;
+        let aw = matmul(&a, &w, p);
+        let at = transpose(&a, p);
+        let a_next = matmul(&aw, &a, p);
+        let g_next: Vec<f64> = g.iter().zip(matmul(&matmul(&aw, &g, p), &at, p)).map(|(x, y)| x + y).collect();
+        let h_next: Vec<f64> = h.iter().zip(matmul(&matmul(&at, &h, p), &matmul(&w, &a, p), p)).map(|(x, y)| x + y).collect();
+        let diff = h_next.iter().zip(&h).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let scale = h_next[0].abs().max(f64::MIN_POSITIVE);
+        (a, g, h) = (a_next, g_next, h_next);
+        if !h.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        if diff <= 1e-14 * scale {
+            // Symmetrise.
+            let ht = transpose(&h, p);
+            return Some(h.iter().zip(&ht).map(|(x, y)| 0.5 * (x + y)).collect());
+        }
+    }
+    None
+}
+
+/// Inverts a small matrix (p <= ~20) by Gauss-Jordan with partial pivoting;
+/// `None` when singular.
 fn invert(m: &[f64], p: usize) -> Option<Vec<f64>> {
     let mut a = m.to_vec();
     let mut inv = vec![0.0; p * p];
@@ -144,17 +212,23 @@ fn invert(m: &[f64], p: usize) -> Option<Vec<f64>> {
 }
 
 impl StateSpace {
-    /// Solves the steady-state Riccati equation. O(p^2) per iteration, up to
-    /// 100,000 iterations (near-unit-root models converge slowly); independent of N.
+    /// Solves the steady-state Riccati equation: by doubling ([`doubling`],
+    /// O(p^3) per step), confirmed by a few Riccati iterations (O(p^2) each);
+    /// by plain iteration (up to 100,000 steps) should doubling fail.
+    /// Independent of N.
     pub fn steady_state(&self) -> SteadyState {
         let p = self.ar.order();
         let phi = self.ar.phi.clone();
         let r = self.r.max(0.0);
-        let mut pm = stationary_covariance(&self.ar);
         let mut pf = vec![0.0; p * p];
+        let (mut pm, mut converged) = match doubling(&phi, self.ar.sigma2, r) {
+            Some(pm) => (pm, true),
+            None => (stationary_covariance(&self.ar), false),
+        };
         let mut next = vec![0.0; p * p];
-        let mut converged = false;
-        for _ in 0..100_000 {
+        // Riccati iteration: the fallback when doubling fails, and otherwise a
+        // few steps that confirm the fixed point (and polish it).
+        for it in 0..100_000 {
             // P_f = P - P e1 e1' P / (P00 + R)
             let s = pm[0] + r;
             for i in 0..p {
@@ -177,6 +251,9 @@ impl StateSpace {
             std::mem::swap(&mut pm, &mut next);
             if diff <= 1e-13 * scale {
                 converged = true;
+                break;
+            }
+            if converged && it >= 3 {
                 break;
             }
         }
