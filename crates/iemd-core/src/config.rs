@@ -30,7 +30,11 @@ pub enum StopRule {
     /// amplitude a = (U - L)/2, sigma = |m|/a; stop when sigma < `theta1` on
     /// all but a fraction `alpha` of the samples and sigma < `theta2` on all
     /// of them, and |#extrema - #zero crossings| <= 1.
-    Rilling { theta1: f64, theta2: f64, alpha: f64 },
+    Rilling {
+        theta1: f64,
+        theta2: f64,
+        alpha: f64,
+    },
     /// Huang et al. (1998) Cauchy-type criterion: stop when
     /// SD = sum (h_prev - h)^2 / sum h_prev^2 falls below `sd`.
     Cauchy { sd: f64 },
@@ -122,13 +126,25 @@ impl EmdConfig {
             }
         }
         if self.max_siftings == 0 {
-            return Err(bad("emd.max_siftings", self.max_siftings, "must be at least 1"));
+            return Err(bad(
+                "emd.max_siftings",
+                self.max_siftings,
+                "must be at least 1",
+            ));
         }
         if self.max_imfs == Some(0) {
-            return Err(bad("emd.max_imfs", 0, "must be at least 1 (or null for no limit)"));
+            return Err(bad(
+                "emd.max_imfs",
+                0,
+                "must be at least 1 (or null for no limit)",
+            ));
         }
         if self.mirror_extrema == 0 || self.mirror_extrema > 16 {
-            return Err(bad("emd.mirror_extrema", self.mirror_extrema, "must lie in 1..=16"));
+            return Err(bad(
+                "emd.mirror_extrema",
+                self.mirror_extrema,
+                "must lie in 1..=16",
+            ));
         }
         Ok(())
     }
@@ -159,9 +175,19 @@ mod tests {
     fn validate_rejects_out_of_range() {
         let mut c = Config::default();
         c.emd.max_siftings = 0;
-        assert!(matches!(c.validate(), Err(Error::Config { field: "emd.max_siftings", .. })));
+        assert!(matches!(
+            c.validate(),
+            Err(Error::Config {
+                field: "emd.max_siftings",
+                ..
+            })
+        ));
         let mut c = Config::default();
-        c.emd.stop = StopRule::Rilling { theta1: f64::NAN, theta2: 0.5, alpha: 0.05 };
+        c.emd.stop = StopRule::Rilling {
+            theta1: f64::NAN,
+            theta2: 0.5,
+            alpha: 0.05,
+        };
         assert!(c.validate().is_err());
     }
 }

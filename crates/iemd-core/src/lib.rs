@@ -5,11 +5,18 @@
 //! One module per pipeline stage; data flows one way:
 //! [`emd`] (decompose) -> screen -> model -> filter -> reconstruct.
 
+pub mod allan;
 pub mod config;
 pub mod emd;
 pub mod error;
 pub mod parallel;
 
+pub use allan::{
+    AllanDeviation, NoiseCoefficients, NoiseReport, SlopeReadings, TauSet, noise_coefficients,
+    oadev,
+};
 pub use config::{Config, EmdConfig, StopRule};
-pub use emd::{decompose, decompose_axes, Decomposition, DecompositionStop, ImfDiagnostics, SiftStop};
+pub use emd::{
+    Decomposition, DecompositionStop, ImfDiagnostics, SiftStop, decompose, decompose_axes,
+};
 pub use error::Error;

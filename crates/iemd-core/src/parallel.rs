@@ -14,7 +14,10 @@ const ENV_SWITCH: &str = "IEMD_PARALLELISM";
 /// Whether parallel execution is enabled (on unless `IEMD_PARALLELISM` says off).
 pub fn enabled() -> bool {
     match std::env::var(ENV_SWITCH) {
-        Ok(v) => !matches!(v.trim().to_ascii_lowercase().as_str(), "0" | "false" | "off" | "no"),
+        Ok(v) => !matches!(
+            v.trim().to_ascii_lowercase().as_str(),
+            "0" | "false" | "off" | "no"
+        ),
         Err(_) => true,
     }
 }

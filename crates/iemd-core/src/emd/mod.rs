@@ -34,7 +34,7 @@ pub mod spline;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{EmdConfig, StopRule};
-use crate::error::{check_finite, Error};
+use crate::error::{Error, check_finite};
 use extrema::{find_extrema, zero_crossings};
 use spline::SplineScratch;
 
@@ -242,7 +242,11 @@ impl<'a> Sifter<'a> {
                 StopRule::Cauchy { sd } => siftings > 0 && self.cauchy_sd() < sd,
                 StopRule::SNumber { s } => {
                     let now = (counts.extrema, counts.zero_crossings);
-                    steady = if proper && prev == Some(now) { steady + 1 } else { 0 };
+                    steady = if proper && prev == Some(now) {
+                        steady + 1
+                    } else {
+                        0
+                    };
                     prev = Some(now);
                     steady >= s
                 }
@@ -322,7 +326,11 @@ impl<'a> Sifter<'a> {
                 push_knot(i, self.h[i as usize], &mut self.knot_t, &mut self.knot_y);
             }
             push_mirrored(&self.h, rsym, &rsel, &mut self.knot_t, &mut self.knot_y);
-            let out = if which { &mut self.upper } else { &mut self.lower };
+            let out = if which {
+                &mut self.upper
+            } else {
+                &mut self.lower
+            };
             self.spline.interpolate(&self.knot_t, &self.knot_y, out);
         }
     }
@@ -408,7 +416,13 @@ fn mirror_plan(h: &[f64], maxima: &[i64], minima: &[i64], k: usize, end: End) ->
     }
     // The reflected points must reach beyond the first sample; if they do not,
     // reflect about the first sample instead.
-    let reach = |s: &Few, c: i64| s.as_slice().iter().map(|&i| 2 * c - i).min().unwrap_or(i64::MAX);
+    let reach = |s: &Few, c: i64| {
+        s.as_slice()
+            .iter()
+            .map(|&i| 2 * c - i)
+            .min()
+            .unwrap_or(i64::MAX)
+    };
     if sym != 0 && (reach(&smax, sym) > 0 || reach(&smin, sym) > 0) {
         if sym == mx[0] {
             smax = Few::take(mx, 0, k);

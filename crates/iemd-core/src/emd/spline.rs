@@ -125,7 +125,11 @@ impl SplineScratch {
         let segs = t.len() - 1;
         for i in 0..segs {
             let lo = if i == 0 { 0 } else { t[i].clamp(0, n) };
-            let hi = if i == segs - 1 { n } else { t[i + 1].clamp(0, n) };
+            let hi = if i == segs - 1 {
+                n
+            } else {
+                t[i + 1].clamp(0, n)
+            };
             if lo >= hi {
                 continue;
             }
@@ -161,7 +165,11 @@ mod tests {
         let y: Vec<f64> = t.iter().map(|&v| p(v as f64)).collect();
         let out = fit(&t, &y, 28);
         for (i, o) in out.iter().enumerate() {
-            assert!((o - p(i as f64)).abs() < 1e-10, "sample {i}: {o} vs {}", p(i as f64));
+            assert!(
+                (o - p(i as f64)).abs() < 1e-10,
+                "sample {i}: {o} vs {}",
+                p(i as f64)
+            );
         }
     }
 

@@ -21,7 +21,12 @@ fn gauss(n: usize, seed: u64) -> Vec<f64> {
 
 fn rel_reconstruction_error(x: &[f64], d: &Decomposition) -> f64 {
     let y = d.reconstruct();
-    let num: f64 = x.iter().zip(&y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+    let num: f64 = x
+        .iter()
+        .zip(&y)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt();
     let den: f64 = x.iter().map(|a| a * a).sum::<f64>().sqrt();
     num / den.max(f64::MIN_POSITIVE)
 }
@@ -31,8 +36,18 @@ fn test_signals() -> Vec<(&'static str, Vec<f64>)> {
     let t: Vec<f64> = (0..n).map(|i| i as f64 / 100.0).collect();
     vec![
         ("random", gauss(n, 1)),
-        ("tonal", t.iter().map(|&t| (2.0 * PI * 3.0 * t).sin() + 0.3 * (2.0 * PI * 0.2 * t).cos()).collect()),
-        ("chirp", t.iter().map(|&t| (2.0 * PI * (0.1 * t + 0.04 * t * t)).sin()).collect()),
+        (
+            "tonal",
+            t.iter()
+                .map(|&t| (2.0 * PI * 3.0 * t).sin() + 0.3 * (2.0 * PI * 0.2 * t).cos())
+                .collect(),
+        ),
+        (
+            "chirp",
+            t.iter()
+                .map(|&t| (2.0 * PI * (0.1 * t + 0.04 * t * t)).sin())
+                .collect(),
+        ),
         (
             "step",
             t.iter()
@@ -53,7 +68,10 @@ fn reconstruction_is_exact_for_every_stop_rule() {
     ];
     for (name, x) in test_signals() {
         for stop in rules {
-            let cfg = EmdConfig { stop, ..EmdConfig::default() };
+            let cfg = EmdConfig {
+                stop,
+                ..EmdConfig::default()
+            };
             let d = decompose(&x, &cfg).unwrap();
             assert!(d.n_imfs() >= 1, "{name} {stop:?}: {} IMFs", d.n_imfs());
             let e = rel_reconstruction_error(&x, &d);
@@ -67,7 +85,10 @@ fn reconstruction_is_exact_for_every_stop_rule() {
 fn criterion_stopped_imfs_are_proper() {
     for (name, x) in test_signals() {
         for stop in [StopRule::default(), StopRule::SNumber { s: 4 }] {
-            let cfg = EmdConfig { stop, ..EmdConfig::default() };
+            let cfg = EmdConfig {
+                stop,
+                ..EmdConfig::default()
+            };
             let d = decompose(&x, &cfg).unwrap();
             for (i, diag) in d.diagnostics.iter().enumerate() {
                 if diag.stop == SiftStop::Criterion {
@@ -85,7 +106,10 @@ fn criterion_stopped_imfs_are_proper() {
 #[test]
 fn fixed_rule_sifts_exactly_that_often() {
     let x = gauss(3000, 9);
-    let cfg = EmdConfig { stop: StopRule::Fixed { siftings: 7 }, ..EmdConfig::default() };
+    let cfg = EmdConfig {
+        stop: StopRule::Fixed { siftings: 7 },
+        ..EmdConfig::default()
+    };
     let d = decompose(&x, &cfg).unwrap();
     for diag in &d.diagnostics {
         if diag.stop == SiftStop::Criterion {
@@ -98,7 +122,11 @@ fn fixed_rule_sifts_exactly_that_often() {
 fn cap_is_recorded_not_an_error() {
     let x = gauss(4000, 3);
     let cfg = EmdConfig {
-        stop: StopRule::Rilling { theta1: 1e-9, theta2: 1e-9, alpha: 0.0 },
+        stop: StopRule::Rilling {
+            theta1: 1e-9,
+            theta2: 1e-9,
+            alpha: 0.0,
+        },
         max_siftings: 3,
         ..EmdConfig::default()
     };
@@ -124,8 +152,12 @@ fn corr(a: &[f64], b: &[f64]) -> f64 {
 fn separates_two_tones() {
     let fs = 100.0;
     let n = 6000;
-    let fast: Vec<f64> = (0..n).map(|i| (2.0 * PI * 5.0 * i as f64 / fs).sin()).collect();
-    let slow: Vec<f64> = (0..n).map(|i| 0.5 * (2.0 * PI * 0.5 * i as f64 / fs).sin()).collect();
+    let fast: Vec<f64> = (0..n)
+        .map(|i| (2.0 * PI * 5.0 * i as f64 / fs).sin())
+        .collect();
+    let slow: Vec<f64> = (0..n)
+        .map(|i| 0.5 * (2.0 * PI * 0.5 * i as f64 / fs).sin())
+        .collect();
     let x: Vec<f64> = fast.iter().zip(&slow).map(|(a, b)| a + b).collect();
     let d = decompose(&x, &EmdConfig::default()).unwrap();
     // Away from the ends (5 s each side).
@@ -146,7 +178,10 @@ fn separates_two_tones() {
 
 #[test]
 fn edge_inputs_give_documented_results() {
-    assert_eq!(decompose(&[], &EmdConfig::default()), Err(Error::EmptyInput));
+    assert_eq!(
+        decompose(&[], &EmdConfig::default()),
+        Err(Error::EmptyInput)
+    );
     let cases: Vec<Vec<f64>> = vec![
         vec![1.0],
         vec![1.0, 2.0],
@@ -161,14 +196,19 @@ fn edge_inputs_give_documented_results() {
         assert_eq!(d.residue, x);
     }
     // Plateaus throughout: still decomposes and reconstructs.
-    let x: Vec<f64> = (0..2000).map(|i| ((i / 7) % 5) as f64 - ((i / 30) % 3) as f64).collect();
+    let x: Vec<f64> = (0..2000)
+        .map(|i| ((i / 7) % 5) as f64 - ((i / 30) % 3) as f64)
+        .collect();
     let d = decompose(&x, &EmdConfig::default()).unwrap();
     assert!(d.n_imfs() >= 1);
     assert!(rel_reconstruction_error(&x, &d) < 1e-12);
     // Non-finite input is an error naming the index.
     let mut y = vec![0.0, 1.0, -1.0, 2.0];
     y[2] = f64::NAN;
-    assert!(matches!(decompose(&y, &EmdConfig::default()), Err(Error::NonFinite { index: 2, .. })));
+    assert!(matches!(
+        decompose(&y, &EmdConfig::default()),
+        Err(Error::NonFinite { index: 2, .. })
+    ));
 }
 
 #[test]
@@ -184,7 +224,10 @@ fn short_signals_never_panic() {
 #[test]
 fn max_imfs_is_respected() {
     let x = gauss(5000, 4);
-    let cfg = EmdConfig { max_imfs: Some(3), ..EmdConfig::default() };
+    let cfg = EmdConfig {
+        max_imfs: Some(3),
+        ..EmdConfig::default()
+    };
     let d = decompose(&x, &cfg).unwrap();
     assert_eq!(d.n_imfs(), 3);
     assert_eq!(d.stop, DecompositionStop::MaxImfs);

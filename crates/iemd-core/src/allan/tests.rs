@@ -1,0 +1,283 @@
+use super::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha20Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+fn white(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            sigma * z
+        })
+        .collect()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    ((a - b) / b).abs()
+}
+
+/// The NBS-14 data are 9 *frequency* values (the "10-point" name counts the 10
+/// phase points of their cumulative sum); these reproduce the published values.
+const NBS14: [f64; 9] = [
+    892.0, 809.0, 823.0, 798.0, 671.0, 644.0, 883.0, 903.0, 677.0,
+];
+
+#[test]
+fn nbs14_reference_values() {
+    let a = adev(&NBS14, 1.0, &TauSet::Samples(vec![1, 2])).unwrap();
+    assert!(rel(a.adev[0], 91.22945) < 1e-4, "ADEV(1) = {}", a.adev[0]);
+    assert!(rel(a.adev[1], 115.8082) < 1e-4, "ADEV(2) = {}", a.adev[1]);
+    let o = oadev(&NBS14, 1.0, &TauSet::Samples(vec![1, 2])).unwrap();
+    assert!(rel(o.adev[0], 91.22945) < 1e-4, "OADEV(1) = {}", o.adev[0]);
+    assert!(rel(o.adev[1], 85.95287) < 1e-4, "OADEV(2) = {}", o.adev[1]);
+    assert_eq!(o.n_terms, vec![8, 6]);
+    assert_eq!(a.n_terms, vec![8, 3]);
+}
+
+/// Straight from the definition: differences of overlapping m-sample averages.
+fn oadev_by_definition(y: &[f64], m: usize) -> f64 {
+    let avg: Vec<f64> = (0..=y.len() - m)
+        .map(|k| y[k..k + m].iter().sum::<f64>() / m as f64)
+        .collect();
+    let terms: Vec<f64> = (0..avg.len() - m)
+        .map(|k| (avg[k + m] - avg[k]).powi(2))
+        .collect();
+    (terms.iter().sum::<f64>() / (2.0 * terms.len() as f64)).sqrt()
+}
+
+#[test]
+fn agrees_with_the_definition() {
+    let y: Vec<f64> = white(501, 0.7, 3)
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v + 0.3 + 1e-3 * i as f64)
+        .collect();
+    let o = oadev(&y, 50.0, &TauSet::All).unwrap();
+    for (&m, &d) in o.m.iter().zip(&o.adev) {
+        let want = oadev_by_definition(&y, m);
+        assert!(rel(d, want) < 1e-9, "m = {m}: {d} vs {want}");
+    }
+    assert_eq!(o.m.len(), 250);
+    assert!((o.tau[9] - 10.0 / 50.0).abs() < 1e-15);
+}
+
+#[test]
+fn white_noise_has_slope_minus_half_and_level_sigma() {
+    let sigma = 0.3;
+    let fs = 100.0;
+    let y = white(400_000, sigma, 11);
+    let o = oadev(&y, fs, &TauSet::Octave).unwrap();
+    // Least-squares slope in log-log over m = 1..1024 (many terms each).
+    let pts: Vec<(f64, f64)> =
+        o.m.iter()
+            .zip(o.tau.iter().zip(&o.adev))
+            .filter(|(m, _)| **m <= 1024)
+            .map(|(_, (t, a))| (t.ln(), a.ln()))
+            .collect();
+    let n = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (mx, my) = (sx / n, sy / n);
+    let slope = pts.iter().map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
+        / pts.iter().map(|(x, _)| (x - mx).powi(2)).sum::<f64>();
+    assert!((slope + 0.5).abs() < 0.03, "slope {slope}");
+    // ADEV(m = 1) of white noise is its standard deviation.
+    assert!(rel(o.adev[0], sigma) < 0.01, "{}", o.adev[0]);
+    // N read at tau = 1 s on the -1/2 line: sigma / sqrt(fs) deg/s^0.5, x 60 to deg/h^0.5.
+    let r = slope_readings(&o);
+    let n_true = sigma / fs.sqrt() * 60.0;
+    assert!(
+        rel(r.n_deg_per_sqrt_h.unwrap(), n_true) < 0.05,
+        "{:?} vs {n_true}",
+        r.n_deg_per_sqrt_h
+    );
+}
+
+#[test]
+fn scale_equivariant_and_offset_invariant() {
+    let y = white(10_000, 1.0, 5);
+    let base = oadev(&y, 10.0, &TauSet::Octave).unwrap();
+    for c in [-3.5, 1e-3, 250.0] {
+        let scaled: Vec<f64> = y.iter().map(|v| c * v).collect();
+        let s = oadev(&scaled, 10.0, &TauSet::Octave).unwrap();
+        for (a, b) in s.adev.iter().zip(&base.adev) {
+            assert!(rel(*a, c.abs() * b) < 1e-12);
+        }
+    }
+    let shifted: Vec<f64> = y.iter().map(|v| v + 1234.5).collect();
+    let s = oadev(&shifted, 10.0, &TauSet::Octave).unwrap();
+    for (a, b) in s.adev.iter().zip(&base.adev) {
+        assert!(rel(*a, *b) < 1e-9);
+    }
+}
+
+#[test]
+fn non_negative_and_bounds_bracket_the_estimate() {
+    let mut y = white(5_000, 2.0, 9);
+    y[100] = 1e6; // an outlier must not break anything
+    let o = oadev(&y, 1.0, &TauSet::Log(40)).unwrap();
+    for i in 0..o.m.len() {
+        assert!(o.adev[i] >= 0.0);
+        assert!(
+            o.ci_low[i] <= o.adev[i] && o.adev[i] <= o.ci_high[i],
+            "tau {}",
+            o.tau[i]
+        );
+        assert!(o.edf[i] >= 1.0);
+    }
+    let constant = vec![4.0; 100];
+    let c = oadev(&constant, 1.0, &TauSet::Octave).unwrap();
+    assert!(c.adev.iter().all(|&a| a == 0.0));
+}
+
+#[test]
+fn confidence_interval_covers_the_truth_at_its_level() {
+    // 300 white-noise records; at m = 8 the true ADEV is sigma / sqrt(8). The
+    // coverage of a 68.3 % interval is binomial with sd 0.027: allow 3.5 sd.
+    let m = 8;
+    let truth = 1.0 / (m as f64).sqrt();
+    let covered = (0..300)
+        .filter(|&s| {
+            let o = oadev(&white(2_000, 1.0, 1000 + s), 1.0, &TauSet::Samples(vec![m])).unwrap();
+            o.ci_low[0] <= truth && truth <= o.ci_high[0]
+        })
+        .count();
+    let frac = covered as f64 / 300.0;
+    assert!((frac - 0.683).abs() < 0.095, "coverage {frac}");
+}
+
+#[test]
+fn chi_squared_quantiles() {
+    assert!(rel(chi2_quantile(0.975, 10.0), 20.48318) < 1e-5);
+    assert!(rel(chi2_quantile(0.025, 1.0), 0.000982069) < 1e-4);
+    assert!(rel(chi2_quantile(0.5, 2.0), 2.0 * std::f64::consts::LN_2) < 1e-8);
+    // The Wilson-Hilferty branch above 100 dof against statrs at 150 dof.
+    for p in [0.1585, 0.8415, 0.025, 0.975] {
+        let d = ChiSquared::new(150.0).unwrap();
+        let exact = {
+            // bisection on the CDF, independent of chi2_quantile
+            let (mut lo, mut hi) = (1.0, 1000.0);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if d.cdf(mid) < p { lo = mid } else { hi = mid }
+            }
+            lo
+        };
+        assert!(rel(chi2_quantile(p, 150.0), exact) < 1e-4, "p = {p}");
+    }
+}
+
+#[test]
+fn tau_sets() {
+    assert_eq!(
+        TauSet::Octave.samples(100).unwrap(),
+        vec![1, 2, 4, 8, 16, 32]
+    );
+    assert_eq!(TauSet::Decade.samples(100).unwrap(), vec![1, 2, 5, 10, 20]);
+    assert_eq!(TauSet::All.samples(100).unwrap().len(), 49);
+    let l = TauSet::Log(10).samples(100_000).unwrap();
+    assert_eq!(l.len(), 10);
+    assert_eq!((l[0], *l.last().unwrap()), (1, 49_999));
+    assert!(l.windows(2).all(|w| w[0] < w[1]));
+    assert_eq!(TauSet::parse("octave").unwrap(), TauSet::Octave);
+    assert_eq!(TauSet::parse("25").unwrap(), TauSet::Log(25));
+    assert!(TauSet::parse("weekly").is_err());
+    assert!(TauSet::Samples(vec![50]).samples(100).is_err());
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    assert_eq!(oadev(&[], 1.0, &TauSet::Octave), Err(Error::EmptyInput));
+    assert!(matches!(
+        oadev(&[1.0, 2.0], 1.0, &TauSet::Octave),
+        Err(Error::TooShort { .. })
+    ));
+    assert_eq!(
+        oadev(&[1.0; 10], 0.0, &TauSet::Octave),
+        Err(Error::SampleRate(0.0))
+    );
+    assert!(matches!(
+        oadev(&[1.0, f64::NAN, 3.0], 1.0, &TauSet::Octave),
+        Err(Error::NonFinite { index: 1, .. })
+    ));
+    let a = [1.0; 10];
+    let b = [1.0; 9];
+    assert!(matches!(
+        oadev_axes(&[&a, &b], 1.0, &TauSet::Octave),
+        Err(Error::AxisLength { axis: 1, .. })
+    ));
+}
+
+fn curve(c: [f64; 5], taus: &[f64]) -> AllanDeviation {
+    let adev: Vec<f64> = taus
+        .iter()
+        .map(|&t| {
+            (0..5)
+                .map(|i| c[i] * t.powi(i as i32 - 2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    let k = taus.len();
+    AllanDeviation {
+        fs: 1.0,
+        n_samples: 0,
+        m: vec![1; k],
+        tau: taus.to_vec(),
+        adev: adev.clone(),
+        n_terms: vec![100; k],
+        edf: vec![100.0; k],
+        ci_low: adev.clone(),
+        ci_high: adev,
+        confidence: DEFAULT_CONFIDENCE,
+    }
+}
+
+#[test]
+fn fit_recovers_an_exact_five_term_curve() {
+    let taus: Vec<f64> = (0..40)
+        .map(|i| 0.01 * 10f64.powf(i as f64 * 0.15))
+        .collect();
+    let c = [1e-6, 4e-4, 2.5e-5, 3e-8, 1e-12];
+    let f = fit_coefficients(&curve(c, &taus)).unwrap();
+    for i in 0..5 {
+        assert!(
+            rel(f.c[i].unwrap(), c[i]) < 1e-6,
+            "C_{} = {:?} vs {}",
+            i as i32 - 2,
+            f.c[i],
+            c[i]
+        );
+    }
+    assert!(rel(f.n_deg_per_sqrt_h.unwrap(), 0.02 * 60.0) < 1e-6);
+    assert!(rel(f.b_deg_per_h.unwrap(), 5e-3 / 0.6643 * 3600.0) < 1e-6);
+    assert!(rel(f.k_deg_per_h_1p5.unwrap(), (9e-8f64).sqrt() * 216_000.0) < 1e-6);
+}
+
+#[test]
+fn a_negative_term_is_not_identified() {
+    // sigma^2 = a / tau - c + b tau stays positive but its constant is negative.
+    let taus: Vec<f64> = (0..30).map(|i| 0.1 * 10f64.powf(i as f64 * 0.15)).collect();
+    let av = {
+        let mut av = curve([0.0, 1e-2, 0.0, 1e-4, 0.0], &taus);
+        for (a, &t) in av.adev.iter_mut().zip(&taus) {
+            *a = (1e-2 / t - 5e-4 + 1e-4 * t).sqrt();
+        }
+        av
+    };
+    let f = fit_coefficients(&av).unwrap();
+    assert_eq!(f.b_deg_per_h, None);
+    assert_eq!(f.c[2], None);
+    for v in [
+        f.q_deg,
+        f.n_deg_per_sqrt_h,
+        f.k_deg_per_h_1p5,
+        f.r_deg_per_h2,
+    ]
+    .into_iter()
+    .flatten()
+    {
+        assert!(v > 0.0);
+    }
+    assert!(f.n_deg_per_sqrt_h.is_some() && f.k_deg_per_h_1p5.is_some());
+}
