@@ -572,10 +572,7 @@ fn solve_weighted(
     let mut l = vec![vec![0.0; p]; p];
     let mut ok = vec![true; p];
     for j in 0..p {
-        let mut d = ata[j][j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-        }
+        let d = ata[j][j] - l[j][..j].iter().map(|v| v * v).sum::<f64>();
         if d <= 1e-13 {
             // Numerically dependent column: leave this term at zero.
             ok[j] = false;
@@ -583,10 +580,7 @@ fn solve_weighted(
         }
         l[j][j] = d.sqrt();
         for i in j + 1..p {
-            let mut s = ata[i][j];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
-            }
+            let s = ata[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
             l[i][j] = s / l[j][j];
         }
     }

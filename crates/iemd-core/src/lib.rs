@@ -10,6 +10,7 @@ pub mod config;
 pub mod emd;
 pub mod error;
 pub mod parallel;
+pub mod simulate;
 
 pub use allan::{
     AllanDeviation, NoiseCoefficients, NoiseReport, SlopeReadings, TauSet, noise_coefficients,
@@ -20,3 +21,7 @@ pub use emd::{
     Decomposition, DecompositionStop, ImfDiagnostics, SiftStop, decompose, decompose_axes,
 };
 pub use error::Error;
+pub use simulate::{
+    AccelErrorModel, GyroErrorModel, NavTruth, Preset, Profile, SimOutput, Simulation, preset,
+    simulate,
+};

@@ -240,13 +240,13 @@ fn fit_recovers_an_exact_five_term_curve() {
         .collect();
     let c = [1e-6, 4e-4, 2.5e-5, 3e-8, 1e-12];
     let f = fit_coefficients(&curve(c, &taus)).unwrap();
-    for i in 0..5 {
+    for (i, &ci) in c.iter().enumerate() {
         assert!(
-            rel(f.c[i].unwrap(), c[i]) < 1e-6,
+            rel(f.c[i].unwrap(), ci) < 1e-6,
             "C_{} = {:?} vs {}",
             i as i32 - 2,
             f.c[i],
-            c[i]
+            ci
         );
     }
     assert!(rel(f.n_deg_per_sqrt_h.unwrap(), 0.02 * 60.0) < 1e-6);
