@@ -1,13 +1,15 @@
 //! EMD of one hour of 100 Hz gyro-like data (360,000 samples), one axis and three.
 
-use criterion::{criterion_group, criterion_main, Criterion};
-use iemd_core::{decompose, decompose_axes, EmdConfig};
+use criterion::{Criterion, criterion_group, criterion_main};
+use iemd_core::{EmdConfig, decompose, decompose_axes};
 
 /// Deterministic gyro-like test signal: white noise, a slow swing and a drift.
 fn signal(n: usize, seed: u64) -> Vec<f64> {
     let mut s = seed;
     let mut uniform = || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((s >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     };
     (0..n)
@@ -25,9 +27,13 @@ fn bench(c: &mut Criterion) {
     let cfg = EmdConfig::default();
     let mut g = c.benchmark_group("emd_1h_100hz");
     g.sample_size(10);
-    g.bench_function("one_axis", |b| b.iter(|| decompose(&axes[0], &cfg).unwrap()));
+    g.bench_function("one_axis", |b| {
+        b.iter(|| decompose(&axes[0], &cfg).unwrap())
+    });
     let refs: Vec<&[f64]> = axes.iter().map(|v| v.as_slice()).collect();
-    g.bench_function("three_axes", |b| b.iter(|| decompose_axes(&refs, &cfg).unwrap()));
+    g.bench_function("three_axes", |b| {
+        b.iter(|| decompose_axes(&refs, &cfg).unwrap())
+    });
     g.finish();
 }
 

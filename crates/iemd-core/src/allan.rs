@@ -450,7 +450,8 @@ pub struct SlopeReadings {
     /// The tau (s) of the point the -1/2 line goes through.
     pub n_tau_s: Option<f64>,
     /// B = minimum ADEV / 0.6643, deg/h. `None` when the minimum is the last tau
-    /// (the floor is not reached).
+    /// and the curve is still falling there (local slope below -1/4): the floor is
+    /// not reached.
     pub b_deg_per_h: Option<f64>,
     /// The tau (s) of the minimum.
     pub b_tau_s: Option<f64>,
@@ -646,7 +647,9 @@ pub fn slope_readings(av: &AllanDeviation) -> SlopeReadings {
     let n_at = nearest(-0.5);
     let k_at = nearest(0.5);
     let b_at = (0..dev.len()).min_by(|&a, &b| dev[a].total_cmp(&dev[b]));
-    let b_at = b_at.filter(|&i| i + 1 < dev.len());
+    // A minimum at the longest tau with the curve still falling (local slope
+    // below -1/4) means the floor is not reached.
+    let b_at = b_at.filter(|&i| i + 1 < dev.len() || !(slopes[i] < -0.25));
     SlopeReadings {
         // sigma = N / sqrt(tau): the line through (tau_i, sigma_i) gives N = sigma_i sqrt(tau_i).
         n_deg_per_sqrt_h: n_at.map(|i| dev[i] * tau[i].sqrt() * SQRT_S_PER_H),

@@ -281,3 +281,27 @@ fn a_negative_term_is_not_identified() {
     }
     assert!(f.n_deg_per_sqrt_h.is_some() && f.k_deg_per_h_1p5.is_some());
 }
+
+#[test]
+fn slope_readings_on_exact_lines() {
+    let taus: Vec<f64> = (0..20).map(|i| 0.1 * 2f64.powi(i)).collect();
+    // Pure white rate noise N = 0.01 deg/s^0.5: N reads exactly, no floor, no K.
+    let r = slope_readings(&curve([0.0, 1e-4, 0.0, 0.0, 0.0], &taus));
+    assert!(rel(r.n_deg_per_sqrt_h.unwrap(), 0.6) < 1e-12);
+    assert_eq!((r.b_deg_per_h, r.k_deg_per_h_1p5), (None, None));
+    // Pure rate random walk: K reads exactly at tau = 3 s.
+    let k = 1e-4; // deg/s^1.5
+    let r = slope_readings(&curve([0.0, 0.0, 0.0, k * k / 3.0, 0.0], &taus));
+    assert!(rel(r.k_deg_per_h_1p5.unwrap(), k * 216_000.0) < 1e-12);
+    assert_eq!(r.n_deg_per_sqrt_h, None);
+    // White noise, a floor and a random walk: the minimum bounds B from above,
+    // and the readings sit near the values that went in.
+    let b: f64 = 2e-3; // deg/s
+    let r = slope_readings(&curve([0.0, 1e-6, (0.6643 * b).powi(2), 1e-10, 0.0], &taus));
+    let b_read = r.b_deg_per_h.unwrap();
+    assert!(
+        b_read >= b * 3600.0 && b_read < 1.5 * b * 3600.0,
+        "{b_read}"
+    );
+    assert!(r.b_tau_s.unwrap() > 0.1 && r.b_tau_s.unwrap() < *taus.last().unwrap());
+}
