@@ -649,7 +649,7 @@ pub fn slope_readings(av: &AllanDeviation) -> SlopeReadings {
     let b_at = (0..dev.len()).min_by(|&a, &b| dev[a].total_cmp(&dev[b]));
     // A minimum at the longest tau with the curve still falling (local slope
     // below -1/4) means the floor is not reached.
-    let b_at = b_at.filter(|&i| i + 1 < dev.len() || !(slopes[i] < -0.25));
+    let b_at = b_at.filter(|&i| i + 1 < dev.len() || slopes[i].is_nan() || slopes[i] >= -0.25);
     SlopeReadings {
         // sigma = N / sqrt(tau): the line through (tau_i, sigma_i) gives N = sigma_i sqrt(tau_i).
         n_deg_per_sqrt_h: n_at.map(|i| dev[i] * tau[i].sqrt() * SQRT_S_PER_H),
