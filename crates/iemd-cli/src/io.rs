@@ -1,0 +1,638 @@
+//! Reading sample tables and writing results.
+//!
+//! Input formats, chosen by the file name and then by the first data line:
+//! - CSV (`,`; `.csv`), TSV (tab; `.tsv`, `.tab`), or text whose fields are
+//!   separated by any run of spaces and tabs (anything else without a comma or
+//!   a tab in its first line). A `.gz` suffix is decompressed on the fly.
+//!   Blank lines and lines starting with `#` are skipped.
+//! - Header: the first line is a header when any of its fields is not a
+//!   number; without one, columns are named `column_1`, `column_2`, ...
+//! - Columns are chosen by header name (exact, then ignoring case) or by
+//!   1-based index (`--column 3` is the third field); a number is always read
+//!   as an index.
+//! - Time column: the header field `t`, `timestamp`, or any name starting with
+//!   `time` (ignoring case, e.g. `Time (s)`), in seconds. It must not go
+//!   backwards (a repeated time is counted and reported); the sampling rate is then 1 / median(dt) unless `--fs` is given,
+//!   and 100 Hz when there is neither.
+//! - A headerless file with a single line of several numbers (one axis written
+//!   as one row) is read as one column, one sample per field.
+//!
+//! Outputs go to a temporary file in the target's directory that is renamed
+//! over the target when complete, so a failure never leaves half a file;
+//! `-` is standard output. Floats are written with Rust's `{}` formatting of
+//! `f64`, the shortest text that reads back to the same value.
+
+use std::fs::File;
+use std::io::{self, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use csv::StringRecord;
+use flate2::read::MultiGzDecoder;
+
+use crate::error::{CliError, Result};
+
+/// Sampling rate used when neither `--fs` nor a time column gives one.
+pub const DEFAULT_FS: f64 = 100.0;
+
+/// Where data comes from or goes to: a file, or `-` for standard input/output.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Place {
+    Std,
+    File(PathBuf),
+}
+
+impl Place {
+    pub fn parse(s: &str) -> Place {
+        if s == "-" {
+            Place::Std
+        } else {
+            Place::File(PathBuf::from(s))
+        }
+    }
+
+    /// The name used in messages.
+    pub fn name(&self) -> String {
+        match self {
+            Place::Std => "<stdin>".to_string(),
+            Place::File(p) => p.display().to_string(),
+        }
+    }
+}
+
+/// A column chosen on the command line: a 1-based index or a header name.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ColumnSpec {
+    Index(usize),
+    Name(String),
+}
+
+impl ColumnSpec {
+    pub fn parse(s: &str) -> ColumnSpec {
+        match s.trim().parse::<usize>() {
+            Ok(i) => ColumnSpec::Index(i),
+            Err(_) => ColumnSpec::Name(s.trim().to_string()),
+        }
+    }
+}
+
+/// One column read from a table.
+#[derive(Debug, Clone)]
+pub struct Column {
+    pub name: String,
+    pub values: Vec<f64>,
+}
+
+/// How the sampling rate was found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FsSource {
+    Option,
+    TimeColumn,
+    Default,
+}
+
+impl FsSource {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FsSource::Option => "option",
+            FsSource::TimeColumn => "time_column",
+            FsSource::Default => "default",
+        }
+    }
+}
+
+/// The columns asked for, the time column if there is one, and the rate.
+#[derive(Debug, Clone)]
+pub struct Table {
+    pub source: String,
+    pub columns: Vec<Column>,
+    pub time: Option<Column>,
+    pub fs: f64,
+    pub fs_source: FsSource,
+    /// Largest |dt - median dt| / median dt of the time column (0 without one).
+    pub time_jitter: f64,
+    /// Rows whose time equals the previous row's.
+    pub time_repeats: usize,
+}
+
+/// What to read.
+#[derive(Debug, Clone, Default)]
+pub struct Request {
+    /// Columns to read; empty: the first column that is not the time column.
+    pub columns: Vec<ColumnSpec>,
+    /// Sampling rate in Hz; overrides the time column.
+    pub fs: Option<f64>,
+}
+
+/// True for header names that mark a time column, in seconds.
+pub fn is_time_name(name: &str) -> bool {
+    let n = name.trim().to_ascii_lowercase();
+    n == "t" || n == "timestamp" || n.starts_with("time")
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Delim {
+    Byte(u8),
+    Whitespace,
+}
+
+/// Reads the whole input as text (decompressing `.gz`).
+fn read_text(place: &Place) -> Result<String> {
+    let name = place.name();
+    let mut raw: Box<dyn Read> = match place {
+        Place::Std => Box::new(io::stdin().lock()),
+        Place::File(p) => {
+            let f = File::open(p).map_err(|e| CliError::input(format!("{name}: cannot open: {e}")))?;
+            if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz")) {
+                Box::new(MultiGzDecoder::new(f))
+            } else {
+                Box::new(f)
+            }
+        }
+    };
+    let mut bytes = Vec::new();
+    raw.read_to_end(&mut bytes)
+        .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let line = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
+        CliError::input(format!("{name}: line {line}: not UTF-8 text"))
+    })
+}
+
+/// The delimiter: from the file name, else from the first data line.
+fn delimiter(place: &Place, text: &str) -> Delim {
+    if let Place::File(p) = place {
+        let lower = p.to_string_lossy().to_ascii_lowercase();
+        let stem = lower.strip_suffix(".gz").unwrap_or(&lower);
+        if stem.ends_with(".csv") {
+            return Delim::Byte(b',');
+        }
+        if stem.ends_with(".tsv") || stem.ends_with(".tab") {
+            return Delim::Byte(b'\t');
+        }
+    }
+    let first = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .unwrap_or("");
+    if first.contains(',') {
+        Delim::Byte(b',')
+    } else if first.contains('\t') {
+        Delim::Byte(b'\t')
+    } else {
+        Delim::Whitespace
+    }
+}
+
+/// Records of a table, each with its 1-based line number.
+enum Records<'a> {
+    Csv(csv::Reader<&'a [u8]>),
+    Whitespace(std::iter::Enumerate<std::str::Lines<'a>>),
+}
+
+impl<'a> Records<'a> {
+    fn new(text: &'a str, delim: Delim) -> Self {
+        match delim {
+            Delim::Byte(b) => Records::Csv(
+                csv::ReaderBuilder::new()
+                    .has_headers(false)
+                    .delimiter(b)
+                    .flexible(true)
+                    .comment(Some(b'#'))
+                    .trim(csv::Trim::All)
+                    .from_reader(text.as_bytes()),
+            ),
+            Delim::Whitespace => Records::Whitespace(text.lines().enumerate()),
+        }
+    }
+
+    /// Reads the next record into `rec`; returns its line, or None at the end.
+    fn next(&mut self, rec: &mut StringRecord, name: &str) -> Result<Option<u64>> {
+        match self {
+            Records::Csv(r) => match r.read_record(rec) {
+                Ok(true) => Ok(Some(rec.position().map_or(0, |p| p.line()))),
+                Ok(false) => Ok(None),
+                Err(e) => {
+                    let line = e.position().map_or(String::new(), |p| format!(" line {}:", p.line()));
+                    Err(CliError::input(format!("{name}:{line} {e}")))
+                }
+            },
+            Records::Whitespace(lines) => {
+                for (i, line) in lines.by_ref() {
+                    let t = line.trim();
+                    if t.is_empty() || t.starts_with('#') {
+                        continue;
+                    }
+                    rec.clear();
+                    t.split_whitespace().for_each(|f| rec.push_field(f));
+                    return Ok(Some(i as u64 + 1));
+                }
+                Ok(None)
+            }
+        }
+    }
+}
+
+fn is_number(s: &str) -> bool {
+    s.trim().parse::<f64>().is_ok()
+}
+
+/// Parses one field; the error names file, line, column and value.
+fn parse_field(s: &str, source: &str, line: u64, col: usize, col_name: &str) -> Result<f64> {
+    let at = || format!("{source}: line {line}, column {} ({col_name:?})", col + 1);
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(CliError::input(format!("{}: {s:?} is not a finite number", at()))),
+        Err(_) => Err(CliError::input(format!("{}: {s:?} is not a number", at()))),
+    }
+}
+
+/// Finds the 0-based index of a requested column.
+fn resolve(spec: &ColumnSpec, names: &[String], source: &str) -> Result<usize> {
+    let listing = || {
+        let shown: Vec<String> = names.iter().take(12).map(|n| format!("{n:?}")).collect();
+        let more = if names.len() > 12 { ", ..." } else { "" };
+        format!("{}{more}", shown.join(", "))
+    };
+    match spec {
+        ColumnSpec::Index(i) => {
+            if *i >= 1 && *i <= names.len() {
+                Ok(i - 1)
+            } else {
+                Err(CliError::input(format!(
+                    "{source}: no column {i}: columns are numbered 1 to {} ({})",
+                    names.len(),
+                    listing()
+                )))
+            }
+        }
+        ColumnSpec::Name(n) => names
+            .iter()
+            .position(|h| h == n)
+            .or_else(|| names.iter().position(|h| h.eq_ignore_ascii_case(n)))
+            .ok_or_else(|| CliError::input(format!("{source}: no column {n:?}; columns are {}", listing()))),
+    }
+}
+
+/// Reads the requested columns of a table (see the module doc for the rules).
+pub fn read_table(place: &Place, req: &Request) -> Result<Table> {
+    let source = place.name();
+    let text = read_text(place)?;
+    let delim = delimiter(place, &text);
+    let mut records = Records::new(&text, delim);
+    let mut rec = StringRecord::new();
+
+    let Some(first_line) = records.next(&mut rec, &source)? else {
+        return Err(CliError::input(format!("{source}: no data: the file is empty")));
+    };
+    let has_header = rec.iter().any(|f| !is_number(f));
+    let width = rec.len();
+    let names: Vec<String> = if has_header {
+        rec.iter().map(|f| f.trim().to_string()).collect()
+    } else {
+        (1..=width).map(|i| format!("column_{i}")).collect()
+    };
+    let first: StringRecord = rec.clone();
+
+    // The data's first record: the line after the header, or the first line.
+    let data_first = if has_header {
+        match records.next(&mut rec, &source)? {
+            Some(line) => Some(line),
+            None => {
+                return Err(CliError::input(format!(
+                    "{source}: no data: line {first_line} is a header and no data rows follow"
+                )));
+            }
+        }
+    } else {
+        None
+    };
+
+    if !has_header && width > 1 {
+        // A single headerless row of numbers is one series written as a row.
+        let second = records.next(&mut rec, &source)?;
+        if second.is_none() {
+            return single_row(&source, &first, first_line, req);
+        }
+        let pending = [(first_line, first), (second.unwrap_or(0), rec.clone())];
+        return read_rows(&source, names, &mut records, &mut rec, &pending, req);
+    }
+    let pending: Vec<(u64, StringRecord)> = match data_first {
+        Some(line) => vec![(line, rec.clone())],
+        None => vec![(first_line, first)],
+    };
+    read_rows(&source, names, &mut records, &mut rec, &pending, req)
+}
+
+/// The one-row case: every field is a sample of one series.
+fn single_row(source: &str, row: &StringRecord, line: u64, req: &Request) -> Result<Table> {
+    let name = "column_1";
+    match req.columns.as_slice() {
+        [] | [ColumnSpec::Index(1)] => {}
+        [ColumnSpec::Name(n)] if n == name => {}
+        _ => {
+            return Err(CliError::input(format!(
+                "{source}: one line of {} numbers without a header is read as one column, {name:?} (or 1)",
+                row.len()
+            )));
+        }
+    }
+    let values = row
+        .iter()
+        .enumerate()
+        .map(|(i, f)| parse_field(f, source, line, i, name))
+        .collect::<Result<Vec<f64>>>()?;
+    let (fs, fs_source) = rate(req.fs, None, source)?;
+    Ok(Table {
+        source: source.to_string(),
+        columns: vec![Column {
+            name: name.to_string(),
+            values,
+        }],
+        time: None,
+        fs,
+        fs_source,
+        time_jitter: 0.0,
+        time_repeats: 0,
+    })
+}
+
+/// Reads rows: the already-read `pending` records, then the rest of `records`.
+fn read_rows(
+    source: &str,
+    names: Vec<String>,
+    records: &mut Records<'_>,
+    rec: &mut StringRecord,
+    pending: &[(u64, StringRecord)],
+    req: &Request,
+) -> Result<Table> {
+    let width = names.len();
+    let width_line = pending[0].0;
+    let time_idx = names.iter().position(|n| is_time_name(n)).filter(|_| width > 1);
+    let picked: Vec<usize> = if req.columns.is_empty() {
+        let i = (0..width).find(|&i| Some(i) != time_idx).unwrap_or(0);
+        vec![i]
+    } else {
+        req.columns
+            .iter()
+            .map(|c| resolve(c, &names, source))
+            .collect::<Result<_>>()?
+    };
+    // The time column is read unless it is itself one of the requested columns.
+    let time_idx = time_idx.filter(|t| !picked.contains(t));
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); picked.len()];
+    let mut time: Vec<f64> = Vec::new();
+    let mut repeats = 0usize;
+
+    let mut take = |line: u64, r: &StringRecord| -> Result<()> {
+        if r.len() != width {
+            return Err(CliError::input(format!(
+                "{source}: line {line}: {} fields, but line {width_line} has {width}",
+                r.len()
+            )));
+        }
+        for (k, &c) in picked.iter().enumerate() {
+            cols[k].push(parse_field(&r[c], source, line, c, &names[c])?);
+        }
+        if let Some(c) = time_idx {
+            let t = parse_field(&r[c], source, line, c, &names[c])?;
+            if let Some(&prev) = time.last() {
+                if t < prev {
+                    return Err(CliError::input(format!(
+                        "{source}: line {line}, column {} ({:?}): time goes backwards: {t} after {prev}",
+                        c + 1,
+                        names[c]
+                    )));
+                }
+                // Loggers sometimes write a sample twice; that is reported, not refused.
+                repeats += (t == prev) as usize;
+            }
+            time.push(t);
+        }
+        Ok(())
+    };
+    for (line, r) in pending {
+        take(*line, r)?;
+    }
+    while let Some(line) = records.next(rec, source)? {
+        take(line, rec)?;
+    }
+
+    let time_repeats = repeats;
+    let time = time_idx.map(|c| Column {
+        name: names[c].clone(),
+        values: time,
+    });
+    let (fs, fs_source) = rate(req.fs, time.as_ref(), source)?;
+    let time_jitter = time.as_ref().map_or(0.0, |t| jitter(&t.values));
+    Ok(Table {
+        source: source.to_string(),
+        columns: picked
+            .iter()
+            .zip(cols)
+            .map(|(&c, values)| Column {
+                name: names[c].clone(),
+                values,
+            })
+            .collect(),
+        time,
+        fs,
+        fs_source,
+        time_jitter,
+        time_repeats,
+    })
+}
+
+/// The sampling rate: `--fs`, else 1 / median(dt) of the time column, else the default.
+fn rate(fs: Option<f64>, time: Option<&Column>, source: &str) -> Result<(f64, FsSource)> {
+    if let Some(fs) = fs {
+        if !(fs.is_finite() && fs > 0.0) {
+            return Err(CliError::input(format!(
+                "--fs {fs}: the sampling rate must be a finite number of Hz greater than 0"
+            )));
+        }
+        return Ok((fs, FsSource::Option));
+    }
+    match time {
+        Some(t) if t.values.len() >= 2 => {
+            let fs = 1.0 / median_dt(&t.values);
+            if fs.is_finite() && fs > 0.0 {
+                Ok((fs, FsSource::TimeColumn))
+            } else {
+                Err(CliError::input(format!(
+                    "{source}: time column {:?} gives no usable sampling rate; give --fs",
+                    t.name
+                )))
+            }
+        }
+        _ => Ok((DEFAULT_FS, FsSource::Default)),
+    }
+}
+
+fn median_dt(t: &[f64]) -> f64 {
+    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let mid = dt.len() / 2;
+    let (_, m, _) = dt.select_nth_unstable_by(mid, f64::total_cmp);
+    *m
+}
+
+/// Largest relative deviation of a time step from the median step.
+fn jitter(t: &[f64]) -> f64 {
+    if t.len() < 3 {
+        return 0.0;
+    }
+    let med = median_dt(t);
+    t.windows(2)
+        .map(|w| ((w[1] - w[0]) - med).abs() / med)
+        .fold(0.0, f64::max)
+}
+
+/// Refuses an output that would overwrite the input.
+pub fn check_not_input(output: &Place, input: &Place, what: &str) -> Result<()> {
+    if let (Place::File(o), Place::File(i)) = (output, input)
+        && same_file(o, i)
+    {
+        return Err(CliError::input(format!(
+            "{what} {} is the input file; refusing to overwrite it",
+            o.display()
+        )));
+    }
+    Ok(())
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
+}
+
+/// Writes to standard output, or to a temporary file in the target's directory
+/// that is renamed over the target once `write` has succeeded.
+pub fn write_atomic(target: &Place, write: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<()> {
+    match target {
+        Place::Std => {
+            let mut out = BufWriter::new(io::stdout().lock());
+            match write(&mut out).and_then(|()| out.flush()) {
+                Ok(()) => Ok(()),
+                // A closed pipe (`| head`) is the reader's choice, not a failure.
+                Err(e) if e.kind() == io::ErrorKind::BrokenPipe => Ok(()),
+                Err(e) => Err(CliError::internal(format!("standard output: {e}"))),
+            }
+        }
+        Place::File(path) => {
+            let name = path.display();
+            let dir = match path.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d,
+                _ => Path::new("."),
+            };
+            let mut tmp = tempfile::Builder::new()
+                .prefix(".iemd-")
+                .tempfile_in(dir)
+                .map_err(|e| CliError::input(format!("{name}: cannot create a file in {}: {e}", dir.display())))?;
+            {
+                let mut out = BufWriter::new(tmp.as_file_mut());
+                write(&mut out)
+                    .and_then(|()| out.flush())
+                    .map_err(|e| CliError::internal(format!("{name}: write failed: {e}")))?;
+            }
+            set_mode(tmp.as_file(), path);
+            tmp.persist(path)
+                .map_err(|e| CliError::input(format!("{name}: cannot write: {}", e.error)))?;
+            Ok(())
+        }
+    }
+}
+
+/// Temporary files are private (0600); give the result ordinary permissions,
+/// those of the file it replaces when there is one.
+#[cfg(unix)]
+fn set_mode(f: &File, target: &Path) {
+    use std::os::unix::fs::PermissionsExt;
+    let mode = std::fs::metadata(target).map_or(0o644, |m| m.permissions().mode());
+    let _ = f.set_permissions(std::fs::Permissions::from_mode(mode));
+}
+
+#[cfg(not(unix))]
+fn set_mode(_: &File, _: &Path) {}
+
+/// Writes a CSV table: a header line, then one line per sample.
+pub fn write_csv(out: &mut dyn Write, header: &[&str], columns: &[&[f64]]) -> io::Result<()> {
+    {
+        let mut w = csv::Writer::from_writer(&mut *out);
+        w.write_record(header).map_err(io::Error::other)?;
+        w.flush()?;
+    }
+    let n = columns.first().map_or(0, |c| c.len());
+    let mut line = String::new();
+    for i in 0..n {
+        line.clear();
+        for (k, c) in columns.iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            use std::fmt::Write as _;
+            let _ = write!(line, "{}", c[i]);
+        }
+        line.push('\n');
+        out.write_all(line.as_bytes())?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(name: &str, text: &str, req: &Request) -> Result<Table> {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        read_table(&Place::File(p), req)
+    }
+
+    #[test]
+    fn header_time_column_and_rate() {
+        let t = read("a.csv", "Time (s),gx,gy\n0,1,2\n0.01,3,4\n0.02,5,6\n", &Request::default()).unwrap();
+        assert_eq!(t.columns[0].name, "gx");
+        assert_eq!(t.columns[0].values, vec![1.0, 3.0, 5.0]);
+        assert_eq!(t.time.as_ref().unwrap().name, "Time (s)");
+        assert!((t.fs - 100.0).abs() < 1e-9);
+        assert_eq!(t.fs_source, FsSource::TimeColumn);
+    }
+
+    #[test]
+    fn whitespace_headerless_and_index() {
+        let req = Request {
+            columns: vec![ColumnSpec::parse("2")],
+            fs: None,
+        };
+        let t = read("a.txt", "1  2\n3\t4\n\n# note\n5 6\n", &req).unwrap();
+        assert_eq!(t.columns[0].name, "column_2");
+        assert_eq!(t.columns[0].values, vec![2.0, 4.0, 6.0]);
+        assert_eq!(t.fs_source, FsSource::Default);
+    }
+
+    #[test]
+    fn single_row_is_one_column() {
+        let t = read("r.txt", "1 2 3 4 5\n", &Request::default()).unwrap();
+        assert_eq!(t.columns[0].values, vec![1.0, 2.0, 3.0, 4.0, 5.0]);
+    }
+
+    #[test]
+    fn errors_name_line_and_column() {
+        let e = read("b.csv", "a,b\n1,2\n3,x\n", &Request::default()).unwrap_err();
+        let _ = e;
+        let req = Request {
+            columns: vec![ColumnSpec::parse("b")],
+            fs: None,
+        };
+        let e = read("b.csv", "a,b\n1,2\n3,x\n", &req).unwrap_err().to_string();
+        assert_eq!(e, format!("{}: line 3, column 2 (\"b\"): \"x\" is not a number", e.split(':').next().unwrap()));
+        let e = read("c.csv", "t,b\n1,2\n0.5,3\n", &Request::default()).unwrap_err().to_string();
+        assert!(e.contains("line 3, column 1 (\"t\"): time goes backwards"), "{e}");
+        let e = read("d.csv", "a,b\n1,2\n3\n", &Request::default()).unwrap_err().to_string();
+        assert!(e.contains("line 3: 1 fields, but line 2 has 2"), "{e}");
+    }
+}
