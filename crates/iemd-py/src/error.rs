@@ -1,0 +1,46 @@
+//! The one mapping of Rust errors to Python exceptions.
+
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::PyErr;
+
+/// An error on its way to Python.
+pub struct Error(PyErr);
+
+impl From<Error> for PyErr {
+    fn from(e: Error) -> PyErr {
+        e.0
+    }
+}
+
+/// Every `iemd_core` error is about a value the caller gave (the samples or
+/// an option): `ValueError`, with the core's message. Listed one by one so that
+/// a new variant has to be placed here.
+impl From<iemd_core::Error> for Error {
+    fn from(e: iemd_core::Error) -> Self {
+        use iemd_core::Error as E;
+        let msg = e.to_string();
+        Error(match e {
+            E::EmptyInput
+            | E::TooShort { .. }
+            | E::NonFinite { .. }
+            | E::SampleRate(_)
+            | E::AxisLength { .. }
+            | E::Config { .. } => PyValueError::new_err(msg),
+        })
+    }
+}
+
+/// A configuration that does not map onto `Config`: a field of the wrong type
+/// or an unknown field is a `TypeError` (as a wrong keyword argument is), a
+/// value out of its domain a `ValueError`.
+impl From<serde_json::Error> for Error {
+    fn from(e: serde_json::Error) -> Self {
+        let msg = format!("invalid options: {e}");
+        let s = e.to_string();
+        Error(if s.starts_with("invalid type") || s.starts_with("unknown field") || s.starts_with("unknown variant") {
+            PyTypeError::new_err(msg)
+        } else {
+            PyValueError::new_err(msg)
+        })
+    }
+}
