@@ -14,6 +14,8 @@
 //!   `time` (ignoring case, e.g. `Time (s)`), in seconds. It must not go
 //!   backwards (a repeated time is counted and reported); the sampling rate is then 1 / median(dt) unless `--fs` is given,
 //!   and 100 Hz when there is neither.
+//! - Only the chosen columns and the time column are parsed, so other columns
+//!   may hold text; every row must have as many fields as the first.
 //! - A headerless file with a single line of several numbers (one axis written
 //!   as one row) is read as one column, one sample per field.
 //!
@@ -141,7 +143,8 @@ fn read_text(place: &Place) -> Result<String> {
     let mut raw: Box<dyn Read> = match place {
         Place::Std => Box::new(io::stdin().lock()),
         Place::File(p) => {
-            let f = File::open(p).map_err(|e| CliError::input(format!("{name}: cannot open: {e}")))?;
+            let f =
+                File::open(p).map_err(|e| CliError::input(format!("{name}: cannot open: {e}")))?;
             if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz")) {
                 Box::new(MultiGzDecoder::new(f))
             } else {
@@ -214,7 +217,9 @@ impl<'a> Records<'a> {
                 Ok(true) => Ok(Some(rec.position().map_or(0, |p| p.line()))),
                 Ok(false) => Ok(None),
                 Err(e) => {
-                    let line = e.position().map_or(String::new(), |p| format!(" line {}:", p.line()));
+                    let line = e
+                        .position()
+                        .map_or(String::new(), |p| format!(" line {}:", p.line()));
                     Err(CliError::input(format!("{name}:{line} {e}")))
                 }
             },
@@ -243,7 +248,10 @@ fn parse_field(s: &str, source: &str, line: u64, col: usize, col_name: &str) -> 
     let at = || format!("{source}: line {line}, column {} ({col_name:?})", col + 1);
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(CliError::input(format!("{}: {s:?} is not a finite number", at()))),
+        Ok(_) => Err(CliError::input(format!(
+            "{}: {s:?} is not a finite number",
+            at()
+        ))),
         Err(_) => Err(CliError::input(format!("{}: {s:?} is not a number", at()))),
     }
 }
@@ -271,7 +279,12 @@ fn resolve(spec: &ColumnSpec, names: &[String], source: &str) -> Result<usize> {
             .iter()
             .position(|h| h == n)
             .or_else(|| names.iter().position(|h| h.eq_ignore_ascii_case(n)))
-            .ok_or_else(|| CliError::input(format!("{source}: no column {n:?}; columns are {}", listing()))),
+            .ok_or_else(|| {
+                CliError::input(format!(
+                    "{source}: no column {n:?}; columns are {}",
+                    listing()
+                ))
+            }),
     }
 }
 
@@ -284,7 +297,9 @@ pub fn read_table(place: &Place, req: &Request) -> Result<Table> {
     let mut rec = StringRecord::new();
 
     let Some(first_line) = records.next(&mut rec, &source)? else {
-        return Err(CliError::input(format!("{source}: no data: the file is empty")));
+        return Err(CliError::input(format!(
+            "{source}: no data: the file is empty"
+        )));
     };
     let has_header = rec.iter().any(|f| !is_number(f));
     let width = rec.len();
@@ -369,7 +384,10 @@ fn read_rows(
 ) -> Result<Table> {
     let width = names.len();
     let width_line = pending[0].0;
-    let time_idx = names.iter().position(|n| is_time_name(n)).filter(|_| width > 1);
+    let time_idx = names
+        .iter()
+        .position(|n| is_time_name(n))
+        .filter(|_| width > 1);
     let picked: Vec<usize> = if req.columns.is_empty() {
         let i = (0..width).find(|&i| Some(i) != time_idx).unwrap_or(0);
         vec![i]
@@ -510,7 +528,10 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 /// Writes to standard output, or to a temporary file in the target's directory
 /// that is renamed over the target once `write` has succeeded.
-pub fn write_atomic(target: &Place, write: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<()> {
+pub fn write_atomic(
+    target: &Place,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> Result<()> {
     match target {
         Place::Std => {
             let mut out = BufWriter::new(io::stdout().lock());
@@ -530,7 +551,12 @@ pub fn write_atomic(target: &Place, write: impl FnOnce(&mut dyn Write) -> io::Re
             let mut tmp = tempfile::Builder::new()
                 .prefix(".iemd-")
                 .tempfile_in(dir)
-                .map_err(|e| CliError::input(format!("{name}: cannot create a file in {}: {e}", dir.display())))?;
+                .map_err(|e| {
+                    CliError::input(format!(
+                        "{name}: cannot create a file in {}: {e}",
+                        dir.display()
+                    ))
+                })?;
             {
                 let mut out = BufWriter::new(tmp.as_file_mut());
                 write(&mut out)
@@ -594,7 +620,12 @@ mod tests {
 
     #[test]
     fn header_time_column_and_rate() {
-        let t = read("a.csv", "Time (s),gx,gy\n0,1,2\n0.01,3,4\n0.02,5,6\n", &Request::default()).unwrap();
+        let t = read(
+            "a.csv",
+            "Time (s),gx,gy\n0,1,2\n0.01,3,4\n0.02,5,6\n",
+            &Request::default(),
+        )
+        .unwrap();
         assert_eq!(t.columns[0].name, "gx");
         assert_eq!(t.columns[0].values, vec![1.0, 3.0, 5.0]);
         assert_eq!(t.time.as_ref().unwrap().name, "Time (s)");
@@ -622,17 +653,32 @@ mod tests {
 
     #[test]
     fn errors_name_line_and_column() {
-        let e = read("b.csv", "a,b\n1,2\n3,x\n", &Request::default()).unwrap_err();
-        let _ = e;
+        // Only the chosen columns (and the time column) are parsed.
+        assert!(read("b.csv", "a,b\n1,2\n3,x\n", &Request::default()).is_ok());
         let req = Request {
             columns: vec![ColumnSpec::parse("b")],
             fs: None,
         };
-        let e = read("b.csv", "a,b\n1,2\n3,x\n", &req).unwrap_err().to_string();
-        assert_eq!(e, format!("{}: line 3, column 2 (\"b\"): \"x\" is not a number", e.split(':').next().unwrap()));
-        let e = read("c.csv", "t,b\n1,2\n0.5,3\n", &Request::default()).unwrap_err().to_string();
-        assert!(e.contains("line 3, column 1 (\"t\"): time goes backwards"), "{e}");
-        let e = read("d.csv", "a,b\n1,2\n3\n", &Request::default()).unwrap_err().to_string();
+        let e = read("b.csv", "a,b\n1,2\n3,x\n", &req)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            format!(
+                "{}: line 3, column 2 (\"b\"): \"x\" is not a number",
+                e.split(':').next().unwrap()
+            )
+        );
+        let e = read("c.csv", "t,b\n1,2\n0.5,3\n", &Request::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 3, column 1 (\"t\"): time goes backwards"),
+            "{e}"
+        );
+        let e = read("d.csv", "a,b\n1,2\n3\n", &Request::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 3: 1 fields, but line 2 has 2"), "{e}");
     }
 }

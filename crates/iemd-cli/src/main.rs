@@ -13,7 +13,9 @@ use clap::{Parser, Subcommand};
 /// Denoise, decompose and analyse MEMS gyroscope logs by (interval) empirical mode decomposition.
 #[derive(Debug, Parser)]
 #[command(name = "iemd", version, propagate_version = true)]
-#[command(after_help = "Examples:\n  iemd demo\n  iemd decompose gyro.csv --column gyr_x -o imfs.csv --json report.json")]
+#[command(
+    after_help = "Examples:\n  iemd demo\n  iemd decompose gyro.csv --column gyr_x -o imfs.csv --json report.json"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -43,7 +45,10 @@ fn main() -> ExitCode {
             .map(|s| s.to_string())
             .or_else(|| info.payload().downcast_ref::<String>().cloned())
             .unwrap_or_default();
-        let at = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
         eprintln!("error: internal failure{at}: {msg}");
     }));
     let cli = Cli::parse();

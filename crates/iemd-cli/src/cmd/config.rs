@@ -7,7 +7,9 @@ use crate::error::{CliError, Result};
 
 /// Show the configuration (defaults, or a file's values after defaults are filled in).
 #[derive(Debug, ClapArgs)]
-#[command(after_help = "Example:\n  iemd config --print-default > iemd.json\n  iemd config --check iemd.toml")]
+#[command(
+    after_help = "Example:\n  iemd config --print-default > iemd.json\n  iemd config --check iemd.toml"
+)]
 pub struct Args {
     /// Print the default configuration as JSON (every field, with its default value).
     #[arg(long)]
@@ -22,7 +24,9 @@ pub fn run(args: Args) -> Result<()> {
         (Some(path), _) => super::load_config(Some(path))?,
         (None, true) => Config::default(),
         (None, false) => {
-            return Err(CliError::input("config: give --print-default or --check FILE"));
+            return Err(CliError::input(
+                "config: give --print-default or --check FILE",
+            ));
         }
     };
     let text = serde_json::to_string_pretty(&cfg).map_err(|e| CliError::internal(e.to_string()))?;

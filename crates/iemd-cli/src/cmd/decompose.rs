@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args as ClapArgs;
-use iemd_core::{decompose, Decomposition};
+use iemd_core::{Decomposition, decompose};
 use serde_json::json;
 
 use crate::error::{CliError, Result};
@@ -51,7 +51,9 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(r) = &report {
         io::check_not_input(r, &input, "--json")?;
         if *r == Place::Std && output == Place::Std {
-            return Err(CliError::input("-o - and --json - cannot both use standard output"));
+            return Err(CliError::input(
+                "-o - and --json - cannot both use standard output",
+            ));
         }
         if *r == output {
             return Err(CliError::input("-o and --json name the same file"));
@@ -59,7 +61,12 @@ pub fn run(args: Args) -> Result<()> {
     }
     let cfg = super::load_config(args.config.as_deref())?;
     let req = Request {
-        columns: args.column.as_deref().map(ColumnSpec::parse).into_iter().collect(),
+        columns: args
+            .column
+            .as_deref()
+            .map(ColumnSpec::parse)
+            .into_iter()
+            .collect(),
         fs: args.fs,
     };
     let table = io::read_table(&input, &req)?;
@@ -79,7 +86,8 @@ pub fn run(args: Args) -> Result<()> {
     }
     let x = &table.columns[0].values;
     let t0 = Instant::now();
-    let d = decompose(x, &cfg.emd).map_err(|e| CliError::input(format!("{}: {e}", table.source)))?;
+    let d =
+        decompose(x, &cfg.emd).map_err(|e| CliError::input(format!("{}: {e}", table.source)))?;
     let elapsed = t0.elapsed().as_secs_f64();
 
     let names: Vec<String> = (1..=d.n_imfs()).map(|i| format!("imf_{i}")).collect();
@@ -109,7 +117,12 @@ pub fn run(args: Args) -> Result<()> {
 
 /// The report: input, rate, stop reason and one entry per IMF. Units are in
 /// the key names; amplitudes are in the input's unit.
-fn report_json(table: &Table, d: &Decomposition, cfg: &iemd_core::Config, elapsed: f64) -> serde_json::Value {
+fn report_json(
+    table: &Table,
+    d: &Decomposition,
+    cfg: &iemd_core::Config,
+    elapsed: f64,
+) -> serde_json::Value {
     let n = table.columns[0].values.len();
     let duration = n as f64 / table.fs;
     let imfs: Vec<_> = d

@@ -38,14 +38,18 @@ const BIAS: f64 = 0.2; // deg/s
 fn gyro_like(n: usize, seed: u64) -> Vec<f64> {
     let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(1);
     let mut uniform = || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((s >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     };
     (0..n)
         .map(|i| {
             let t = i as f64 / FS;
             let g = (-2.0 * uniform().ln()).sqrt() * (TAU * uniform()).cos();
-            BIAS + NOISE * g + SWING.0 * (TAU * SWING.1 * t).sin() + TONE.0 * (TAU * TONE.1 * t).sin()
+            BIAS + NOISE * g
+                + SWING.0 * (TAU * SWING.1 * t).sin()
+                + TONE.0 * (TAU * TONE.1 * t).sin()
         })
         .collect()
 }
@@ -65,7 +69,11 @@ pub fn run(args: Args) -> Result<()> {
     let elapsed = t0.elapsed().as_secs_f64();
 
     let y = d.reconstruct();
-    let err = x.iter().zip(&y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let err = x
+        .iter()
+        .zip(&y)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     let scale = x.iter().map(|v| v.abs()).fold(0.0, f64::max);
     println!(
         "iemd demo: simulated gyro, {n} samples ({} s at {FS} Hz, seed {}): white noise {NOISE} deg/s,",
@@ -79,11 +87,17 @@ pub fn run(args: Args) -> Result<()> {
         "EMD: {} IMFs in {:.3} s, decomposition stopped: {}",
         d.n_imfs(),
         elapsed,
-        serde_json::to_value(d.stop).map_or_else(|_| format!("{:?}", d.stop), |v| v.as_str().unwrap_or("").to_string())
+        serde_json::to_value(d.stop).map_or_else(
+            |_| format!("{:?}", d.stop),
+            |v| v.as_str().unwrap_or("").to_string()
+        )
     );
     println!(" IMF  siftings  stop         extrema  zero-crossings  mean freq (Hz)  rms (deg/s)");
     for (i, (imf, g)) in d.imfs.iter().zip(&d.diagnostics).enumerate() {
-        let stop = serde_json::to_value(g.stop).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+        let stop = serde_json::to_value(g.stop)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default();
         let rms = (imf.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
         println!(
             "{:4}  {:8}  {:<11}  {:7}  {:14}  {:14.4}  {:11.4}",
@@ -96,7 +110,10 @@ pub fn run(args: Args) -> Result<()> {
             rms
         );
     }
-    println!("reconstruction: max |x - (sum IMFs + residue)| = {err:.2e} ({:.1e} relative)", err / scale);
+    println!(
+        "reconstruction: max |x - (sum IMFs + residue)| = {err:.2e} ({:.1e} relative)",
+        err / scale
+    );
     Ok(())
 }
 

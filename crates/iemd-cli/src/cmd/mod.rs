@@ -18,18 +18,24 @@ pub fn load_config(path: Option<&Path>) -> Result<Config> {
         return Ok(Config::default());
     };
     let name = path.display();
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     let cfg = match ext.as_deref() {
         Some("toml") => from_toml(&text).map_err(|e| CliError::input(format!("{name}: {e}")))?,
         Some("json") => from_json(&text).map_err(|e| CliError::input(format!("{name}: {e}")))?,
         _ => match from_json(&text) {
             Ok(c) => c,
-            Err(je) => from_toml(&text)
-                .map_err(|te| CliError::input(format!("{name}: neither JSON ({je}) nor TOML ({te})")))?,
+            Err(je) => from_toml(&text).map_err(|te| {
+                CliError::input(format!("{name}: neither JSON ({je}) nor TOML ({te})"))
+            })?,
         },
     };
-    cfg.validate().map_err(|e| CliError::input(format!("{name}: {e}")))?;
+    cfg.validate()
+        .map_err(|e| CliError::input(format!("{name}: {e}")))?;
     Ok(cfg)
 }
 
@@ -40,7 +46,9 @@ fn from_json(text: &str) -> std::result::Result<Config, String> {
 fn from_toml(text: &str) -> std::result::Result<Config, String> {
     toml::from_str(text).map_err(|e| {
         // toml's Display spans several lines with a source excerpt; keep one.
-        let line = e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count());
+        let line = e
+            .span()
+            .map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count());
         match line {
             Some(l) => format!("line {l}: {}", e.message()),
             None => e.message().to_string(),
