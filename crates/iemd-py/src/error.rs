@@ -1,7 +1,7 @@
 //! The one mapping of Rust errors to Python exceptions.
 
-use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::PyErr;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 
 /// An error on its way to Python.
 pub struct Error(PyErr);
@@ -37,10 +37,15 @@ impl From<serde_json::Error> for Error {
     fn from(e: serde_json::Error) -> Self {
         let msg = format!("invalid options: {e}");
         let s = e.to_string();
-        Error(if s.starts_with("invalid type") || s.starts_with("unknown field") || s.starts_with("unknown variant") {
-            PyTypeError::new_err(msg)
-        } else {
-            PyValueError::new_err(msg)
-        })
+        Error(
+            if s.starts_with("invalid type")
+                || s.starts_with("unknown field")
+                || s.starts_with("unknown variant")
+            {
+                PyTypeError::new_err(msg)
+            } else {
+                PyValueError::new_err(msg)
+            },
+        )
     }
 }

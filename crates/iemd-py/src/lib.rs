@@ -26,16 +26,24 @@ fn to_numpy(py: Python<'_>, d: Decomposition) -> PyResult<Imfs<'_>> {
     let rows = d.imfs.len();
     let mut flat = Vec::with_capacity(rows * n);
     d.imfs.iter().for_each(|imf| flat.extend_from_slice(imf));
-    let imfs = Array2::from_shape_vec((rows, n), flat)
-        .map_err(|e| PyRuntimeError::new_err(format!("internal failure: IMFs of unequal length: {e}")))?;
-    Ok((PyArray2::from_owned_array(py, imfs), PyArray1::from_vec(py, d.residue)))
+    let imfs = Array2::from_shape_vec((rows, n), flat).map_err(|e| {
+        PyRuntimeError::new_err(format!("internal failure: IMFs of unequal length: {e}"))
+    })?;
+    Ok((
+        PyArray2::from_owned_array(py, imfs),
+        PyArray1::from_vec(py, d.residue),
+    ))
 }
 
 /// EMD of one series. `x`: 1-D float64 array (any strides); `config_json`: the
 /// JSON of an iemd Config. Returns (imfs of shape (n_imfs, N), residue of
 /// shape (N,)). Use `iemd.decompose`, which takes keyword options.
 #[pyfunction]
-fn decompose<'py>(py: Python<'py>, x: PyReadonlyArray1<'py, f64>, config_json: &str) -> PyResult<Imfs<'py>> {
+fn decompose<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    config_json: &str,
+) -> PyResult<Imfs<'py>> {
     let cfg = parse_config(config_json)?;
     let d = match x.as_slice() {
         Ok(s) => py.detach(|| iemd_core::decompose(s, &cfg.emd)),
