@@ -3,6 +3,8 @@
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = ["__version__", "decompose", "decompose_axes", "default_config_json"]
+
 __version__: str
 
 def decompose(
