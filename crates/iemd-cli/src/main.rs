@@ -26,6 +26,8 @@ enum Command {
     Decompose(cmd::decompose::Args),
     Demo(cmd::demo::Args),
     Config(cmd::config::Args),
+    Simulate(cmd::simulate::Args),
+    Allan(cmd::allan::Args),
 }
 
 fn run(cli: Cli) -> error::Result<()> {
@@ -33,6 +35,8 @@ fn run(cli: Cli) -> error::Result<()> {
         Command::Decompose(a) => cmd::decompose::run(a),
         Command::Demo(a) => cmd::demo::run(a),
         Command::Config(a) => cmd::config::run(a),
+        Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Allan(a) => cmd::allan::run(a),
     }
 }
 

@@ -1,8 +1,10 @@
 //! One module per subcommand; each has an `Args` (clap) and a `run`.
 
+pub mod allan;
 pub mod config;
 pub mod decompose;
 pub mod demo;
+pub mod simulate;
 
 use std::path::Path;
 
