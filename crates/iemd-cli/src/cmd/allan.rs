@@ -262,7 +262,7 @@ mod plot {
             guides.push((1.0, t, d, "+1 (R)"));
         }
         for (slope, tau, dev, label) in guides {
-            if !(dev > 0.0) {
+            if dev.is_nan() || dev <= 0.0 {
                 continue;
             }
             let f = line(slope, tau, dev);

@@ -1,0 +1,271 @@
+//! End to end: `iemd simulate` and `iemd allan`, checked against the library.
+//! Tests on recordings skip, saying so, when `../shared/data/` is absent.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use iemd_core::allan::{TauSet, noise_coefficients, oadev};
+use iemd_core::simulate::{Profile, Simulation, simulate};
+
+fn iemd_bin() -> PathBuf {
+    // target/<profile>/deps/cli_allan-<hash> -> target/<profile>/iemd
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().and_then(Path::parent).unwrap();
+    let bin = dir.join(format!("iemd{}", std::env::consts::EXE_SUFFIX));
+    assert!(
+        bin.exists(),
+        "{} not found: run `cargo test --workspace` (or `cargo build -p iemd-cli`) first",
+        bin.display()
+    );
+    bin
+}
+
+fn iemd(args: &[&str]) -> Output {
+    Command::new(iemd_bin()).args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn data(rel: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/data")
+        .join(rel);
+    if p.exists() {
+        Some(p)
+    } else {
+        println!(
+            "SKIP: {} not found (the shared recordings are not beside this clone)",
+            p.display()
+        );
+        None
+    }
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut cols = vec![Vec::new(); names.len()];
+    for line in lines {
+        for (c, f) in line.split(',').enumerate() {
+            cols[c].push(f.parse::<f64>().unwrap());
+        }
+    }
+    (names, cols)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    if a == b { 0.0 } else { ((a - b) / b).abs() }
+}
+
+#[test]
+fn simulate_writes_the_library_output_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("swing.csv");
+    let o = iemd(&[
+        "simulate",
+        "--profile",
+        "swing",
+        "--preset",
+        "imu-200a",
+        "--duration",
+        "20",
+        "--fs",
+        "50",
+        "--seed",
+        "9",
+        "--axes",
+        "2",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (names, cols) = read_csv(&out);
+    assert_eq!(names, ["time", "truth_x", "truth_y", "gyro_x", "gyro_y"]);
+    let lib = Simulation::from_preset(
+        Profile::Swing {
+            amplitude_deg_per_s: 10.0,
+            frequency_hz: 0.4,
+        },
+        "imu-200a",
+        50.0,
+        20.0,
+        2,
+        9,
+    )
+    .unwrap();
+    let s = simulate(&lib).unwrap();
+    assert_eq!(cols[0], s.time);
+    assert_eq!(cols[1], s.truth_gyro[0]);
+    // Shortest round-trip formatting: the CSV holds the same bits.
+    assert_eq!(cols[3], s.gyro[0]);
+    assert_eq!(cols[4], s.gyro[1]);
+}
+
+#[test]
+fn simulate_vehicle_has_accel_and_trajectory_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("drive.csv");
+    let rep = dir.path().join("settings.json");
+    let o = iemd(&[
+        "simulate",
+        "--profile",
+        "vehicle",
+        "--preset",
+        "tactical",
+        "--duration",
+        "60",
+        "--fs",
+        "100",
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (names, cols) = read_csv(&out);
+    for n in [
+        "gyro_z",
+        "truth_accel_x",
+        "accel_z",
+        "pos_n",
+        "vel_e",
+        "yaw",
+    ] {
+        assert!(names.iter().any(|h| h == n), "{n} missing from {names:?}");
+    }
+    assert_eq!(cols[0].len(), 6000);
+    let z = names.iter().position(|h| h == "truth_accel_z").unwrap();
+    assert!((cols[z][0] + 9.80665).abs() < 1e-9);
+    let report: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&rep).unwrap()).unwrap();
+    assert_eq!(report["preset"], "tactical");
+    assert_eq!(report["simulation"]["seed"], 0);
+}
+
+#[test]
+fn allan_json_matches_the_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("static.csv");
+    let o = iemd(&[
+        "simulate",
+        "--preset",
+        "3dm-10a",
+        "--duration",
+        "300",
+        "--axes",
+        "3",
+        "--seed",
+        "4",
+        "-o",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rep = dir.path().join("allan.json");
+    let svg = dir.path().join("allan.svg");
+    let o = iemd(&[
+        "allan",
+        csv.to_str().unwrap(),
+        "--columns",
+        "gyro_x,gyro_z",
+        "--taus",
+        "decade",
+        "--json",
+        rep.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        table.contains("adev_gyro_x") && table.contains("adev_gyro_z"),
+        "{table}"
+    );
+    assert!(table.contains("deg/h^0.5"));
+
+    let report: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&rep).unwrap()).unwrap();
+    // fs comes from the time column (1 / median step = 100 Hz).
+    assert!((report["fs_hz"].as_f64().unwrap() - 100.0).abs() < 1e-9);
+    let (_, cols) = read_csv(&csv);
+    let lib = noise_coefficients(&cols[4], 100.0, &TauSet::Decade).unwrap();
+    let ax = &report["axes"][0];
+    assert_eq!(ax["column"], "gyro_x");
+    let adev: Vec<f64> = ax["allan"]["adev"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(adev.len(), lib.allan.adev.len());
+    for (a, b) in adev.iter().zip(&lib.allan.adev) {
+        assert!(rel(*a, *b) < 1e-12, "{a} vs {b}");
+    }
+    let n = ax["coefficients"]["n_deg_per_sqrt_h"].as_f64().unwrap();
+    assert!(rel(n, lib.coefficients.n_deg_per_sqrt_h.unwrap()) < 1e-12);
+    // 3dm-10a: N = 1.8 deg/h^0.5 went in.
+    assert!(rel(n, 1.8) < 0.1, "N = {n}");
+    // A term that is not identified is null, never a number.
+    for k in [
+        "q_deg",
+        "n_deg_per_sqrt_h",
+        "b_deg_per_h",
+        "k_deg_per_h_1p5",
+        "r_deg_per_h2",
+    ] {
+        let v = &ax["coefficients"][k];
+        assert!(v.is_null() || v.as_f64().unwrap() > 0.0, "{k}: {v}");
+    }
+
+    let plot = fs::read_to_string(&svg).unwrap();
+    assert!(plot.starts_with("<svg"), "not an SVG");
+    for label in ["tau (s)", "slope -1/2 (N)", "gyro_x", "gyro_z", "N = "] {
+        assert!(plot.contains(label), "{label} missing from the plot");
+    }
+}
+
+#[test]
+fn allan_of_a_one_line_recording_matches_the_library() {
+    let Some(input) = data("fast-foav/gyro2_x.txt") else {
+        return;
+    };
+    let o = iemd(&["allan", input.to_str().unwrap(), "--fs", "1", "--json", "-"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["samples"], 238_256);
+    let text = fs::read_to_string(&input).unwrap();
+    let y: Vec<f64> = text
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let lib = oadev(&y, 1.0, &TauSet::Octave).unwrap();
+    let adev = report["axes"][0]["allan"]["adev"].as_array().unwrap();
+    assert_eq!(adev.len(), lib.adev.len());
+    // What the data README states: 0.458 at m = 1, a floor near 0.018.
+    assert!((adev[0].as_f64().unwrap() - 0.458).abs() < 0.001);
+    let min = adev
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .fold(f64::MAX, f64::min);
+    assert!((0.012..0.024).contains(&min), "floor {min}");
+}
+
+#[test]
+fn allan_bad_input_is_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.csv");
+    fs::write(&bad, "time,gyro_x\n0,1\n0.01,nan\n0.02,1\n0.03,2\n").unwrap();
+    let o = iemd(&["allan", bad.to_str().unwrap(), "--columns", "gyro_x"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = iemd(&["allan", bad.to_str().unwrap(), "--taus", "hourly"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--taus"));
+    let o = iemd(&["simulate", "--preset", "no-such-imu", "-o", "-"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("unknown preset"));
+    let o = iemd(&["simulate", "--profile", "vehicle", "--axes", "1", "-o", "-"]);
+    assert_eq!(o.status.code(), Some(2));
+}
