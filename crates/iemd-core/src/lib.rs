@@ -5,6 +5,7 @@
 //! One module per pipeline stage; data flows one way:
 //! [`emd`] (decompose) -> screen -> model -> filter -> reconstruct.
 
+pub mod allan;
 pub mod config;
 pub mod emd;
 pub mod kalman;
@@ -12,9 +13,18 @@ pub mod model;
 pub mod error;
 pub mod parallel;
 pub mod screen;
+pub mod simulate;
 
+pub use allan::{
+    AllanDeviation, NoiseCoefficients, NoiseReport, SlopeReadings, TauSet, noise_coefficients,
+    oadev,
+};
 pub use config::{Config, EmdConfig, StopRule};
 pub use emd::{
     Decomposition, DecompositionStop, ImfDiagnostics, SiftStop, decompose, decompose_axes,
 };
 pub use error::Error;
+pub use simulate::{
+    AccelErrorModel, GyroErrorModel, NavTruth, Preset, Profile, SimOutput, Simulation, preset,
+    simulate,
+};
