@@ -15,13 +15,120 @@ pub struct Config {
     pub emd: EmdConfig,
     /// Screening of the IMFs (Bhattacharyya j, ACF k).
     pub screen: ScreenConfig,
+    /// The denoiser: scheme, models, filter.
+    pub denoise: DenoiseConfig,
 }
 
 impl Config {
     /// Checks every section; returns the first out-of-range value.
     pub fn validate(&self) -> Result<(), Error> {
         self.emd.validate()?;
-        self.screen.validate()
+        self.screen.validate()?;
+        self.denoise.validate()
+    }
+}
+
+/// Denoising scheme (the paper's three, by name, and the robust default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Scheme {
+    /// Robust IEMD: per-record choice among EMD-based and whole-signal candidates.
+    #[default]
+    Iemd,
+    /// Scheme 3 of the paper, followed literally (Bhattacharyya j, ACF k, AR + Kalman on the mixed IMFs).
+    Paper,
+    /// Scheme 2: traditional EMD denoising (drop the leading noise IMFs).
+    Emd,
+    /// Scheme 1: AR model + Kalman smoother on the whole signal.
+    Ar,
+}
+
+impl std::str::FromStr for Scheme {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "iemd" => Ok(Scheme::Iemd),
+            "paper" => Ok(Scheme::Paper),
+            "emd" => Ok(Scheme::Emd),
+            "ar" => Ok(Scheme::Ar),
+            _ => Err(bad(
+                "denoise.scheme",
+                s,
+                "must be one of iemd, paper, emd, ar",
+            )),
+        }
+    }
+}
+
+/// Denoiser settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DenoiseConfig {
+    /// Scheme. Default `iemd`.
+    pub scheme: Scheme,
+    /// RTS smoother (offline, default true) or the causal Kalman filter (false).
+    pub smoother: bool,
+    /// Largest AR order tried (orders 1..=p_max by BIC). Default 10.
+    pub ar_max_order: usize,
+    /// Samples entering the maximum-likelihood fit of R (the start of the
+    /// record; autocovariances use all of it). Default 60,000.
+    pub ml_max_samples: usize,
+    /// Interval threshold factor C in T_k = C sqrt(2 W_k sigma^2 ln N). Default 1.0.
+    pub threshold_c: f64,
+    /// Length of the white-noise records of the EMD noise calibration (the
+    /// record's length when shorter). Default 32,768.
+    pub calibration_len: usize,
+    /// White-noise realisations of the calibration. Default 2.
+    pub calibration_runs: usize,
+}
+
+impl Default for DenoiseConfig {
+    fn default() -> Self {
+        DenoiseConfig {
+            scheme: Scheme::Iemd,
+            smoother: true,
+            ar_max_order: 10,
+            ml_max_samples: 60_000,
+            threshold_c: 1.0,
+            calibration_len: 32_768,
+            calibration_runs: 2,
+        }
+    }
+}
+
+impl DenoiseConfig {
+    /// Checks the ranges of every field.
+    pub fn validate(&self) -> Result<(), Error> {
+        if !(1..=40).contains(&self.ar_max_order) {
+            return Err(bad(
+                "denoise.ar_max_order",
+                self.ar_max_order,
+                "must lie in 1..=40",
+            ));
+        }
+        if self.ml_max_samples < 64 {
+            return Err(bad(
+                "denoise.ml_max_samples",
+                self.ml_max_samples,
+                "must be at least 64",
+            ));
+        }
+        check_fraction("denoise.threshold_c", self.threshold_c)?;
+        if self.calibration_len < 256 {
+            return Err(bad(
+                "denoise.calibration_len",
+                self.calibration_len,
+                "must be at least 256",
+            ));
+        }
+        if !(1..=64).contains(&self.calibration_runs) {
+            return Err(bad(
+                "denoise.calibration_runs",
+                self.calibration_runs,
+                "must lie in 1..=64",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -52,7 +159,12 @@ pub struct ScreenConfig {
 
 impl Default for ScreenConfig {
     fn default() -> Self {
-        ScreenConfig { bandwidth: Bandwidth::Silverman, kde_grid: 512, acf_threshold: 0.01, acf_max_lag: None }
+        ScreenConfig {
+            bandwidth: Bandwidth::Silverman,
+            kde_grid: 512,
+            acf_threshold: 0.01,
+            acf_max_lag: None,
+        }
     }
 }
 
@@ -60,11 +172,19 @@ impl ScreenConfig {
     /// Checks the ranges of every field.
     pub fn validate(&self) -> Result<(), Error> {
         if !(16..=1 << 20).contains(&self.kde_grid) {
-            return Err(bad("screen.kde_grid", self.kde_grid, "must lie in 16..=1048576"));
+            return Err(bad(
+                "screen.kde_grid",
+                self.kde_grid,
+                "must lie in 16..=1048576",
+            ));
         }
         check_fraction("screen.acf_threshold", self.acf_threshold)?;
         if self.acf_max_lag == Some(0) {
-            return Err(bad("screen.acf_max_lag", 0, "must be at least 1 (or null for all lags)"));
+            return Err(bad(
+                "screen.acf_max_lag",
+                0,
+                "must be at least 1 (or null for all lags)",
+            ));
         }
         Ok(())
     }

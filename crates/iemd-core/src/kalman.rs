@@ -28,7 +28,7 @@
 //!   grid refined by golden section; the order p by the state-space BIC
 //!   -2 ll + (p + 2) ln N.
 
-use crate::model::{autocovariance, levinson_durbin, mean, ArModel};
+use crate::model::{ArModel, autocovariance, levinson_durbin, mean};
 use serde::{Deserialize, Serialize};
 
 /// An AR(p) signal plus white noise, ready to filter.
@@ -88,7 +88,11 @@ fn stationary_covariance(ar: &ArModel) -> Vec<f64> {
     for _ in 0..20000 {
         companion_sandwich(&ar.phi, &pm, &mut next);
         next[0] += ar.sigma2;
-        let diff = next.iter().zip(&pm).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let diff = next
+            .iter()
+            .zip(&pm)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         let scale = next[0].abs().max(f64::MIN_POSITIVE);
         std::mem::swap(&mut pm, &mut next);
         if !pm[0].is_finite() {
@@ -158,9 +162,21 @@ fn doubling(phi: &[f64], q: f64, r: f64) -> Option<Vec<f64>> {
         let aw = matmul(&a, &w, p);
         let at = transpose(&a, p);
         let a_next = matmul(&aw, &a, p);
-        let g_next: Vec<f64> = g.iter().zip(matmul(&matmul(&aw, &g, p), &at, p)).map(|(x, y)| x + y).collect();
-        let h_next: Vec<f64> = h.iter().zip(matmul(&matmul(&at, &h, p), &matmul(&w, &a, p), p)).map(|(x, y)| x + y).collect();
-        let diff = h_next.iter().zip(&h).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let g_next: Vec<f64> = g
+            .iter()
+            .zip(matmul(&matmul(&aw, &g, p), &at, p))
+            .map(|(x, y)| x + y)
+            .collect();
+        let h_next: Vec<f64> = h
+            .iter()
+            .zip(matmul(&matmul(&at, &h, p), &matmul(&w, &a, p), p))
+            .map(|(x, y)| x + y)
+            .collect();
+        let diff = h_next
+            .iter()
+            .zip(&h)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
         let scale = h_next[0].abs().max(f64::MIN_POSITIVE);
         (a, g, h) = (a_next, g_next, h_next);
         if !h.iter().all(|v| v.is_finite()) {
@@ -214,7 +230,7 @@ fn invert(m: &[f64], p: usize) -> Option<Vec<f64>> {
 impl StateSpace {
     /// Solves the steady-state Riccati equation: by doubling ([`doubling`],
     /// O(p^3) per step), confirmed by a few Riccati iterations (O(p^2) each);
-    /// by plain iteration (up to 100,000 steps) should doubling fail.
+    /// by plain iteration (up to 20,000 steps) should doubling fail.
     /// Independent of N.
     pub fn steady_state(&self) -> SteadyState {
         let p = self.ar.order();
@@ -228,12 +244,13 @@ impl StateSpace {
         let mut next = vec![0.0; p * p];
         // Riccati iteration: the fallback when doubling fails, and otherwise a
         // few steps that confirm the fixed point (and polish it).
-        for it in 0..100_000 {
+        for it in 0..20_000 {
             // P_f = P - P e1 e1' P / (P00 + R)
             let s = pm[0] + r;
             for i in 0..p {
                 for j in 0..p {
-                    pf[i * p + j] = pm[i * p + j] - if s > 0.0 { pm[i * p] * pm[j] / s } else { 0.0 };
+                    pf[i * p + j] =
+                        pm[i * p + j] - if s > 0.0 { pm[i * p] * pm[j] / s } else { 0.0 };
                 }
             }
             companion_sandwich(&phi, &pf, &mut next);
@@ -246,7 +263,11 @@ impl StateSpace {
                     next[j * p + i] = v;
                 }
             }
-            let diff = next.iter().zip(&pm).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let diff = next
+                .iter()
+                .zip(&pm)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
             let scale = next[0].abs().max(f64::MIN_POSITIVE);
             std::mem::swap(&mut pm, &mut next);
             if diff <= 1e-13 * scale {
@@ -258,7 +279,9 @@ impl StateSpace {
             }
         }
         let s = pm[0] + r;
-        let k: Vec<f64> = (0..p).map(|i| if s > 0.0 { pm[i * p] / s } else { 0.0 }).collect();
+        let k: Vec<f64> = (0..p)
+            .map(|i| if s > 0.0 { pm[i * p] / s } else { 0.0 })
+            .collect();
         for i in 0..p {
             for j in 0..p {
                 pf[i * p + j] = pm[i * p + j] - k[i] * pm[j];
@@ -287,7 +310,14 @@ impl StateSpace {
             // nothing is left for the smoother to add.
             None => vec![0.0; p * p],
         };
-        SteadyState { p, phi, k, j, s, converged }
+        SteadyState {
+            p,
+            phi,
+            k,
+            j,
+            s,
+            converged,
+        }
     }
 }
 
@@ -350,7 +380,11 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
         }
         out
     });
-    Filtered { filtered, smoothed, loglik: ll }
+    Filtered {
+        filtered,
+        smoothed,
+        loglik: ll,
+    }
 }
 
 /// An AR(p) + white(R) model fitted by maximum likelihood, with what was tried.
@@ -361,7 +395,7 @@ pub struct NoiseFit {
     pub mean: f64,
     /// Innovation log-likelihood at the optimum (on the fitting sample).
     pub loglik: f64,
-    /// State-space BIC of each order tried, order 1 first.
+    /// State-space BIC of each order tried, the lowest order first.
     pub bic: Vec<f64>,
 }
 
@@ -382,11 +416,11 @@ fn loglik_at(y: &[f64], gamma: &[f64], r: f64, p: usize) -> Option<(f64, ArModel
     f.loglik.is_finite().then_some((f.loglik, ar))
 }
 
-/// Fits y = AR(p) + white(R) by maximum likelihood for p = 1..=pmax and keeps
+/// Fits y = AR(p) + white(R) by maximum likelihood for p = pmin..=pmax and keeps
 /// the order with the smallest state-space BIC. The likelihood is evaluated on
 /// at most `fit_len` samples (the start of the record), the autocovariances on
 /// all of it. Cost: O(pmax * grid * fit_len * p).
-pub fn fit_ar_plus_noise(y: &[f64], pmax: usize, fit_len: usize) -> Option<NoiseFit> {
+pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) -> Option<NoiseFit> {
     let mu = mean(y);
     let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
     let gamma = autocovariance(&yc, pmax);
@@ -397,30 +431,51 @@ pub fn fit_ar_plus_noise(y: &[f64], pmax: usize, fit_len: usize) -> Option<Noise
     let nfit = yfit.len() as f64;
     let mut best: Option<(f64, usize, f64, f64, ArModel)> = None;
     let mut bics = Vec::new();
-    for p in 1..=pmax.min(yc.len().saturating_sub(1) / 4).max(1) {
+    let pmax = pmax.min(yc.len().saturating_sub(1) / 4).max(1);
+    for p in pmin.clamp(1, pmax)..=pmax {
         // Largest admissible R: gamma_0 times the product of (1 - k_i^2) bounds it
         // from above (the innovation variance of the order-p fit); search R/bound.
         let (m, _) = levinson_durbin(&gamma[..=p]);
         let Some(top) = m.last() else { break };
         let rmax = top.sigma2;
         let eval = |a: f64| loglik_at(yfit, &gamma, a * rmax, p);
-        let grid = [0.0, 1e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995, 0.999];
+        let grid = [
+            0.0, 1e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99,
+            0.995, 0.999,
+        ];
         let vals: Vec<Option<(f64, ArModel)>> = grid.iter().map(|&a| eval(a)).collect();
         let Some(ib) = (0..grid.len())
             .filter(|&i| vals[i].is_some())
-            .max_by(|&a, &b| vals[a].as_ref().unwrap().0.total_cmp(&vals[b].as_ref().unwrap().0))
+            .max_by(|&a, &b| {
+                vals[a]
+                    .as_ref()
+                    .unwrap()
+                    .0
+                    .total_cmp(&vals[b].as_ref().unwrap().0)
+            })
         else {
             continue;
         };
         // Golden-section refinement between the grid neighbours.
-        let (mut lo, mut hi) = (grid[ib.saturating_sub(1)], grid[(ib + 1).min(grid.len() - 1)]);
-        let (mut ba, mut bl, mut bar) = (grid[ib], vals[ib].as_ref().unwrap().0, vals[ib].as_ref().unwrap().1.clone());
+        let (mut lo, mut hi) = (
+            grid[ib.saturating_sub(1)],
+            grid[(ib + 1).min(grid.len() - 1)],
+        );
+        let (mut ba, mut bl, mut bar) = (
+            grid[ib],
+            vals[ib].as_ref().unwrap().0,
+            vals[ib].as_ref().unwrap().1.clone(),
+        );
         let g = 0.618_033_988_749_895;
         for _ in 0..12 {
             let (c, d) = (hi - g * (hi - lo), lo + g * (hi - lo));
             let fc = eval(c).map(|v| v.0).unwrap_or(f64::NEG_INFINITY);
             let fd = eval(d).map(|v| v.0).unwrap_or(f64::NEG_INFINITY);
-            if fc > fd { hi = d } else { lo = c }
+            if fc > fd {
+                hi = d
+            } else {
+                lo = c
+            }
             for (a, f) in [(c, fc), (d, fd)] {
                 if f > bl {
                     if let Some((_, ar)) = eval(a) {
@@ -436,7 +491,12 @@ pub fn fit_ar_plus_noise(y: &[f64], pmax: usize, fit_len: usize) -> Option<Noise
         }
     }
     let (_, _, r, ll, ar) = best?;
-    Some(NoiseFit { model: StateSpace { ar, r }, mean: mu, loglik: ll, bic: bics })
+    Some(NoiseFit {
+        model: StateSpace { ar, r },
+        mean: mu,
+        loglik: ll,
+        bic: bics,
+    })
 }
 
 #[cfg(test)]
@@ -490,7 +550,12 @@ mod tests {
         let s = pp[0] + ssm.r;
         let k: Vec<f64> = (0..p).map(|i| pp[i * p] / s).collect();
         for i in 0..p {
-            assert!((k[i] - ss.k[i]).abs() < 1e-9, "gain {i}: {} vs {}", k[i], ss.k[i]);
+            assert!(
+                (k[i] - ss.k[i]).abs() < 1e-9,
+                "gain {i}: {} vs {}",
+                k[i],
+                ss.k[i]
+            );
         }
         let mut pf = pp.clone();
         for i in 0..p {
@@ -504,15 +569,21 @@ mod tests {
         for t in 0..n {
             let e = y[t] - xp[0];
             let xf: Vec<f64> = (0..p).map(|i| xp[i] + k[i] * e).collect();
-            xp = (0..p).map(|i| (0..p).map(|c| f[i * p + c] * xf[c]).sum()).collect();
+            xp = (0..p)
+                .map(|i| (0..p).map(|c| f[i * p + c] * xf[c]).sum())
+                .collect();
             xs[t] = xf;
         }
         let filt: Vec<f64> = xs.iter().map(|v| v[0]).collect();
         let mut sm = xs.clone();
         for t in (0..n - 1).rev() {
-            let pred: Vec<f64> = (0..p).map(|i| (0..p).map(|c| f[i * p + c] * xs[t][c]).sum()).collect();
+            let pred: Vec<f64> = (0..p)
+                .map(|i| (0..p).map(|c| f[i * p + c] * xs[t][c]).sum())
+                .collect();
             let d: Vec<f64> = (0..p).map(|i| sm[t + 1][i] - pred[i]).collect();
-            sm[t] = (0..p).map(|i| xs[t][i] + (0..p).map(|c| j[i * p + c] * d[c]).sum::<f64>()).collect();
+            sm[t] = (0..p)
+                .map(|i| xs[t][i] + (0..p).map(|c| j[i * p + c] * d[c]).sum::<f64>())
+                .collect();
         }
         (filt, sm.iter().map(|v| v[0]).collect())
     }
@@ -520,7 +591,9 @@ mod tests {
     fn noisy_ar2(n: usize) -> Vec<f64> {
         let mut s = 99u64;
         let mut u = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
         };
         let mut x = vec![0.0; n];
@@ -533,14 +606,23 @@ mod tests {
     #[test]
     fn matches_dense_reference() {
         let y = noisy_ar2(400);
-        let m = StateSpace { ar: ArModel { phi: vec![1.6, -0.8], sigma2: 1.0 / 12.0 }, r: 4.0 / 12.0 };
+        let m = StateSpace {
+            ar: ArModel {
+                phi: vec![1.6, -0.8],
+                sigma2: 1.0 / 12.0,
+            },
+            r: 4.0 / 12.0,
+        };
         let ss = m.steady_state();
         assert!(ss.converged);
         let out = run(&ss, &y, true);
         let (f, s) = dense_reference(&m, &y);
         for t in 0..y.len() {
             assert!((out.filtered[t] - f[t]).abs() < 1e-9, "filter t={t}");
-            assert!((out.smoothed.as_ref().unwrap()[t] - s[t]).abs() < 1e-9, "smoother t={t}");
+            assert!(
+                (out.smoothed.as_ref().unwrap()[t] - s[t]).abs() < 1e-9,
+                "smoother t={t}"
+            );
         }
     }
 
@@ -549,7 +631,9 @@ mod tests {
         let n = 20000;
         let mut s = 5u64;
         let mut u = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
         };
         let mut x = vec![0.0; n];
@@ -557,13 +641,24 @@ mod tests {
             x[t] = 1.6 * x[t - 1] - 0.8 * x[t - 2] + u();
         }
         let y: Vec<f64> = x.iter().map(|v| v + 2.0 * u()).collect();
-        let fit = fit_ar_plus_noise(&y, 6, 20000).unwrap();
+        let fit = fit_ar_plus_noise(&y, 1, 6, 20000).unwrap();
         let r_true = 4.0 / 12.0;
-        assert!((fit.model.r - r_true).abs() < 0.15 * r_true, "R = {}", fit.model.r);
+        assert!(
+            (fit.model.r - r_true).abs() < 0.15 * r_true,
+            "R = {}",
+            fit.model.r
+        );
         let ss = fit.model.steady_state();
         let yc: Vec<f64> = y.iter().map(|v| v - fit.mean).collect();
         let out = run(&ss, &yc, true);
-        let rmse = |e: &[f64]| (e.iter().zip(&x).map(|(a, b)| (a + fit.mean - b).powi(2)).sum::<f64>() / n as f64).sqrt();
+        let rmse = |e: &[f64]| {
+            (e.iter()
+                .zip(&x)
+                .map(|(a, b)| (a + fit.mean - b).powi(2))
+                .sum::<f64>()
+                / n as f64)
+                .sqrt()
+        };
         let raw = (y.iter().zip(&x).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / n as f64).sqrt();
         let (rf, rs) = (rmse(&out.filtered), rmse(out.smoothed.as_ref().unwrap()));
         assert!(rs < rf && rf < raw, "raw {raw} filter {rf} smoother {rs}");

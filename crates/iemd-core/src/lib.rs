@@ -7,10 +7,12 @@
 
 pub mod allan;
 pub mod config;
+pub mod denoise;
 pub mod emd;
+pub mod error;
 pub mod kalman;
 pub mod model;
-pub mod error;
+pub mod noise;
 pub mod parallel;
 pub mod screen;
 pub mod simulate;
@@ -19,7 +21,8 @@ pub use allan::{
     AllanDeviation, NoiseCoefficients, NoiseReport, SlopeReadings, TauSet, noise_coefficients,
     oadev,
 };
-pub use config::{Config, EmdConfig, StopRule};
+pub use config::{Config, DenoiseConfig, EmdConfig, Scheme, ScreenConfig, StopRule};
+pub use denoise::{Denoised, denoise, denoise_axes};
 pub use emd::{
     Decomposition, DecompositionStop, ImfDiagnostics, SiftStop, decompose, decompose_axes,
 };

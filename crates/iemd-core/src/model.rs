@@ -43,7 +43,9 @@ impl ArModel {
     }
     /// Coefficients 1, -phi_1, ..., -phi_p of the AR polynomial (paper Table 3).
     pub fn polynomial(&self) -> Vec<f64> {
-        std::iter::once(1.0).chain(self.phi.iter().map(|p| -p)).collect()
+        std::iter::once(1.0)
+            .chain(self.phi.iter().map(|p| -p))
+            .collect()
     }
     /// Whether every root of the AR polynomial lies inside the unit circle,
     /// tested by the Schur-Cohn (step-down) recursion: all reflection
@@ -79,7 +81,12 @@ pub fn autocovariance(x: &[f64], maxlag: usize) -> Vec<f64> {
             if k >= n {
                 0.0
             } else {
-                c[..n - k].iter().zip(&c[k..]).map(|(a, b)| a * b).sum::<f64>() / n as f64
+                c[..n - k]
+                    .iter()
+                    .zip(&c[k..])
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+                    / n as f64
             }
         })
         .collect()
@@ -109,7 +116,10 @@ pub fn levinson_durbin(gamma: &[f64]) -> (Vec<ArModel>, Vec<f64>) {
         phi = next;
         err *= 1.0 - k * k;
         pacf.push(k);
-        models.push(ArModel { phi: phi.clone(), sigma2: err.max(0.0) });
+        models.push(ArModel {
+            phi: phi.clone(),
+            sigma2: err.max(0.0),
+        });
     }
     (models, pacf)
 }
@@ -162,7 +172,13 @@ pub fn least_squares(x: &[f64], pmax: usize) -> (Vec<(usize, ArModel)>, usize) {
                     rss += phi[i] * sub[i][j] * phi[j];
                 }
             }
-            out.push((p, ArModel { phi, sigma2: (rss / neq as f64).max(0.0) }));
+            out.push((
+                p,
+                ArModel {
+                    phi,
+                    sigma2: (rss / neq as f64).max(0.0),
+                },
+            ));
         }
     }
     (out, neq)
@@ -233,7 +249,11 @@ pub struct Whiteness {
 pub fn whiteness(r: &[f64], lags: usize) -> Whiteness {
     let n = r.len() as f64;
     let g = autocovariance(r, lags);
-    let rho: Vec<f64> = if g[0] > 0.0 { g[1..].iter().map(|v| v / g[0]).collect() } else { vec![0.0; lags] };
+    let rho: Vec<f64> = if g[0] > 0.0 {
+        g[1..].iter().map(|v| v / g[0]).collect()
+    } else {
+        vec![0.0; lags]
+    };
     let mut cum = 0.0f64;
     let mut passed = 0;
     let mut q = 0.0;
@@ -244,7 +264,12 @@ pub fn whiteness(r: &[f64], lags: usize) -> Whiteness {
         q += rk * rk / (n - (k + 1) as f64);
     }
     q *= n * (n + 2.0);
-    Whiteness { lags, paper_lags_passed: passed, ljung_box_q: q, ljung_box_p: chi2_sf(q, lags as f64) }
+    Whiteness {
+        lags,
+        paper_lags_passed: passed,
+        ljung_box_q: q,
+        ljung_box_p: chi2_sf(q, lags as f64),
+    }
 }
 
 /// Upper tail of chi^2(k) by the Wilson-Hilferty cube-root normal approximation.
@@ -267,7 +292,8 @@ pub fn erfc(x: f64) -> f64 {
                     + t * (0.09678418
                         + t * (-0.18628806
                             + t * (0.27886807
-                                + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+                                + t * (-1.13520398
+                                    + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
             .exp();
     if x >= 0.0 { r } else { 2.0 - r }
 }
@@ -359,7 +385,9 @@ mod tests {
         let mut s = 12345u64;
         let mut x = vec![0.0; n];
         for t in 2..n {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let a = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
             x[t] = 1.5 * x[t - 1] - 0.7 * x[t - 2] + a;
         }
@@ -371,7 +399,10 @@ mod tests {
         let x = ar2(20000);
         let (ls, neq) = least_squares(&x, 6);
         assert_eq!(neq, 20000 - 6);
-        let best = ls.iter().min_by(|a, b| bic(neq, a.1.sigma2, a.0).total_cmp(&bic(neq, b.1.sigma2, b.0))).unwrap();
+        let best = ls
+            .iter()
+            .min_by(|a, b| bic(neq, a.1.sigma2, a.0).total_cmp(&bic(neq, b.1.sigma2, b.0)))
+            .unwrap();
         assert_eq!(best.0, 2);
         assert!((best.1.phi[0] - 1.5).abs() < 0.02 && (best.1.phi[1] + 0.7).abs() < 0.02);
         let yw = yule_walker(&x, 6);
@@ -385,12 +416,36 @@ mod tests {
 
     #[test]
     fn stability_test() {
-        assert!(ArModel { phi: vec![0.5], sigma2: 1.0 }.is_stable());
-        assert!(!ArModel { phi: vec![1.0], sigma2: 1.0 }.is_stable());
-        assert!(!ArModel { phi: vec![2.0, -0.5], sigma2: 1.0 }.is_stable());
+        assert!(
+            ArModel {
+                phi: vec![0.5],
+                sigma2: 1.0
+            }
+            .is_stable()
+        );
+        assert!(
+            !ArModel {
+                phi: vec![1.0],
+                sigma2: 1.0
+            }
+            .is_stable()
+        );
+        assert!(
+            !ArModel {
+                phi: vec![2.0, -0.5],
+                sigma2: 1.0
+            }
+            .is_stable()
+        );
         // The paper's IMF_6 polynomial 1 - 3.4799 z^-1 + 4.4906 z^-2 - 2.5336 z^-3 + 0.5232 z^-4
         // read with Table 3 as polynomial coefficients: phi = (3.4799, -4.4906, 2.5336, -0.5232).
-        assert!(ArModel { phi: vec![3.4799, -4.4906, 2.5336, -0.5232], sigma2: 1.0 }.is_stable());
+        assert!(
+            ArModel {
+                phi: vec![3.4799, -4.4906, 2.5336, -0.5232],
+                sigma2: 1.0
+            }
+            .is_stable()
+        );
     }
 
     #[test]

@@ -20,7 +20,7 @@
 //!   (0 when none is): IMF_{j+1}..IMF_k are mixed, IMF_{k+1}..IMF_n signal.
 //!   Cost O(N log N) per IMF.
 
-use rustfft::{num_complex::Complex, FftPlanner};
+use rustfft::{FftPlanner, num_complex::Complex};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Bandwidth, ScreenConfig};
@@ -69,11 +69,26 @@ pub fn screen(x: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig) -> Screening {
     let xc: Vec<f64> = x.iter().map(|v| v - m).collect();
     let bhattacharyya = bhattacharyya_distances(&xc, imfs, cfg);
     let j = largest_jump(&bhattacharyya);
-    let acf_lags = cfg.acf_max_lag.unwrap_or(usize::MAX).min(n.saturating_sub(1));
+    let acf_lags = cfg
+        .acf_max_lag
+        .unwrap_or(usize::MAX)
+        .min(n.saturating_sub(1));
     let mut planner = FftPlanner::new();
-    let acf_variance: Vec<f64> = imfs.iter().map(|imf| acf_variance(imf, acf_lags, &mut planner)).collect();
-    let k = acf_variance.iter().rposition(|&v| v < cfg.acf_threshold).map_or(0, |i| i + 1);
-    Screening { bhattacharyya, j, acf_variance, acf_lags, k }
+    let acf_variance: Vec<f64> = imfs
+        .iter()
+        .map(|imf| acf_variance(imf, acf_lags, &mut planner))
+        .collect();
+    let k = acf_variance
+        .iter()
+        .rposition(|&v| v < cfg.acf_threshold)
+        .map_or(0, |i| i + 1);
+    Screening {
+        bhattacharyya,
+        j,
+        acf_variance,
+        acf_lags,
+        k,
+    }
 }
 
 /// j = argmax_{i=1..n-1} |L(i+1) - L(i)| (1-based); 0 with fewer than two IMFs.
@@ -105,7 +120,14 @@ pub fn bandwidth(x: &[f64], rule: Bandwidth) -> f64 {
 }
 
 /// Binned Gaussian KDE of `x` on the grid `lo + g dx`, g = 0..G, normalised.
-fn kde_on_grid(x: &[f64], h: f64, lo: f64, dx: f64, g: usize, planner: &mut FftPlanner<f64>) -> Vec<f64> {
+fn kde_on_grid(
+    x: &[f64],
+    h: f64,
+    lo: f64,
+    dx: f64,
+    g: usize,
+    planner: &mut FftPlanner<f64>,
+) -> Vec<f64> {
     // Linear binning.
     let mut counts = vec![0.0; g];
     for &v in x {
@@ -159,7 +181,9 @@ pub fn bhattacharyya_distances(xc: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig
     if imfs.is_empty() || xc.len() < 2 {
         return vec![f64::NAN; imfs.len()];
     }
-    let series: Vec<&[f64]> = std::iter::once(xc).chain(imfs.iter().map(|v| v.as_slice())).collect();
+    let series: Vec<&[f64]> = std::iter::once(xc)
+        .chain(imfs.iter().map(|v| v.as_slice()))
+        .collect();
     let hs: Vec<f64> = series.iter().map(|s| bandwidth(s, cfg.bandwidth)).collect();
     let hmax = hs.iter().cloned().fold(0.0, f64::max);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -172,7 +196,11 @@ pub fn bhattacharyya_distances(xc: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig
     lo -= 3.0 * hmax;
     hi += 3.0 * hmax;
     let g = cfg.kde_grid.max(16);
-    let dx = if hi > lo { (hi - lo) / (g - 1) as f64 } else { 1.0 };
+    let dx = if hi > lo {
+        (hi - lo) / (g - 1) as f64
+    } else {
+        1.0
+    };
     let mut planner = FftPlanner::new();
     let px = kde_on_grid(series[0], hs[0], lo, dx, g, &mut planner);
     series[1..]
@@ -194,11 +222,20 @@ pub fn acf(x: &[f64], maxlag: usize, planner: &mut FftPlanner<f64>) -> Vec<f64> 
     let mut a: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v - m, 0.0)).collect();
     a.resize(nfft, Complex::new(0.0, 0.0));
     planner.plan_fft_forward(nfft).process(&mut a);
-    a.iter_mut().for_each(|c| *c = Complex::new(c.norm_sqr(), 0.0));
+    a.iter_mut()
+        .for_each(|c| *c = Complex::new(c.norm_sqr(), 0.0));
     planner.plan_fft_inverse(nfft).process(&mut a);
     let c0 = a[0].re;
     (0..=maxlag.min(n.saturating_sub(1)))
-        .map(|k| if c0 > 0.0 { a[k].re / c0 } else if k == 0 { 1.0 } else { 0.0 })
+        .map(|k| {
+            if c0 > 0.0 {
+                a[k].re / c0
+            } else if k == 0 {
+                1.0
+            } else {
+                0.0
+            }
+        })
         .collect()
 }
 
@@ -219,10 +256,16 @@ mod tests {
 
     #[test]
     fn acf_matches_direct_sum() {
-        let x: Vec<f64> = (0..300).map(|i| ((i * 31 % 17) as f64).sin() + 0.01 * i as f64).collect();
+        let x: Vec<f64> = (0..300)
+            .map(|i| ((i * 31 % 17) as f64).sin() + 0.01 * i as f64)
+            .collect();
         let r = acf(&x, 20, &mut FftPlanner::new());
         let m = x.iter().sum::<f64>() / 300.0;
-        let c = |k: usize| (0..300 - k).map(|t| (x[t] - m) * (x[t + k] - m)).sum::<f64>();
+        let c = |k: usize| {
+            (0..300 - k)
+                .map(|t| (x[t] - m) * (x[t + k] - m))
+                .sum::<f64>()
+        };
         for k in 0..=20 {
             assert!((r[k] - c(k) / c(0)).abs() < 1e-12, "lag {k}");
         }
@@ -230,9 +273,12 @@ mod tests {
 
     #[test]
     fn kde_integrates_to_one_and_identical_series_have_zero_distance() {
-        let x: Vec<f64> = (0..5000).map(|i| ((i * 7919 % 1000) as f64 / 1000.0 - 0.5) * 2.0).collect();
+        let x: Vec<f64> = (0..5000)
+            .map(|i| ((i * 7919 % 1000) as f64 / 1000.0 - 0.5) * 2.0)
+            .collect();
         let cfg = ScreenConfig::default();
-        let d = bhattacharyya_distances(&x, &[x.clone(), x.iter().map(|v| v * 0.1).collect()], &cfg);
+        let d =
+            bhattacharyya_distances(&x, &[x.clone(), x.iter().map(|v| v * 0.1).collect()], &cfg);
         assert!(d[0].abs() < 1e-9, "{d:?}");
         assert!(d[1] > 0.3, "{d:?}");
     }

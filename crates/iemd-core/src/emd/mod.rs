@@ -60,6 +60,10 @@ pub enum DecompositionStop {
     FewExtrema,
     /// `max_imfs` IMFs were extracted.
     MaxImfs,
+    /// Sifting returned an IMF within 64 ulp of the residue's level (what is
+    /// left oscillates at rounding level, as on a 1e6 offset), or
+    /// the hard limit of 2 log2(N) + 16 IMFs was reached; the residue is kept.
+    Stalled,
 }
 
 /// Diagnostics of one IMF.
@@ -195,9 +199,15 @@ impl<'a> Sifter<'a> {
         let mut imfs = Vec::new();
         let mut diagnostics = Vec::new();
         self.ext.scan(&residue);
+        // EMD halves the frequency per IMF, so log2(N) IMFs is the natural
+        // count; this limit only guards against a decomposition that stalls.
+        let hard_limit = 2 * (usize::BITS - x.len().leading_zeros()) as usize + 16;
         let stop = loop {
             if self.cfg.max_imfs.is_some_and(|m| imfs.len() >= m) {
                 break DecompositionStop::MaxImfs;
+            }
+            if imfs.len() >= hard_limit {
+                break DecompositionStop::Stalled;
             }
             match self.ext.count() {
                 0 => break DecompositionStop::Monotonic,
@@ -206,7 +216,13 @@ impl<'a> Sifter<'a> {
             }
             // `self.ext` holds the extrema of the residue, which is where h starts.
             self.h.copy_from_slice(&residue);
-            diagnostics.push(self.sift());
+            let diag = self.sift();
+            let level = residue.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let amplitude = self.h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if amplitude <= 64.0 * f64::EPSILON * level {
+                break DecompositionStop::Stalled;
+            }
+            diagnostics.push(diag);
             // r <- r - IMF, and the extrema of the new residue, in one pass.
             self.ext.subtract_and_scan(&mut residue, &self.h);
             imfs.push(self.h.clone());

@@ -249,3 +249,11 @@ fn axes_match_single_calls() {
         Err(Error::AxisLength { axis: 1, .. })
     ));
 }
+
+#[test]
+fn tiny_oscillation_on_a_huge_offset_terminates() {
+    let x: Vec<f64> = (0..500).map(|i| 1e6 + 1e-3 * (i as f64).sin()).collect();
+    let d = decompose(&x, &EmdConfig::default()).unwrap();
+    assert!(d.n_imfs() < 12, "{} IMFs, stop {:?}", d.n_imfs(), d.stop);
+    assert!(rel_reconstruction_error(&x, &d) < 1e-12);
+}

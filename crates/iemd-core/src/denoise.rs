@@ -1,0 +1,543 @@
+//! The denoiser: decompose -> screen -> model -> filter -> reconstruct, and the
+//! paper's three schemes.
+//!
+//! Schemes ([`Scheme`]):
+//! * `paper` (scheme 3, literally): EMD; Bhattacharyya j and ACF k
+//!   ([`crate::screen`]); IMF_1..IMF_j dropped; each mixed IMF_{j+1}..IMF_k
+//!   modelled by AR(p), p by the least-squares BIC over 1..=p_max, then a Kalman
+//!   RTS smoother (or causal filter) with the AR part and R refitted jointly by
+//!   maximum likelihood at that order ([`crate::kalman::fit_ar_plus_noise`]);
+//!   signal IMFs and the residue kept. y' = sum filtered mixed + sum signal + r.
+//! * `ar` (scheme 1): the whole signal as AR(p) + white(R), p and R by maximum
+//!   likelihood and the state-space BIC, then the smoother (or filter).
+//! * `emd` (scheme 2, traditional EMD denoising): drop the leading IMFs whose
+//!   energy is not significantly above the white-noise energy W_k sigma^2
+//!   ([`crate::noise`]): IMF_k is noise while E_k <= W_k sigma^2 (1 + 2.5
+//!   sqrt(2 / nu_k)), nu_k its number of extrema (about its degrees of freedom;
+//!   a 2.5 sigma bound on the chi-square spread of a noise IMF's energy); the
+//!   first significant IMF and all after it are kept.
+//! * `iemd` (the default): the robust form. Why it looks the way it does:
+//!   measured on simulated 100 Hz records, (a) the literal j and k boundaries
+//!   misplace the noise/signal split (on a swept sine they delete the sweep), and
+//!   a narrowband mixed IMF is explained by its AR model with R near 0, so the
+//!   Kalman step removes almost nothing; (b) per-IMF processing of a strong tone,
+//!   which EMD spreads over several IMFs whose artefacts cancel in the sum,
+//!   breaks the cancellation, so one candidate must work on the whole signal;
+//!   (c) no single candidate wins on every kind of record. So `iemd` chooses per
+//!   record among
+//!     - `interval_threshold`: EMD interval thresholding (Kopsinis and
+//!       McLaughlin 2009): each zero-crossing interval of IMF_k is kept when its
+//!       extremum exceeds T_k = C sqrt(2 W_k sigma^2 ln N) (C = 1), else zeroed;
+//!       the residue is kept. It localises steps and bursts;
+//!     - `ar_rts`: scheme 1 on the whole signal (tones, swings);
+//!     - `emd`: the significance-gated partial reconstruction above;
+//!     - `raw`: the input itself, so the choice is never worse than doing nothing
+//!       by the risk estimate;
+//!   by a risk estimate that never sees the truth: even/odd two-fold cross
+//!   validation. Each candidate denoises the even samples (at fs/2) and predicts
+//!   the odd ones by band-limited half-sample interpolation (FFT of the
+//!   half-sample-symmetric extension), and vice versa; the candidate with the
+//!   smallest mean squared prediction error is applied to the whole record.
+//!   Screening (j, k, the distances and ACF variances) is computed and reported
+//!   in every scheme as diagnostics.
+//!
+//! Cost: one EMD of the record plus, for `iemd`, one EMD of each half and the
+//! white-noise calibration (cached); the AR fits are O(N_fit p_max^2 grid) with
+//! N_fit <= `ml_max_samples`; everything else is O(N log N).
+
+use rustfft::{FftPlanner, num_complex::Complex};
+use serde::{Deserialize, Serialize};
+
+use crate::config::{Config, DenoiseConfig, Scheme};
+use crate::emd::{Decomposition, ImfDiagnostics, check_axes, decompose};
+use crate::error::{Error, check_finite};
+use crate::kalman::{NoiseFit, fit_ar_plus_noise, run};
+use crate::model::{self, ArModel, Checks, Family, Whiteness};
+use crate::noise::{Calibration, calibration, sigma_from_imf1};
+use crate::screen::{Class, Screening, screen};
+
+/// Fewest samples the denoiser accepts.
+pub const MIN_SAMPLES: usize = 64;
+
+/// The model of one mixed IMF (scheme `paper`), with every check reported.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MixedModel {
+    /// 1-based IMF index.
+    pub imf: usize,
+    /// Zero-mean and normality checks (not gating).
+    pub checks: Checks,
+    /// Family from the ACF/PACF cut-offs (paper Table 1).
+    pub family: Family,
+    /// Least-squares AR model at the BIC order, and the BIC of each order 1..
+    pub least_squares: ArModel,
+    pub bic: Vec<f64>,
+    /// Yule-Walker (Levinson-Durbin) model of the same order.
+    pub yule_walker: ArModel,
+    /// Whiteness of the least-squares residual.
+    pub whiteness: Whiteness,
+    /// The state-space model used by the Kalman step: AR part and R by maximum
+    /// likelihood at the BIC order.
+    pub kalman: Option<NoiseFit>,
+}
+
+/// The risk estimate of one `iemd` candidate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    pub name: String,
+    /// Even/odd cross-validated mean squared prediction error.
+    pub cv_risk: f64,
+}
+
+/// Everything the denoiser computed for one axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Denoised {
+    /// The denoised series, same length as the input.
+    pub denoised: Vec<f64>,
+    pub scheme: Scheme,
+    /// The decomposition of the input.
+    pub imfs: Vec<Vec<f64>>,
+    pub residue: Vec<f64>,
+    pub diagnostics: Vec<ImfDiagnostics>,
+    /// Screening results (j, k, distances, ACF variances).
+    pub screening: Screening,
+    /// Class of each IMF as the scheme used it.
+    pub classes: Vec<Class>,
+    /// Models of the mixed IMFs (scheme `paper`).
+    pub models: Vec<MixedModel>,
+    /// Whole-signal model (schemes `ar`, and `iemd` when it chose `ar_rts`).
+    pub signal_model: Option<NoiseFit>,
+    /// Noise level sigma read from IMF_1 (schemes `emd`, `iemd`).
+    pub noise_sigma: Option<f64>,
+    /// `iemd`: the candidates and their risks, and the one chosen.
+    pub candidates: Vec<Candidate>,
+    pub chosen: Option<String>,
+}
+
+/// Denoises one axis sampled at `fs` Hz.
+pub fn denoise(x: &[f64], fs: f64, cfg: &Config) -> Result<Denoised, Error> {
+    cfg.validate()?;
+    if !(fs.is_finite() && fs > 0.0) {
+        return Err(Error::SampleRate(fs));
+    }
+    if x.is_empty() {
+        return Err(Error::EmptyInput);
+    }
+    check_finite(x, None)?;
+    if x.len() < MIN_SAMPLES {
+        return Err(Error::TooShort {
+            len: x.len(),
+            min: MIN_SAMPLES,
+            what: "denoising",
+        });
+    }
+    Ok(denoise_checked(x, cfg))
+}
+
+/// Denoises each axis, in parallel across axes; the result equals calling
+/// [`denoise`] on each.
+pub fn denoise_axes(axes: &[&[f64]], fs: f64, cfg: &Config) -> Result<Vec<Denoised>, Error> {
+    cfg.validate()?;
+    if !(fs.is_finite() && fs > 0.0) {
+        return Err(Error::SampleRate(fs));
+    }
+    check_axes(axes)?;
+    if axes[0].len() < MIN_SAMPLES {
+        return Err(Error::TooShort {
+            len: axes[0].len(),
+            min: MIN_SAMPLES,
+            what: "denoising",
+        });
+    }
+    Ok(crate::parallel::map(axes, |x| denoise_checked(x, cfg)))
+}
+
+fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
+    let d = decompose(x, &cfg.emd).expect("input checked");
+    let screening = screen(x, &d.imfs, &cfg.screen);
+    let dc = &cfg.denoise;
+    let n_imfs = d.n_imfs();
+    let mut out = Denoised {
+        denoised: Vec::new(),
+        scheme: dc.scheme,
+        imfs: Vec::new(),
+        residue: Vec::new(),
+        diagnostics: d.diagnostics.clone(),
+        classes: (0..n_imfs).map(|i| screening.class(i)).collect(),
+        screening,
+        models: Vec::new(),
+        signal_model: None,
+        noise_sigma: None,
+        candidates: Vec::new(),
+        chosen: None,
+    };
+    match dc.scheme {
+        Scheme::Paper => {
+            let (y, models) = paper_scheme(&d, &out.screening, dc);
+            out.denoised = y;
+            out.models = models;
+        }
+        Scheme::Ar => {
+            let (y, m) = ar_scheme(x, dc);
+            out.denoised = y;
+            out.signal_model = m;
+        }
+        Scheme::Emd => {
+            let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
+            let (y, keep_from, sigma) = emd_scheme(&d, &cal);
+            out.classes = (0..n_imfs)
+                .map(|i| {
+                    if i < keep_from {
+                        Class::Noise
+                    } else {
+                        Class::Signal
+                    }
+                })
+                .collect();
+            out.denoised = y;
+            out.noise_sigma = Some(sigma);
+        }
+        Scheme::Iemd => {
+            let kinds = [Kind::IntervalThreshold, Kind::ArRts, Kind::Emd, Kind::Raw];
+            let risks = cross_validate(x, &kinds, cfg);
+            let best = (0..kinds.len())
+                .min_by(|&a, &b| risks[a].total_cmp(&risks[b]))
+                .unwrap_or(3);
+            out.candidates = kinds
+                .iter()
+                .zip(&risks)
+                .map(|(k, &r)| Candidate {
+                    name: k.name().to_string(),
+                    cv_risk: r,
+                })
+                .collect();
+            out.chosen = Some(kinds[best].name().to_string());
+            let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
+            let r = apply(kinds[best], x, &d, &cal, dc);
+            out.denoised = r.y;
+            out.signal_model = r.model;
+            out.noise_sigma = Some(sigma_of(&d, &cal));
+            if let Some(classes) = r.classes {
+                out.classes = classes;
+            }
+        }
+    }
+    out.imfs = d.imfs;
+    out.residue = d.residue;
+    out
+}
+
+fn sum_into(y: &mut [f64], v: &[f64]) {
+    y.iter_mut().zip(v).for_each(|(a, b)| *a += b);
+}
+
+/// Scheme 3, literally.
+fn paper_scheme(
+    d: &Decomposition,
+    s: &Screening,
+    dc: &DenoiseConfig,
+) -> (Vec<f64>, Vec<MixedModel>) {
+    let mut y = d.residue.clone();
+    let mut models = Vec::new();
+    for (i, imf) in d.imfs.iter().enumerate() {
+        match s.class(i) {
+            Class::Noise => {}
+            Class::Signal => sum_into(&mut y, imf),
+            Class::Mixed => {
+                let (m, filtered) = model_mixed(i, imf, dc);
+                sum_into(&mut y, &filtered);
+                models.push(m);
+            }
+        }
+    }
+    (y, models)
+}
+
+/// Models and filters one mixed IMF (0-based index `i`).
+fn model_mixed(i: usize, imf: &[f64], dc: &DenoiseConfig) -> (MixedModel, Vec<f64>) {
+    let pmax = dc.ar_max_order.min(imf.len() / 4).max(1);
+    let checks = model::checks(imf);
+    let gamma = model::autocovariance(imf, 40.min(imf.len() - 1));
+    let acf: Vec<f64> = if gamma[0] > 0.0 {
+        gamma[1..].iter().map(|g| g / gamma[0]).collect()
+    } else {
+        vec![0.0; gamma.len() - 1]
+    };
+    let (_, pacf) = model::levinson_durbin(&gamma);
+    let family = model::identify(&acf, &pacf, imf.len());
+    let (ls, neq) = model::least_squares(imf, pmax);
+    let bic: Vec<f64> = ls
+        .iter()
+        .map(|(p, m)| model::bic(neq, m.sigma2, *p))
+        .collect();
+    let best = (0..ls.len()).min_by(|&a, &b| bic[a].total_cmp(&bic[b]));
+    let (p, least_squares) = match best {
+        Some(b) => ls[b].clone(),
+        None => (
+            1,
+            ArModel {
+                phi: vec![0.0],
+                sigma2: gamma[0],
+            },
+        ),
+    };
+    let yw = model::yule_walker(imf, p);
+    let yule_walker = yw.last().cloned().unwrap_or(ArModel {
+        phi: vec![0.0; p],
+        sigma2: gamma[0],
+    });
+    let whiteness = model::whiteness(
+        &model::residuals(imf, &least_squares),
+        20.min(imf.len() / 4).max(1),
+    );
+    let kalman = fit_ar_plus_noise(imf, p, p, dc.ml_max_samples);
+    let filtered = match &kalman {
+        Some(fit) => filter_with(fit, imf, dc.smoother),
+        None => imf.to_vec(),
+    };
+    (
+        MixedModel {
+            imf: i + 1,
+            checks,
+            family,
+            least_squares,
+            bic,
+            yule_walker,
+            whiteness,
+            kalman,
+        },
+        filtered,
+    )
+}
+
+fn filter_with(fit: &NoiseFit, y: &[f64], smoother: bool) -> Vec<f64> {
+    let ss = fit.model.steady_state();
+    let yc: Vec<f64> = y.iter().map(|v| v - fit.mean).collect();
+    let f = run(&ss, &yc, smoother);
+    let est = if smoother {
+        f.smoothed.unwrap_or(f.filtered)
+    } else {
+        f.filtered
+    };
+    est.iter().map(|v| v + fit.mean).collect()
+}
+
+/// Scheme 1: the whole signal as AR + white noise.
+fn ar_scheme(x: &[f64], dc: &DenoiseConfig) -> (Vec<f64>, Option<NoiseFit>) {
+    match fit_ar_plus_noise(x, 1, dc.ar_max_order, dc.ml_max_samples) {
+        Some(fit) => (filter_with(&fit, x, dc.smoother), Some(fit)),
+        None => (x.to_vec(), None),
+    }
+}
+
+fn sigma_of(d: &Decomposition, cal: &Calibration) -> f64 {
+    d.imfs.first().map_or(0.0, |i1| sigma_from_imf1(i1, cal))
+}
+
+/// Scheme 2: drop the leading IMFs not significantly above the noise energy.
+/// Returns the estimate, the index of the first kept IMF and sigma.
+fn emd_scheme(d: &Decomposition, cal: &Calibration) -> (Vec<f64>, usize, f64) {
+    let sigma = sigma_of(d, cal);
+    let n = d.residue.len() as f64;
+    let keep_from = d
+        .imfs
+        .iter()
+        .enumerate()
+        .position(|(k, imf)| {
+            let e = imf.iter().map(|v| v * v).sum::<f64>() / n;
+            let nu = d.diagnostics[k].extrema.max(1) as f64;
+            e > cal.energy_of(k) * sigma * sigma * (1.0 + 2.5 * (2.0 / nu).sqrt())
+        })
+        .unwrap_or(d.n_imfs());
+    let mut y = d.residue.clone();
+    for imf in &d.imfs[keep_from..] {
+        sum_into(&mut y, imf);
+    }
+    (y, keep_from, sigma)
+}
+
+/// EMD interval thresholding (hard, per zero-crossing interval).
+fn interval_threshold(d: &Decomposition, cal: &Calibration, c: f64) -> (Vec<f64>, Vec<Class>) {
+    let sigma = sigma_of(d, cal);
+    let n = d.residue.len();
+    let ln_n = (n as f64).ln();
+    let mut y = d.residue.clone();
+    let mut classes = Vec::with_capacity(d.n_imfs());
+    for (k, imf) in d.imfs.iter().enumerate() {
+        let t = c * (2.0 * cal.energy_of(k) * sigma * sigma * ln_n).sqrt();
+        let mut kept = 0usize;
+        let mut intervals = 0usize;
+        let mut start = 0usize;
+        // Intervals run between sign changes; each is kept or zeroed whole.
+        let mut flush = |a: usize, b: usize, y: &mut [f64]| {
+            let peak = imf[a..b].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            intervals += 1;
+            if peak > t {
+                kept += 1;
+                sum_into(&mut y[a..b], &imf[a..b]);
+            }
+        };
+        for i in 1..n {
+            if (imf[i] > 0.0) != (imf[i - 1] > 0.0) {
+                flush(start, i, &mut y);
+                start = i;
+            }
+        }
+        flush(start, n, &mut y);
+        classes.push(match kept {
+            0 => Class::Noise,
+            k if k == intervals => Class::Signal,
+            _ => Class::Mixed,
+        });
+    }
+    (y, classes)
+}
+
+/// The `iemd` candidates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    IntervalThreshold,
+    ArRts,
+    Emd,
+    Raw,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::IntervalThreshold => "interval_threshold",
+            Kind::ArRts => "ar_rts",
+            Kind::Emd => "emd",
+            Kind::Raw => "raw",
+        }
+    }
+}
+
+struct Applied {
+    y: Vec<f64>,
+    model: Option<NoiseFit>,
+    classes: Option<Vec<Class>>,
+}
+
+fn apply(
+    kind: Kind,
+    x: &[f64],
+    d: &Decomposition,
+    cal: &Calibration,
+    dc: &DenoiseConfig,
+) -> Applied {
+    match kind {
+        Kind::IntervalThreshold => {
+            let (y, classes) = interval_threshold(d, cal, dc.threshold_c);
+            Applied {
+                y,
+                model: None,
+                classes: Some(classes),
+            }
+        }
+        Kind::ArRts => {
+            let (y, model) = ar_scheme(x, dc);
+            Applied {
+                y,
+                model,
+                classes: None,
+            }
+        }
+        Kind::Emd => {
+            let (y, keep_from, _) = emd_scheme(d, cal);
+            let classes = (0..d.n_imfs())
+                .map(|i| {
+                    if i < keep_from {
+                        Class::Noise
+                    } else {
+                        Class::Signal
+                    }
+                })
+                .collect();
+            Applied {
+                y,
+                model: None,
+                classes: Some(classes),
+            }
+        }
+        Kind::Raw => Applied {
+            y: x.to_vec(),
+            model: None,
+            classes: None,
+        },
+    }
+}
+
+/// Even/odd two-fold cross-validated risk of each candidate.
+fn cross_validate(x: &[f64], kinds: &[Kind], cfg: &Config) -> Vec<f64> {
+    let even: Vec<f64> = x.iter().step_by(2).copied().collect();
+    let odd: Vec<f64> = x.iter().skip(1).step_by(2).copied().collect();
+    let dc = &cfg.denoise;
+    let mut planner = FftPlanner::new();
+    let mut risk = vec![0.0; kinds.len()];
+    // Fold 1: fit on even, predict odd at +1/2; fold 2: fit on odd, predict even at -1/2.
+    for (train, test, shift) in [(&even, &odd, 0.5), (&odd, &even, -0.5)] {
+        let d = decompose(train, &cfg.emd).expect("finite input");
+        let cal = calibration(
+            train.len(),
+            dc.calibration_len,
+            dc.calibration_runs,
+            &cfg.emd,
+        );
+        for (r, &kind) in risk.iter_mut().zip(kinds) {
+            let est = apply(kind, train, &d, &cal, dc).y;
+            let pred = fractional_shift(&est, shift, test.len(), &mut planner);
+            *r += test
+                .iter()
+                .zip(&pred)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>();
+        }
+    }
+    risk.iter_mut().for_each(|r| *r /= x.len() as f64);
+    risk
+}
+
+/// Band-limited values of `v` at positions i + shift, i = 0..len, from the FFT of
+/// its half-sample-symmetric extension (v, reversed v), which has no jump at the
+/// ends. The Nyquist bin, whose phase a half-sample shift leaves undefined, is
+/// dropped. O(M log M).
+pub fn fractional_shift(
+    v: &[f64],
+    shift: f64,
+    len: usize,
+    planner: &mut FftPlanner<f64>,
+) -> Vec<f64> {
+    let m = v.len();
+    let l = 2 * m;
+    let mut a: Vec<Complex<f64>> = v
+        .iter()
+        .chain(v.iter().rev())
+        .map(|&x| Complex::new(x, 0.0))
+        .collect();
+    planner.plan_fft_forward(l).process(&mut a);
+    for (k, c) in a.iter_mut().enumerate() {
+        let f = if k <= l / 2 {
+            k as f64
+        } else {
+            k as f64 - l as f64
+        };
+        if l % 2 == 0 && k == l / 2 {
+            *c = Complex::new(0.0, 0.0);
+            continue;
+        }
+        let ph = 2.0 * std::f64::consts::PI * f * shift / l as f64;
+        *c *= Complex::new(ph.cos(), ph.sin());
+    }
+    planner.plan_fft_inverse(l).process(&mut a);
+    let scale = 1.0 / l as f64;
+    (0..len)
+        .map(|i| {
+            // Positions past the end read the symmetric extension (index wraps
+            // to its mirror image), never out of bounds.
+            a[i.min(l - 1)].re * scale
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests;
