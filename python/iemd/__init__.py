@@ -21,7 +21,15 @@ from . import _iemd
 
 __version__: str = _iemd.__version__
 
-__all__ = ["decompose", "decompose_axes", "default_config", "__version__"]
+__all__ = [
+    "allan",
+    "decompose",
+    "decompose_axes",
+    "default_config",
+    "noise_coefficients",
+    "simulate",
+    "__version__",
+]
 
 # Parameters of each sifting stop rule when only its name (or part of its
 # parameters) is given, e.g. ``stop="cauchy"``. Rilling's are the library's
@@ -203,3 +211,172 @@ def decompose_axes(
         raise ValueError(f"axis must be 0 or 1 for a 2-D array, got {axis}")
     rows = np.ascontiguousarray(np.moveaxis(a, axis, -1))
     return _iemd.decompose_axes(rows, _config_json(options, "decompose_axes"))
+
+
+# ------------------------------------------------------------- instruments
+
+
+def _axes_rows(x: ArrayLike) -> tuple[NDArray[np.float64], bool]:
+    """(n_axes, N) contiguous float64 rows from a 1-D series or a 2-D array with
+    axes in columns, and whether the input was 1-D."""
+    a = _as_float64(x)
+    if a.ndim == 1:
+        return a.reshape(1, -1), True
+    if a.ndim == 2:
+        return np.ascontiguousarray(a.T), False
+    raise ValueError(f"x must be 1-D or 2-D (samples in rows, axes in columns), got shape {a.shape}")
+
+
+def _tau_arguments(taus: str | int | ArrayLike, fs: float) -> tuple[str, list[int] | None]:
+    """The tau set for Rust: a name, a number of log-spaced points, or explicit
+    taus in seconds (each must be a whole number of samples at fs)."""
+    if isinstance(taus, str):
+        return taus, None
+    if isinstance(taus, (int, np.integer)) and not isinstance(taus, bool):
+        if taus < 1:
+            raise ValueError(f"taus: a number of log-spaced points must be positive, got {taus}")
+        return str(int(taus)), None
+    t = np.asarray(taus, dtype=np.float64).ravel()
+    m = np.rint(t * fs)
+    if t.size == 0 or not np.all(np.isfinite(m)) or np.any(m < 1):
+        raise ValueError("taus: explicit averaging times must be finite and at least one sample period")
+    if not np.allclose(m, t * fs, rtol=1e-9, atol=1e-9):
+        raise ValueError("taus: explicit averaging times must be whole multiples of 1/fs")
+    return "octave", [int(v) for v in m]
+
+
+def allan(
+    x: ArrayLike, fs: float = 100.0, taus: str | int | ArrayLike = "octave"
+) -> dict[str, NDArray[Any]]:
+    """Overlapping Allan deviation, O(N) per tau by cumulative sums.
+
+    sigma^2(tau) = sum_k (x_{k+2m} - 2 x_{k+m} + x_k)^2 / (2 tau^2 (N - 2m + 1)),
+    tau = m / fs, with x the cumulative sum of the rate samples / fs (leading 0):
+    the same estimator as allantools' ``oadev(data, rate=fs, data_type="freq")``.
+
+    Parameters
+    ----------
+    x : array_like
+        Rate samples (deg/s for a gyro), 1-D, or 2-D with samples in rows and
+        axes in columns. float64 or float32, any strides.
+    fs : float
+        Sampling rate, Hz.
+    taus : "octave" | "decade" | "all" | int | array_like
+        m = 1, 2, 4, ...; 1-2-5 per decade; every m; that many log-spaced m;
+        or explicit taus in seconds (whole multiples of 1/fs). m never exceeds
+        (N - 1) / 2.
+
+    Returns
+    -------
+    dict
+        ``tau`` (s), ``m``, ``n_terms``, ``edf`` (white-FM equivalent degrees
+        of freedom), each of shape (n_taus,); ``adev``, ``ci_low``,
+        ``ci_high`` (68.3 % chi-squared bounds) of shape (n_taus,) for 1-D x or
+        (n_taus, n_axes) for 2-D x; ``confidence``.
+
+    Example
+    -------
+    >>> y = np.random.default_rng(1).standard_normal(100_000)
+    >>> r = iemd.allan(y, fs=100.0)
+    >>> bool(abs(r["adev"][0] - 1.0) < 0.02)
+    True
+    """
+    rows, one = _axes_rows(x)
+    name, samples = _tau_arguments(taus, fs)
+    out: dict[str, Any] = _iemd.allan(rows, float(fs), name, samples)
+    for key in ("adev", "ci_low", "ci_high"):
+        out[key] = out[key][0] if one else np.ascontiguousarray(out[key].T)
+    return out
+
+
+def noise_coefficients(
+    x: ArrayLike, fs: float = 100.0, taus: str | int | ArrayLike = "octave"
+) -> dict[str, Any]:
+    """The five IEEE Std 952 coefficients and the slope readings.
+
+    Weighted least squares of sigma^2(tau) = sum_{n=-2..2} C_n tau^n on the
+    overlapping Allan variance at ``taus``: Q = sqrt(C_-2/3) deg,
+    N = sqrt(C_-1) deg/h^0.5, B = sqrt(C_0)/0.6643 deg/h, K = sqrt(3 C_1)
+    deg/h^1.5, R = sqrt(2 C_2) deg/h^2 (rates in deg/s converted to deg/h).
+    A term whose C_n comes out negative is not identified: ``None``.
+
+    Returns
+    -------
+    dict
+        ``q_deg``, ``n_deg_per_sqrt_h``, ``b_deg_per_h``, ``k_deg_per_h_1p5``,
+        ``r_deg_per_h2``, ``c`` (C_-2..C_2 in (deg/s)^2 s^n), ``n_taus`` and
+        ``readings`` (N on the -1/2 line at tau = 1 s, B = minimum / 0.6643,
+        K on the +1/2 line at tau = 3 s, with the taus they were read at).
+        For 2-D x every value is a list with one entry per axis.
+    """
+    rows, one = _axes_rows(x)
+    name, samples = _tau_arguments(taus, fs)
+    per_axis = json.loads(_iemd.noise_coefficients_json(rows, float(fs), name, samples))
+    flat = [{**a["coefficients"], "readings": a["readings"]} for a in per_axis]
+    if one:
+        return flat[0]
+    merged: dict[str, Any] = {k: [f[k] for f in flat] for k in flat[0] if k != "readings"}
+    merged["readings"] = {k: [f["readings"][k] for f in flat] for k in flat[0]["readings"]}
+    return merged
+
+
+_PROFILES = ("static", "rotation", "swing", "sweep", "vehicle")
+
+
+def simulate(
+    profile: str = "static",
+    preset: str = "3dm-10a",
+    duration: float = 60.0,
+    fs: float | None = None,
+    seed: int = 0,
+    axes: int | None = None,
+    *,
+    amplitude: float = 10.0,
+    frequency: float = 0.4,
+) -> dict[str, Any]:
+    """A seeded gyro recording with known truth (same seed, same bits everywhere).
+
+    Parameters
+    ----------
+    profile : "static" | "rotation" | "swing" | "sweep" | "vehicle"
+        Constant ``amplitude`` deg/s; ``amplitude`` sin(2 pi ``frequency`` t);
+        a logarithmic chirp 0.01-5 Hz of ``amplitude``; a 3-axis drive on flat
+        ground (north-east-down frame, body forward-right-down).
+    preset : "3dm-10a" | "imu-200a" | "tactical"
+        Sensor error model (ARW, bias instability, rate random walk,
+        quantisation, bias, scale factor).
+    duration : float
+        Seconds; round(duration * fs) samples.
+    fs : float, optional
+        Hz; default the preset's (100, 300, 200 Hz).
+    seed : int
+        Noise seed (each axis and term has its own stream).
+    axes : int, optional
+        Gyro axes, 1-3; default 1, and 3 for the vehicle (which needs 3).
+
+    Returns
+    -------
+    dict
+        ``time`` (N,) s; ``truth`` and ``gyro`` (N, axes) deg/s; ``fs``. The
+        vehicle adds ``truth_accel`` and ``accel`` (N, 3) specific force m/s^2,
+        ``position`` (N, 3) m, ``velocity`` (N, 3) m/s (north, east, down) and
+        ``attitude`` (N, 3) roll, pitch, yaw in deg.
+    """
+    if profile not in _PROFILES:
+        raise ValueError(f"profile must be one of {', '.join(_PROFILES)}, got {profile!r}")
+    spec: dict[str, Any] = {"profile": profile}
+    if profile == "rotation":
+        spec["rate_deg_per_s"] = float(amplitude)
+    elif profile == "swing":
+        spec.update(amplitude_deg_per_s=float(amplitude), frequency_hz=float(frequency))
+    elif profile == "sweep":
+        spec.update(amplitude_deg_per_s=float(amplitude), f0_hz=0.01, f1_hz=5.0)
+    if axes is None:
+        axes = 3 if profile == "vehicle" else 1
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise TypeError(f"seed must be a non-negative int, got {seed!r}")
+    out: dict[str, Any] = _iemd.simulate(
+        json.dumps(spec), preset, float(duration), None if fs is None else float(fs), int(seed), int(axes)
+    )
+    return out
+

@@ -1,9 +1,19 @@
 """Rust extension of iemd: use the functions of the ``iemd`` package instead."""
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["__version__", "decompose", "decompose_axes", "default_config_json"]
+__all__ = [
+    "__version__",
+    "allan",
+    "decompose",
+    "decompose_axes",
+    "default_config_json",
+    "noise_coefficients_json",
+    "simulate",
+]
 
 __version__: str
 
@@ -22,3 +32,23 @@ def decompose_axes(
 
 def default_config_json() -> str:
     """The default iemd Config as JSON."""
+
+def allan(
+    x: NDArray[np.float64], fs: float, taus: str, samples: list[int] | None = None
+) -> dict[str, Any]:
+    """Overlapping Allan deviation of each row of a (n_axes, N) float64 array.
+
+    Returns tau, m, n_terms, edf of shape (n_taus,) and adev, ci_low, ci_high of
+    shape (n_axes, n_taus), and confidence.
+    """
+
+def noise_coefficients_json(
+    x: NDArray[np.float64], fs: float, taus: str, samples: list[int] | None = None
+) -> str:
+    """IEEE 952 coefficients and slope readings per row, as JSON (null = not identified)."""
+
+def simulate(
+    profile_json: str, preset: str, duration: float, fs: float | None, seed: int, axes: int
+) -> dict[str, Any]:
+    """A seeded simulation; arrays with axes in columns."""
+

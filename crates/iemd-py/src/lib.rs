@@ -9,6 +9,7 @@ use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use error::Error;
 
@@ -90,11 +91,149 @@ fn default_config_json() -> PyResult<String> {
     serde_json::to_string(&Config::default()).map_err(|e| Error::from(e).into())
 }
 
+/// Rows of a 2-D array as contiguous slices (copied only when not C-contiguous).
+fn rows_of(x: &PyReadonlyArray2<'_, f64>) -> Vec<Vec<f64>> {
+    x.as_array().rows().into_iter().map(|r| r.to_vec()).collect()
+}
+
+fn tau_set(taus: &str, samples: Option<Vec<usize>>) -> Result<iemd_core::TauSet, Error> {
+    Ok(match samples {
+        Some(m) => iemd_core::TauSet::Samples(m),
+        None => iemd_core::TauSet::parse(taus)?,
+    })
+}
+
+/// Overlapping Allan deviation of each row of a (n_axes, N) float64 array at
+/// `fs` Hz. `taus`: "octave", "decade", "all" or a number of log-spaced points;
+/// `samples`, when given, the averaging lengths m instead. Returns a dict: tau,
+/// m, n_terms, edf (n_taus,), adev, ci_low, ci_high (n_axes, n_taus). Use
+/// `iemd.allan`.
+#[pyfunction]
+#[pyo3(signature = (x, fs, taus, samples=None))]
+fn allan<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray2<'py, f64>,
+    fs: f64,
+    taus: &str,
+    samples: Option<Vec<usize>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let set = tau_set(taus, samples)?;
+    let rows = rows_of(&x);
+    let refs: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
+    if refs.is_empty() {
+        return Err(Error::from(iemd_core::Error::EmptyInput).into());
+    }
+    let res = py
+        .detach(|| iemd_core::allan::oadev_axes(&refs, fs, &set))
+        .map_err(Error::from)?;
+    let d = PyDict::new(py);
+    let first = &res[0];
+    d.set_item("tau", PyArray1::from_slice(py, &first.tau))?;
+    d.set_item("m", PyArray1::from_vec(py, first.m.iter().map(|&m| m as u64).collect()))?;
+    d.set_item("n_terms", PyArray1::from_vec(py, first.n_terms.iter().map(|&m| m as u64).collect()))?;
+    d.set_item("edf", PyArray1::from_slice(py, &first.edf))?;
+    let stack = |f: &dyn Fn(&iemd_core::AllanDeviation) -> &Vec<f64>| -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let k = first.tau.len();
+        let flat: Vec<f64> = res.iter().flat_map(|r| f(r).iter().copied()).collect();
+        let a = Array2::from_shape_vec((res.len(), k), flat)
+            .map_err(|e| PyRuntimeError::new_err(format!("internal failure: {e}")))?;
+        Ok(PyArray2::from_owned_array(py, a))
+    };
+    d.set_item("adev", stack(&|r| &r.adev)?)?;
+    d.set_item("ci_low", stack(&|r| &r.ci_low)?)?;
+    d.set_item("ci_high", stack(&|r| &r.ci_high)?)?;
+    d.set_item("confidence", first.confidence)?;
+    Ok(d)
+}
+
+/// The IEEE 952 coefficients and slope readings of each row of a (n_axes, N)
+/// float64 array, as the JSON of a list of {"coefficients", "readings"}
+/// (null = not identified). Use `iemd.noise_coefficients`.
+#[pyfunction]
+#[pyo3(signature = (x, fs, taus, samples=None))]
+fn noise_coefficients_json(
+    py: Python<'_>,
+    x: PyReadonlyArray2<'_, f64>,
+    fs: f64,
+    taus: &str,
+    samples: Option<Vec<usize>>,
+) -> PyResult<String> {
+    let set = tau_set(taus, samples)?;
+    let rows = rows_of(&x);
+    if rows.is_empty() {
+        return Err(Error::from(iemd_core::Error::EmptyInput).into());
+    }
+    let out = py.detach(|| {
+        let per_axis = iemd_core::parallel::map(&rows, |y| iemd_core::noise_coefficients(y, fs, &set));
+        per_axis.into_iter().collect::<Result<Vec<_>, _>>()
+    });
+    let reports = out.map_err(Error::from)?;
+    let value: Vec<serde_json::Value> = reports
+        .iter()
+        .map(|r| serde_json::json!({"coefficients": r.coefficients, "readings": r.readings}))
+        .collect();
+    serde_json::to_string(&value).map_err(|e| Error::from(e).into())
+}
+
+/// Columns (N, k) from k series of length N.
+fn columns<'py>(py: Python<'py>, cols: &[Vec<f64>]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let n = cols.first().map_or(0, Vec::len);
+    let k = cols.len();
+    let a = Array2::from_shape_fn((n, k), |(i, j)| cols[j][i]);
+    Ok(PyArray2::from_owned_array(py, a))
+}
+
+/// A seeded simulation (see `iemd_core::simulate`). `profile_json`: the JSON of
+/// a Profile; the error models are those of `preset`; `fs` None = the preset's.
+/// Returns a dict of arrays with axes in columns. Use `iemd.simulate`.
+#[pyfunction]
+#[pyo3(signature = (profile_json, preset, duration, fs, seed, axes))]
+fn simulate<'py>(
+    py: Python<'py>,
+    profile_json: &str,
+    preset: &str,
+    duration: f64,
+    fs: Option<f64>,
+    seed: u64,
+    axes: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let profile: iemd_core::Profile = serde_json::from_str(profile_json).map_err(Error::from)?;
+    let p = iemd_core::preset(preset).map_err(Error::from)?;
+    let sim = iemd_core::Simulation {
+        profile,
+        fs: fs.unwrap_or(p.fs_hz),
+        gyro: p.gyro,
+        accel: p.accel,
+        duration_s: duration,
+        axes,
+        seed,
+    };
+    let out = py.detach(|| iemd_core::simulate(&sim)).map_err(Error::from)?;
+    let d = PyDict::new(py);
+    d.set_item("fs", out.fs)?;
+    d.set_item("time", PyArray1::from_slice(py, &out.time))?;
+    d.set_item("truth", columns(py, &out.truth_gyro)?)?;
+    d.set_item("gyro", columns(py, &out.gyro)?)?;
+    if let (Some(ta), Some(a)) = (&out.truth_accel, &out.accel) {
+        d.set_item("truth_accel", columns(py, ta)?)?;
+        d.set_item("accel", columns(py, a)?)?;
+    }
+    if let Some(nav) = &out.nav {
+        d.set_item("position", columns(py, &nav.position_m)?)?;
+        d.set_item("velocity", columns(py, &nav.velocity_m_per_s)?)?;
+        d.set_item("attitude", columns(py, &nav.attitude_deg)?)?;
+    }
+    Ok(d)
+}
+
 #[pymodule]
 fn _iemd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(decompose, m)?)?;
     m.add_function(wrap_pyfunction!(decompose_axes, m)?)?;
     m.add_function(wrap_pyfunction!(default_config_json, m)?)?;
+    m.add_function(wrap_pyfunction!(allan, m)?)?;
+    m.add_function(wrap_pyfunction!(noise_coefficients_json, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
     Ok(())
 }
