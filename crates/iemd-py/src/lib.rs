@@ -93,7 +93,11 @@ fn default_config_json() -> PyResult<String> {
 
 /// Rows of a 2-D array as contiguous slices (copied only when not C-contiguous).
 fn rows_of(x: &PyReadonlyArray2<'_, f64>) -> Vec<Vec<f64>> {
-    x.as_array().rows().into_iter().map(|r| r.to_vec()).collect()
+    x.as_array()
+        .rows()
+        .into_iter()
+        .map(|r| r.to_vec())
+        .collect()
 }
 
 fn tau_set(taus: &str, samples: Option<Vec<usize>>) -> Result<iemd_core::TauSet, Error> {
@@ -129,8 +133,14 @@ fn allan<'py>(
     let d = PyDict::new(py);
     let first = &res[0];
     d.set_item("tau", PyArray1::from_slice(py, &first.tau))?;
-    d.set_item("m", PyArray1::from_vec(py, first.m.iter().map(|&m| m as u64).collect()))?;
-    d.set_item("n_terms", PyArray1::from_vec(py, first.n_terms.iter().map(|&m| m as u64).collect()))?;
+    d.set_item(
+        "m",
+        PyArray1::from_vec(py, first.m.iter().map(|&m| m as u64).collect()),
+    )?;
+    d.set_item(
+        "n_terms",
+        PyArray1::from_vec(py, first.n_terms.iter().map(|&m| m as u64).collect()),
+    )?;
     d.set_item("edf", PyArray1::from_slice(py, &first.edf))?;
     let stack = |f: &dyn Fn(&iemd_core::AllanDeviation) -> &Vec<f64>| -> PyResult<Bound<'py, PyArray2<f64>>> {
         let k = first.tau.len();
@@ -164,7 +174,8 @@ fn noise_coefficients_json(
         return Err(Error::from(iemd_core::Error::EmptyInput).into());
     }
     let out = py.detach(|| {
-        let per_axis = iemd_core::parallel::map(&rows, |y| iemd_core::noise_coefficients(y, fs, &set));
+        let per_axis =
+            iemd_core::parallel::map(&rows, |y| iemd_core::noise_coefficients(y, fs, &set));
         per_axis.into_iter().collect::<Result<Vec<_>, _>>()
     });
     let reports = out.map_err(Error::from)?;
@@ -208,7 +219,9 @@ fn simulate<'py>(
         axes,
         seed,
     };
-    let out = py.detach(|| iemd_core::simulate(&sim)).map_err(Error::from)?;
+    let out = py
+        .detach(|| iemd_core::simulate(&sim))
+        .map_err(Error::from)?;
     let d = PyDict::new(py);
     d.set_item("fs", out.fs)?;
     d.set_item("time", PyArray1::from_slice(py, &out.time))?;
