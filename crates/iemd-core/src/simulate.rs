@@ -83,13 +83,15 @@
 //! Every noise term of every sensor axis draws from its own ChaCha20 stream (key from
 //! the seed, stream number = 8 x sensor axis + term), so the output does not depend on
 //! the number of threads, on the order axes are computed in, or on which other terms are
-//! switched on. ChaCha, rand_distr's ziggurat normal sampler and the `libm` functions
-//! used here are pure Rust with specified results, so a seed gives the same bits on
-//! every platform.
+//! switched on. The normals come from ChaCha20 (specified bit for bit) by the
+//! Box-Muller transform evaluated with the pure-Rust `libm` crate, as are all other
+//! transcendental functions here, so a seed gives the same bits on every platform.
+//! (rand_distr's ziggurat is not used: it calls exp/ln through num-traits, which
+//! Cargo's feature unification routes to the platform's libm as soon as any crate
+//! in the build enables num-traits/std, and rustfft does.)
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
-use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::allan::FLICKER_FLOOR;
@@ -599,14 +601,34 @@ const TERM_WHITE: u64 = 0;
 const TERM_GAUSS_MARKOV: u64 = 1;
 const TERM_RANDOM_WALK: u64 = 2;
 
-fn stream(seed: u64, sensor_axis: u64, term: u64) -> ChaCha20Rng {
-    let mut rng = ChaCha20Rng::seed_from_u64(seed);
-    rng.set_stream(8 * sensor_axis + term);
-    rng
+/// Standard normal draws from one ChaCha20 stream: Box-Muller on two 53-bit
+/// uniforms, u1 in (0, 1], u2 in [0, 1): z = sqrt(-2 ln u1) (cos, sin)(2 pi u2),
+/// both values used. O(1) per draw.
+pub(crate) struct Gaussian {
+    rng: ChaCha20Rng,
+    spare: Option<f64>,
 }
 
-fn normal(rng: &mut ChaCha20Rng) -> f64 {
-    StandardNormal.sample(rng)
+impl Gaussian {
+    /// The stream of one noise term of one sensor axis (see the module doc).
+    pub(crate) fn new(seed: u64, sensor_axis: u64, term: u64) -> Self {
+        let mut rng = ChaCha20Rng::seed_from_u64(seed);
+        rng.set_stream(8 * sensor_axis + term);
+        Gaussian { rng, spare: None }
+    }
+
+    pub(crate) fn next(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
+        let u1 = ((self.rng.next_u64() >> 11) as f64 + 1.0) * SCALE;
+        let u2 = (self.rng.next_u64() >> 11) as f64 * SCALE;
+        let r = libm::sqrt(-2.0 * libm::log(u1));
+        let (sin, cos) = libm::sincos(2.0 * std::f64::consts::PI * u2);
+        self.spare = Some(r * sin);
+        r * cos
+    }
 }
 
 impl ErrorTerms {
@@ -661,9 +683,9 @@ impl ErrorTerms {
             .collect();
         if self.white_density > 0.0 {
             let sd = self.white_density * fs.sqrt();
-            let mut rng = stream(seed, sensor_axis, TERM_WHITE);
+            let mut rng = Gaussian::new(seed, sensor_axis, TERM_WHITE);
             for v in y.iter_mut() {
-                *v += sd * normal(&mut rng);
+                *v += sd * rng.next();
             }
         }
         if self.flicker_b > 0.0 {
@@ -680,27 +702,27 @@ impl ErrorTerms {
                     (a, (var * (1.0 - a * a)).sqrt())
                 })
                 .collect();
-            let mut rng = stream(seed, sensor_axis, TERM_GAUSS_MARKOV);
+            let mut rng = Gaussian::new(seed, sensor_axis, TERM_GAUSS_MARKOV);
             let mut state: Vec<f64> = bank
                 .iter()
-                .map(|&(_, var)| var.sqrt() * normal(&mut rng))
+                .map(|&(_, var)| var.sqrt() * rng.next())
                 .collect();
             for v in y.iter_mut() {
                 let mut sum = 0.0;
                 for (g, &(a, q)) in state.iter_mut().zip(&coef) {
                     sum += *g;
-                    *g = a * *g + q * normal(&mut rng);
+                    *g = a * *g + q * rng.next();
                 }
                 *v += sum;
             }
         }
         if self.rrw > 0.0 {
             let step = self.rrw * dt.sqrt();
-            let mut rng = stream(seed, sensor_axis, TERM_RANDOM_WALK);
+            let mut rng = Gaussian::new(seed, sensor_axis, TERM_RANDOM_WALK);
             let mut r = 0.0;
             for v in y.iter_mut() {
                 *v += r;
-                r += step * normal(&mut rng);
+                r += step * rng.next();
             }
         }
         if self.lsb > 0.0 {

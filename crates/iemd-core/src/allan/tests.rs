@@ -1,16 +1,9 @@
 use super::*;
-use rand::SeedableRng;
-use rand_chacha::ChaCha20Rng;
-use rand_distr::{Distribution, StandardNormal};
+use crate::simulate::Gaussian;
 
 fn white(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
-    let mut rng = ChaCha20Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            let z: f64 = StandardNormal.sample(&mut rng);
-            sigma * z
-        })
-        .collect()
+    let mut g = Gaussian::new(seed, 0, 0);
+    (0..n).map(|_| sigma * g.next()).collect()
 }
 
 fn rel(a: f64, b: f64) -> f64 {

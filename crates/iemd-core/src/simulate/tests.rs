@@ -200,9 +200,9 @@ fn check(name: &str, got: Option<f64>, want: f64, tol: f64) {
 fn allan_gives_back_n_b_k_of_a_three_hour_record() {
     // N, B and K all visible on a 3-hour record at 100 Hz: the N line meets the
     // 0.6643 B floor near 0.2 s and the K line leaves it near 8 s. The tolerances
-    // are statistical, not a property of one seed: over seeds 1..12 the fitted N
-    // and B stayed within 1 % and the fitted K had a spread of about 4 % (one seed
-    // of the 12 came out 11 % low), so 10 % on K is about 2.3 standard deviations.
+    // are statistical, not a property of one seed: over seeds 1..20 the fitted N
+    // stayed within 0.7 %, B within 1.8 %, and K ranged from -8.7 % to +6.7 %
+    // (standard deviation about 4 %), so 10 % on K is about 2.5 standard deviations.
     let g = GyroErrorModel {
         bias_instability_deg_per_h: 20.0,
         rrw_deg_per_h_1p5: 500.0,
