@@ -269,3 +269,16 @@ fn allan_bad_input_is_exit_code_2() {
     let o = iemd(&["simulate", "--profile", "vehicle", "--axes", "1", "-o", "-"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn help_lists_simulate_and_allan() {
+    let o = iemd(&["--help"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    for sub in ["simulate", "allan"] {
+        assert!(text.contains(sub), "{sub} missing from --help:\n{text}");
+    }
+    let o = iemd(&["allan", "--help"]);
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("--plot") && text.contains("deg/h^0.5"));
+}
