@@ -155,6 +155,10 @@ fn read_text(place: &Place) -> Result<String> {
     let mut bytes = Vec::new();
     raw.read_to_end(&mut bytes)
         .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
+    // Spreadsheet exports often start with a byte-order mark; it is not part of the first name.
+    if bytes.starts_with(b"\xEF\xBB\xBF") {
+        bytes.drain(..3);
+    }
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let line = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
@@ -643,6 +647,19 @@ mod tests {
         assert_eq!(t.columns[0].name, "column_2");
         assert_eq!(t.columns[0].values, vec![2.0, 4.0, 6.0]);
         assert_eq!(t.fs_source, FsSource::Default);
+    }
+
+    #[test]
+    fn byte_order_mark_and_crlf() {
+        let t = read(
+            "bom.csv",
+            "\u{feff}time,gx\r\n0,1\r\n0.5,2\r\n1.0,3\r\n",
+            &Request::default(),
+        )
+        .unwrap();
+        assert_eq!(t.time.as_ref().unwrap().name, "time");
+        assert_eq!(t.columns[0].values, vec![1.0, 2.0, 3.0]);
+        assert!((t.fs - 2.0).abs() < 1e-12);
     }
 
     #[test]
