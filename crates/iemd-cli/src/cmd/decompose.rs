@@ -35,7 +35,7 @@ pub struct Args {
     /// (`time*`, `t`, `timestamp`, in seconds), else 100 Hz.
     #[arg(long, value_name = "HZ")]
     fs: Option<f64>,
-    /// Write a JSON report (number of IMFs, stop reasons, per-IMF diagnostics) to FILE (`-`: standard output).
+    /// Write a JSON report (number of IMFs, stop reasons, per-IMF diagnostics); `-`: standard output.
     #[arg(long, value_name = "REPORT.json")]
     json: Option<String>,
     /// Configuration file, JSON or TOML (see `iemd config --print-default`).
