@@ -14,7 +14,7 @@ use clap::{Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "iemd", version, propagate_version = true)]
 #[command(
-    after_help = "Examples:\n  iemd demo\n  iemd decompose gyro.csv --column gyr_x -o imfs.csv --json report.json"
+    after_help = "Exit codes: 0 success, 2 bad input or usage, 1 internal failure.\n\nExamples:\n  iemd demo\n  iemd decompose gyro.csv --column gyr_x -o imfs.csv --json report.json"
 )]
 struct Cli {
     #[command(subcommand)]
