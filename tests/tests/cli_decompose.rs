@@ -474,3 +474,37 @@ fn demo_runs_and_summarises() {
         "seeded: the same summary"
     );
 }
+
+#[test]
+fn gzip_input_and_named_time_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("log.tsv.gz");
+    let x: Vec<f64> = (0..3000)
+        .map(|i| (i as f64 * 0.4).sin() + 0.5 * (i as f64 * 0.03).cos())
+        .collect();
+    let mut text = String::from("stamp\tgx\n");
+    for (i, v) in x.iter().enumerate() {
+        text.push_str(&format!("{}\t{v}\n", i as f64 * 0.005));
+    }
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    gz.write_all(text.as_bytes()).unwrap();
+    fs::write(&input, gz.finish().unwrap()).unwrap();
+    let out = dir.path().join("imfs.csv");
+    let o = iemd(&[
+        "decompose",
+        input.to_str().unwrap(),
+        "--time-column",
+        "stamp",
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+        "-",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["column"], "gx");
+    assert!((r["fs_hz"].as_f64().unwrap() - 200.0).abs() < 1e-6);
+    let (names, cols) = read_csv(&out);
+    assert_eq!(names[0], "stamp");
+    assert!(reconstruction_error(&cols[1..], &x) <= 1e-12);
+}

@@ -11,7 +11,8 @@
 //!   1-based index (`--column 3` is the third field); a number is always read
 //!   as an index.
 //! - Time column: the header field `t`, `timestamp`, or any name starting with
-//!   `time` (ignoring case, e.g. `Time (s)`), in seconds. It must not go
+//!   `time` (ignoring case, e.g. `Time (s)`), or the one named by
+//!   `--time-column`, in seconds. It must not go
 //!   backwards (a repeated time is counted and reported); the sampling rate is then 1 / median(dt) unless `--fs` is given,
 //!   and 100 Hz when there is neither.
 //! - Only the chosen columns and the time column are parsed, so other columns
@@ -123,6 +124,8 @@ pub struct Request {
     pub columns: Vec<ColumnSpec>,
     /// Sampling rate in Hz; overrides the time column.
     pub fs: Option<f64>,
+    /// The time column, when its name is not one that is recognised.
+    pub time: Option<ColumnSpec>,
 }
 
 /// True for header names that mark a time column, in seconds.
@@ -347,15 +350,17 @@ pub fn read_table(place: &Place, req: &Request) -> Result<Table> {
 /// The one-row case: every field is a sample of one series.
 fn single_row(source: &str, row: &StringRecord, line: u64, req: &Request) -> Result<Table> {
     let name = "column_1";
-    match req.columns.as_slice() {
-        [] | [ColumnSpec::Index(1)] => {}
-        [ColumnSpec::Name(n)] if n == name => {}
-        _ => {
-            return Err(CliError::input(format!(
-                "{source}: one line of {} numbers without a header is read as one column, {name:?} (or 1)",
-                row.len()
-            )));
-        }
+    let fits = req.time.is_none()
+        && match req.columns.as_slice() {
+            [] | [ColumnSpec::Index(1)] => true,
+            [ColumnSpec::Name(n)] => n == name,
+            _ => false,
+        };
+    if !fits {
+        return Err(CliError::input(format!(
+            "{source}: one line of {} numbers without a header is read as one column, {name:?} (or 1), without time",
+            row.len()
+        )));
     }
     let values = row
         .iter()
@@ -388,10 +393,13 @@ fn read_rows(
 ) -> Result<Table> {
     let width = names.len();
     let width_line = pending[0].0;
-    let time_idx = names
-        .iter()
-        .position(|n| is_time_name(n))
-        .filter(|_| width > 1);
+    let time_idx = match &req.time {
+        Some(spec) => Some(resolve(spec, &names, source)?),
+        None => names
+            .iter()
+            .position(|n| is_time_name(n))
+            .filter(|_| width > 1),
+    };
     let picked: Vec<usize> = if req.columns.is_empty() {
         let i = (0..width).find(|&i| Some(i) != time_idx).unwrap_or(0);
         vec![i]
@@ -641,7 +649,7 @@ mod tests {
     fn whitespace_headerless_and_index() {
         let req = Request {
             columns: vec![ColumnSpec::parse("2")],
-            fs: None,
+            ..Request::default()
         };
         let t = read("a.txt", "1  2\n3\t4\n\n# note\n5 6\n", &req).unwrap();
         assert_eq!(t.columns[0].name, "column_2");
@@ -663,6 +671,26 @@ mod tests {
     }
 
     #[test]
+    fn named_time_column() {
+        let req = Request {
+            time: Some(ColumnSpec::parse("stamp")),
+            ..Request::default()
+        };
+        let t = read("s.csv", "stamp,gx\n0,1\n0.1,2\n0.2,3\n", &req).unwrap();
+        assert_eq!(t.columns[0].name, "gx");
+        assert!((t.fs - 10.0).abs() < 1e-9);
+        // Without the option, "stamp" is an ordinary column and is the one decomposed.
+        let t = read(
+            "s.csv",
+            "stamp,gx\n0,1\n0.1,2\n0.2,3\n",
+            &Request::default(),
+        )
+        .unwrap();
+        assert_eq!(t.columns[0].name, "stamp");
+        assert!(t.time.is_none());
+    }
+
+    #[test]
     fn single_row_is_one_column() {
         let t = read("r.txt", "1 2 3 4 5\n", &Request::default()).unwrap();
         assert_eq!(t.columns[0].values, vec![1.0, 2.0, 3.0, 4.0, 5.0]);
@@ -674,7 +702,7 @@ mod tests {
         assert!(read("b.csv", "a,b\n1,2\n3,x\n", &Request::default()).is_ok());
         let req = Request {
             columns: vec![ColumnSpec::parse("b")],
-            fs: None,
+            ..Request::default()
         };
         let e = read("b.csv", "a,b\n1,2\n3,x\n", &req)
             .unwrap_err()

@@ -35,6 +35,10 @@ pub struct Args {
     /// (`time*`, `t`, `timestamp`, in seconds), else 100 Hz.
     #[arg(long, value_name = "HZ")]
     fs: Option<f64>,
+    /// Time column (header name or 1-based index), in seconds, when it is not
+    /// named `time*`, `t` or `timestamp`.
+    #[arg(long, value_name = "NAME|INDEX")]
+    time_column: Option<String>,
     /// Write a JSON report (number of IMFs, stop reasons, per-IMF diagnostics); `-`: standard output.
     #[arg(long, value_name = "REPORT.json")]
     json: Option<String>,
@@ -68,6 +72,7 @@ pub fn run(args: Args) -> Result<()> {
             .into_iter()
             .collect(),
         fs: args.fs,
+        time: args.time_column.as_deref().map(ColumnSpec::parse),
     };
     let table = io::read_table(&input, &req)?;
     if table.time_jitter > 0.05 {
