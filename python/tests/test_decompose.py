@@ -86,7 +86,7 @@ def test_float32_and_lists_are_converted() -> None:
 def test_strided_views_match_contiguous_copy(view) -> None:  # type: ignore[no-untyped-def]
     base = signals()["random"]
     v = view(base)
-    assert not (v.flags["C_CONTIGUOUS"] and v.strides[0] == 8) or v is base
+    assert not v.flags["C_CONTIGUOUS"], "the case must be a strided view"
     got = iemd.decompose(v)
     want = iemd.decompose(np.ascontiguousarray(v, dtype=np.float64))
     np.testing.assert_array_equal(got[0], want[0])

@@ -520,15 +520,13 @@ fn jitter(t: &[f64]) -> f64 {
 
 /// Refuses an output that would overwrite the input.
 pub fn check_not_input(output: &Place, input: &Place, what: &str) -> Result<()> {
-    if let (Place::File(o), Place::File(i)) = (output, input)
-        && same_file(o, i)
-    {
-        return Err(CliError::input(format!(
+    match (output, input) {
+        (Place::File(o), Place::File(i)) if same_file(o, i) => Err(CliError::input(format!(
             "{what} {} is the input file; refusing to overwrite it",
             o.display()
-        )));
+        ))),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 fn same_file(a: &Path, b: &Path) -> bool {
