@@ -144,8 +144,10 @@ def test_bad_option_values_and_types() -> None:
         iemd.decompose(x, max_siftings=0)
     with pytest.raises(TypeError):
         iemd.decompose(x, max_siftings="many")
-    with pytest.raises(TypeError):
+    with pytest.raises(ValueError, match="no_such_rule"):
         iemd.decompose(x, stop="no_such_rule")
+    with pytest.raises(TypeError, match="sdd"):
+        iemd.decompose(x, stop={"rule": "cauchy", "sdd": 0.1})
 
 
 @pytest.mark.parametrize(

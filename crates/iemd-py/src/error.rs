@@ -31,17 +31,14 @@ impl From<iemd_core::Error> for Error {
 }
 
 /// A configuration that does not map onto `Config`: a field of the wrong type
-/// or an unknown field is a `TypeError` (as a wrong keyword argument is), a
-/// value out of its domain a `ValueError`.
+/// or an unknown field is a `TypeError` (as a wrong keyword argument is); any
+/// other bad value (an unknown stop rule name, a missing parameter) a `ValueError`.
 impl From<serde_json::Error> for Error {
     fn from(e: serde_json::Error) -> Self {
         let msg = format!("invalid options: {e}");
         let s = e.to_string();
         Error(
-            if s.starts_with("invalid type")
-                || s.starts_with("unknown field")
-                || s.starts_with("unknown variant")
-            {
+            if s.starts_with("invalid type") || s.starts_with("unknown field") {
                 PyTypeError::new_err(msg)
             } else {
                 PyValueError::new_err(msg)
