@@ -20,11 +20,13 @@ def data_file(rel: str) -> Path:
 
 
 def iemd_cli() -> Path:
-    """The iemd binary: $IEMD_BIN, else the newest of target/{debug,release}/iemd."""
+    """The iemd binary: $IEMD_BIN, else target/debug/iemd (which `cargo test
+    --workspace` in scripts/test has just built), else target/release/iemd."""
     env = os.environ.get("IEMD_BIN")
     if env:
         return Path(env)
-    found = [p for p in (ROOT / "target" / d / "iemd" for d in ("debug", "release")) if p.exists()]
-    if not found:
-        pytest.skip("the iemd binary is not built (cargo build -p iemd-cli)")
-    return max(found, key=lambda p: p.stat().st_mtime)
+    for profile in ("debug", "release"):
+        p = ROOT / "target" / profile / "iemd"
+        if p.exists():
+            return p
+    pytest.skip("the iemd binary is not built (cargo build -p iemd-cli)")
