@@ -308,6 +308,13 @@ def noise_coefficients(
         ``readings`` (N on the -1/2 line at tau = 1 s, B = minimum / 0.6643,
         K on the +1/2 line at tau = 3 s, with the taus they were read at).
         For 2-D x every value is a list with one entry per axis.
+
+    Example
+    -------
+    >>> s = iemd.simulate("static", preset="3dm-10a", duration=600.0, seed=1)
+    >>> c = iemd.noise_coefficients(s["gyro"][:, 0], fs=s["fs"])
+    >>> round(c["n_deg_per_sqrt_h"], 1)                 # 1.8 deg/h^0.5 went in
+    1.8
     """
     rows, one = _axes_rows(x)
     name, samples = _tau_arguments(taus, fs)
@@ -361,6 +368,17 @@ def simulate(
         vehicle adds ``truth_accel`` and ``accel`` (N, 3) specific force m/s^2,
         ``position`` (N, 3) m, ``velocity`` (N, 3) m/s (north, east, down) and
         ``attitude`` (N, 3) roll, pitch, yaw in deg.
+
+    Example
+    -------
+    >>> s = iemd.simulate("swing", duration=10.0, fs=100.0, seed=1, axes=3)
+    >>> s["gyro"].shape, s["truth"].shape
+    ((1000, 3), (1000, 3))
+    >>> round(float(s["truth"].max()), 2)               # 10 deg/s amplitude
+    10.0
+    >>> v = iemd.simulate("vehicle", preset="tactical", duration=60.0, fs=50.0)
+    >>> sorted(k for k in v if k not in ("fs", "time"))
+    ['accel', 'attitude', 'gyro', 'position', 'truth', 'truth_accel', 'velocity']
     """
     if profile not in _PROFILES:
         raise ValueError(f"profile must be one of {', '.join(_PROFILES)}, got {profile!r}")

@@ -33,6 +33,9 @@ pub struct Args {
     /// Sampling rate in Hz. Default: from the time column, else 100 Hz.
     #[arg(long, value_name = "HZ")]
     fs: Option<f64>,
+    /// The time column (seconds), when its name is not `time*`, `t` or `timestamp`.
+    #[arg(long, value_name = "NAME|INDEX")]
+    time_column: Option<String>,
     /// Averaging times: octave (m = 1, 2, 4, ...), decade (1, 2, 5 per decade), all, or a number of log-spaced points.
     #[arg(long, default_value = "octave", value_name = "SET")]
     taus: String,
@@ -57,6 +60,7 @@ pub fn run(args: Args) -> Result<()> {
     let req = Request {
         columns: args.columns.iter().map(|c| ColumnSpec::parse(c)).collect(),
         fs: args.fs,
+        time: args.time_column.as_deref().map(ColumnSpec::parse),
     };
     let table = io::read_table(&input, &req)?;
     let reports: Vec<NoiseReport> = {
