@@ -44,7 +44,11 @@ fn main() {
                 show(c.q_deg),
                 show(c.r_deg_per_h2),
                 show(s.n_deg_per_sqrt_h),
-                show(s.b_deg_per_h),
+                if s.b_floor_reached {
+                    show(s.b_deg_per_h)
+                } else {
+                    format!("<={}", show(s.b_deg_per_h))
+                },
                 show(s.k_deg_per_h_1p5)
             );
         }

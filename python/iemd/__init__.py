@@ -306,7 +306,8 @@ def noise_coefficients(
         ``q_deg``, ``n_deg_per_sqrt_h``, ``b_deg_per_h``, ``k_deg_per_h_1p5``,
         ``r_deg_per_h2``, ``c`` (C_-2..C_2 in (deg/s)^2 s^n), ``n_taus`` and
         ``readings`` (N on the -1/2 line at tau = 1 s, B = minimum / 0.6643,
-        K on the +1/2 line at tau = 3 s, with the taus they were read at).
+        with ``b_floor_reached`` False when it is only an upper bound, K on
+        the +1/2 line at tau = 3 s, with the taus they were read at).
         For 2-D x every value is a list with one entry per axis.
 
     Example

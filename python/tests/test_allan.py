@@ -20,8 +20,8 @@ def _compare_with_allantools(y: np.ndarray, fs: float, taus: str | int = "octave
     t_ref, ad_ref, _, n_ref = allantools.oadev(y, rate=fs, data_type="freq", taus=ours["tau"])
     m_ref = np.rint(np.asarray(t_ref) * fs).astype(int)
     common = np.intersect1d(m_ref, ours["m"])
-    # allantools may drop its largest tau; everything else must be there.
-    assert len(common) >= len(ours["m"]) - 1, (ours["m"], m_ref)
+    # allantools evaluates every tau it was given (m <= (N - 1) / 2 on our side).
+    np.testing.assert_array_equal(np.sort(m_ref), ours["m"])
     a = ours["adev"][np.searchsorted(ours["m"], common)]
     b = np.asarray(ad_ref)[np.searchsorted(m_ref, common)]
     # Same number of terms: N - 2m + 1.
@@ -94,6 +94,7 @@ def test_noise_coefficients_recover_the_preset() -> None:
         assert c[key] is None or c[key] > 0.0, key
     assert len(c["c"]) == 5
     assert c["readings"]["n_deg_per_sqrt_h"] == pytest.approx(1.8, rel=0.1)
+    assert isinstance(c["readings"]["b_floor_reached"], bool)
     # Two axes: one list entry per axis, each equal to the 1-D answer.
     c2 = iemd.noise_coefficients(np.column_stack([s["gyro"][:, 0], 2.0 * s["gyro"][:, 0]]), fs=s["fs"])
     assert c2["n_deg_per_sqrt_h"][0] == c["n_deg_per_sqrt_h"]

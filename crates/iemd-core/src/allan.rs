@@ -449,10 +449,12 @@ pub struct SlopeReadings {
     pub n_deg_per_sqrt_h: Option<f64>,
     /// The tau (s) of the point the -1/2 line goes through.
     pub n_tau_s: Option<f64>,
-    /// B = minimum ADEV / 0.6643, deg/h. `None` when the minimum is the last tau
-    /// and the curve is still falling there (local slope below -1/4): the floor is
-    /// not reached.
+    /// B = minimum ADEV / 0.6643, deg/h (`None` only without a positive ADEV).
     pub b_deg_per_h: Option<f64>,
+    /// False when the minimum is the longest tau and the curve is still falling
+    /// there (local slope below -1/4): the floor is not reached and the value is
+    /// only an upper bound of B.
+    pub b_floor_reached: bool,
     /// The tau (s) of the minimum.
     pub b_tau_s: Option<f64>,
     /// K: the +1/2 line through the point whose local slope is nearest +1/2,
@@ -647,14 +649,14 @@ pub fn slope_readings(av: &AllanDeviation) -> SlopeReadings {
     let n_at = nearest(-0.5);
     let k_at = nearest(0.5);
     let b_at = (0..dev.len()).min_by(|&a, &b| dev[a].total_cmp(&dev[b]));
-    // A minimum at the longest tau with the curve still falling (local slope
-    // below -1/4) means the floor is not reached.
-    let b_at = b_at.filter(|&i| i + 1 < dev.len() || slopes[i].is_nan() || slopes[i] >= -0.25);
+    let floor_reached =
+        b_at.is_some_and(|i| i + 1 < dev.len() || slopes[i].is_nan() || slopes[i] >= -0.25);
     SlopeReadings {
         // sigma = N / sqrt(tau): the line through (tau_i, sigma_i) gives N = sigma_i sqrt(tau_i).
         n_deg_per_sqrt_h: n_at.map(|i| dev[i] * tau[i].sqrt() * SQRT_S_PER_H),
         n_tau_s: n_at.map(|i| tau[i]),
         b_deg_per_h: b_at.map(|i| dev[i] / FLICKER_FLOOR * S_PER_H),
+        b_floor_reached: floor_reached,
         b_tau_s: b_at.map(|i| tau[i]),
         // sigma = K sqrt(tau / 3): the value at tau = 3 s is K = sigma_i sqrt(3 / tau_i).
         k_deg_per_h_1p5: k_at.map(|i| dev[i] * (3.0 / tau[i]).sqrt() * S_PER_H * SQRT_S_PER_H),

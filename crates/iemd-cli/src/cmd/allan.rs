@@ -135,11 +135,17 @@ fn text_report(table: &Table, reports: &[NoiseReport]) -> String {
         );
         let _ = writeln!(
             s,
-            "# {}: slopes N {} deg/h^0.5, B {} deg/h (at tau {} s), K {} deg/h^1.5",
+            "# {}: slopes N {} deg/h^0.5, B {}{} deg/h (at tau {} s{}), K {} deg/h^1.5",
             c.name,
             fmt_opt(g.n_deg_per_sqrt_h),
+            if g.b_floor_reached { "" } else { "<= " },
             fmt_opt(g.b_deg_per_h),
             fmt_opt(g.b_tau_s),
+            if g.b_floor_reached {
+                ""
+            } else {
+                ", floor not reached"
+            },
             fmt_opt(g.k_deg_per_h_1p5)
         );
     }
@@ -256,7 +262,7 @@ mod plot {
         if let Some(n) = r0.readings.n_deg_per_sqrt_h {
             guides.push((-0.5, 1.0, n / 60.0, "-1/2 (N)"));
         }
-        if let Some(b) = r0.readings.b_deg_per_h {
+        if let (Some(b), true) = (r0.readings.b_deg_per_h, r0.readings.b_floor_reached) {
             guides.push((0.0, 1.0, b * 0.6643 / 3600.0, "0 (B)"));
         }
         if let Some(k) = r0.readings.k_deg_per_h_1p5 {
@@ -331,7 +337,8 @@ mod plot {
             marks.push(((1.0, n / 60.0), format!("N = {n:.3} deg/h^0.5")));
         }
         if let (Some(b), Some(t)) = (g.b_deg_per_h, g.b_tau_s) {
-            marks.push(((t, b * 0.6643 / 3600.0), format!("B = {b:.3} deg/h")));
+            let rel = if g.b_floor_reached { "=" } else { "<=" };
+            marks.push(((t, b * 0.6643 / 3600.0), format!("B {rel} {b:.3} deg/h")));
         }
         if let Some(k) = g.k_deg_per_h_1p5 {
             marks.push(((3.0, k / 216_000.0), format!("K = {k:.3} deg/h^1.5")));

@@ -281,7 +281,10 @@ fn slope_readings_on_exact_lines() {
     // Pure white rate noise N = 0.01 deg/s^0.5: N reads exactly, no floor, no K.
     let r = slope_readings(&curve([0.0, 1e-4, 0.0, 0.0, 0.0], &taus));
     assert!(rel(r.n_deg_per_sqrt_h.unwrap(), 0.6) < 1e-12);
-    assert_eq!((r.b_deg_per_h, r.k_deg_per_h_1p5), (None, None));
+    assert_eq!(r.k_deg_per_h_1p5, None);
+    // Still falling at the longest tau: the minimum is only an upper bound of B.
+    assert!(!r.b_floor_reached);
+    assert_eq!(r.b_tau_s, taus.last().copied());
     // Pure rate random walk: K reads exactly at tau = 3 s.
     let k = 1e-4; // deg/s^1.5
     let r = slope_readings(&curve([0.0, 0.0, 0.0, k * k / 3.0, 0.0], &taus));
@@ -292,6 +295,7 @@ fn slope_readings_on_exact_lines() {
     let b: f64 = 2e-3; // deg/s
     let r = slope_readings(&curve([0.0, 1e-6, (0.6643 * b).powi(2), 1e-10, 0.0], &taus));
     let b_read = r.b_deg_per_h.unwrap();
+    assert!(r.b_floor_reached);
     assert!(
         b_read >= b * 3600.0 && b_read < 1.5 * b * 3600.0,
         "{b_read}"
