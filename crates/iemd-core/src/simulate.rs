@@ -42,7 +42,7 @@
 //! The band must reach down to the sample period, or the 5-term model
 //! sigma^2 = sum C_n tau^n (flat C_0) does not hold at the short taus that carry the
 //! most weight in a fit. The default band is T_min = half a sample period to
-//! T_max = 1e5 s, 3 processes per decade (about 25 processes at 100 Hz). The
+//! T_max = 1e5 s, 3 processes per decade (23 processes at 100 Hz). The
 //! analytic ADEV of the *sampled* bank ([`gauss_markov_bank_avar`]) is then within
 //! 10 % of 0.6643 B at tau = 1/fs, within 2.5 % from tau = 2/fs to T_max / 10 and
 //! within 5 % up to T_max / 3; above the band it falls as -1/2. Cost:
