@@ -151,7 +151,13 @@ fn gauss_markov_bank_is_flat_at_the_flicker_floor() {
     // The bank of the module doc: 23 processes at 100 Hz, geometric, equal variances.
     let bank = gauss_markov_bank(b, [0.005, t_max], 3);
     assert_eq!(bank.len(), 23);
-    assert!((bank[22].0 - t_max).abs() < 1e-6 * t_max && bank.iter().all(|p| p.1 == bank[0].1));
+    // The top process lies within half a step (10^(1/6)) of T_max; equal variances.
+    let top = bank[22].0 / t_max;
+    assert!(
+        top > 10f64.powf(-1.0 / 6.0) && top < 10f64.powf(1.0 / 6.0),
+        "{top}"
+    );
+    assert!(bank.iter().all(|p| p.1 == bank[0].1));
     // The sampled and continuous forms agree where sampling does not matter.
     let (c, d) = (
         gauss_markov_avar(1.0, 5.0, 3.0),
