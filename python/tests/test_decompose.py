@@ -86,7 +86,7 @@ def test_float32_and_lists_are_converted() -> None:
 def test_strided_views_match_contiguous_copy(view) -> None:  # type: ignore[no-untyped-def]
     base = signals()["random"]
     v = view(base)
-    assert not (v.flags["C_CONTIGUOUS"] and v.strides[0] == 8) or v is base
+    assert not v.flags["C_CONTIGUOUS"], "the case must be a strided view"
     got = iemd.decompose(v)
     want = iemd.decompose(np.ascontiguousarray(v, dtype=np.float64))
     np.testing.assert_array_equal(got[0], want[0])
@@ -144,8 +144,10 @@ def test_bad_option_values_and_types() -> None:
         iemd.decompose(x, max_siftings=0)
     with pytest.raises(TypeError):
         iemd.decompose(x, max_siftings="many")
-    with pytest.raises(TypeError):
+    with pytest.raises(ValueError, match="no_such_rule"):
         iemd.decompose(x, stop="no_such_rule")
+    with pytest.raises(TypeError, match="sdd"):
+        iemd.decompose(x, stop={"rule": "cauchy", "sdd": 0.1})
 
 
 @pytest.mark.parametrize(
