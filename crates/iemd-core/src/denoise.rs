@@ -100,7 +100,10 @@ pub struct Denoised {
     pub diagnostics: Vec<ImfDiagnostics>,
     /// Screening results (j, k, distances, ACF variances).
     pub screening: Screening,
-    /// Class of each IMF as the scheme used it.
+    /// Class of each IMF as the scheme used it (`paper`: the screening's;
+    /// `emd`: noise or signal; `iemd`: for interval thresholding noise when no
+    /// interval was kept, signal when all were, mixed otherwise, and signal for
+    /// every IMF when a whole-signal candidate was chosen, since it drops none).
     pub classes: Vec<Class>,
     /// Models of the mixed IMFs (scheme `paper`).
     pub models: Vec<MixedModel>,
@@ -216,9 +219,7 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
             out.denoised = r.y;
             out.signal_model = r.model;
             out.noise_sigma = Some(sigma_of(&d, &cal));
-            if let Some(classes) = r.classes {
-                out.classes = classes;
-            }
+            out.classes = r.classes;
         }
     }
     out.imfs = d.imfs;
@@ -415,7 +416,7 @@ impl Kind {
 struct Applied {
     y: Vec<f64>,
     model: Option<NoiseFit>,
-    classes: Option<Vec<Class>>,
+    classes: Vec<Class>,
 }
 
 fn apply(
@@ -431,15 +432,16 @@ fn apply(
             Applied {
                 y,
                 model: None,
-                classes: Some(classes),
+                classes,
             }
         }
         Kind::ArRts => {
+            // A whole-signal filter drops no IMF.
             let (y, model) = ar_scheme(x, dc);
             Applied {
                 y,
                 model,
-                classes: None,
+                classes: vec![Class::Signal; d.n_imfs()],
             }
         }
         Kind::Emd => {
@@ -456,13 +458,13 @@ fn apply(
             Applied {
                 y,
                 model: None,
-                classes: Some(classes),
+                classes,
             }
         }
         Kind::Raw => Applied {
             y: x.to_vec(),
             model: None,
-            classes: None,
+            classes: vec![Class::Signal; d.n_imfs()],
         },
     }
 }

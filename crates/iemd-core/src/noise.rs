@@ -18,13 +18,11 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha20Rng;
-use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::config::EmdConfig;
 use crate::emd::decompose;
+use crate::simulate::Gaussian;
 
 /// What sifting does to unit-variance white noise of one length.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -75,8 +73,9 @@ fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
     let mut counts: Vec<usize> = Vec::new();
     let mut mad = 0.0;
     for run in 0..runs {
-        let mut rng = ChaCha20Rng::seed_from_u64(0x1E3D_0000 + run as u64);
-        let x: Vec<f64> = (0..len).map(|_| StandardNormal.sample(&mut rng)).collect();
+        // Stream 7 of sensor axis 7: no simulated record uses it.
+        let mut g = Gaussian::new(0x1E3D_0000 + run as u64, 7, 7);
+        let x: Vec<f64> = (0..len).map(|_| g.next()).collect();
         let d = decompose(&x, emd).expect("white noise decomposes");
         for (k, imf) in d.imfs.iter().enumerate() {
             if sums.len() <= k {
@@ -136,13 +135,8 @@ mod tests {
         let total: f64 = cal.energy.iter().sum();
         assert!((0.8..1.2).contains(&total), "total {total}");
         assert!(cal.energy[2] < cal.energy[1] && cal.energy[1] < cal.energy[0]);
-        let mut rng = ChaCha20Rng::seed_from_u64(77);
-        let x: Vec<f64> = (0..4096)
-            .map(|_| {
-                let z: f64 = StandardNormal.sample(&mut rng);
-                3.0 * z
-            })
-            .collect();
+        let mut g = Gaussian::new(77, 0, 0);
+        let x: Vec<f64> = (0..4096).map(|_| 3.0 * g.next()).collect();
         let d = decompose(&x, &emd).unwrap();
         let s = sigma_from_imf1(&d.imfs[0], &cal);
         assert!((s - 3.0).abs() < 0.15, "sigma {s}");

@@ -1,17 +1,10 @@
 use super::*;
-use rand::SeedableRng;
-use rand_chacha::ChaCha20Rng;
-use rand_distr::{Distribution, StandardNormal};
+use crate::simulate::Gaussian;
 use std::f64::consts::PI;
 
 fn noise(n: usize, seed: u64, sd: f64) -> Vec<f64> {
-    let mut rng = ChaCha20Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            let z: f64 = StandardNormal.sample(&mut rng);
-            sd * z
-        })
-        .collect::<Vec<f64>>()
+    let mut g = Gaussian::new(seed, 0, 0);
+    (0..n).map(|_| sd * g.next()).collect()
 }
 
 fn rmse(a: &[f64], b: &[f64]) -> f64 {
@@ -87,6 +80,14 @@ fn iemd_keeps_a_swept_sine() {
         d.chosen
     );
     assert!(rmse(&d.denoised, &truth) < rmse(&x, &truth));
+    let kept: f64 = d
+        .denoised
+        .iter()
+        .zip(&truth)
+        .map(|(a, b)| a * b)
+        .sum::<f64>()
+        / truth.iter().map(|b| b * b).sum::<f64>();
+    assert!(kept > 0.95, "sweep kept {kept}");
 }
 
 #[test]
