@@ -22,8 +22,11 @@ from . import _iemd
 __version__: str = _iemd.__version__
 
 __all__ = [
+    "IemdResult",
     "allan",
     "decompose",
+    "denoise",
+    "iemd",
     "decompose_axes",
     "default_config",
     "noise_coefficients",
@@ -211,6 +214,149 @@ def decompose_axes(
         raise ValueError(f"axis must be 0 or 1 for a 2-D array, got {axis}")
     rows = np.ascontiguousarray(np.moveaxis(a, axis, -1))
     return _iemd.decompose_axes(rows, _config_json(options, "decompose_axes"))
+
+
+# ------------------------------------------------------------- denoising
+
+
+class IemdResult:
+    """Everything the denoiser computed for one axis.
+
+    Attributes
+    ----------
+    denoised : ndarray (N,)
+        The denoised series, in the input's unit.
+    imfs : ndarray (n_imfs, N)
+        The IMFs of the input, IMF 1 first; ``residue`` (N,) the rest.
+    j, k : int
+        Screening boundaries (1-based): IMF_1..IMF_j noise (Bhattacharyya
+        distance), IMF_{j+1}..IMF_k mixed, the rest signal (ACF variance).
+    classes : list of str
+        "noise", "mixed" or "signal" per IMF, as the scheme used them.
+    bhattacharyya, acf_variance : ndarray (n_imfs,)
+        The screening statistics.
+    models : list of dict
+        Scheme "paper": the model of each mixed IMF (checks, ACF/PACF family,
+        least-squares and Yule-Walker AR(p) with phi in the convention
+        x_t = sum phi_i x_{t-i} + a_t, BIC per order, whiteness, the
+        state-space model with R).
+    chosen : str or None
+        Scheme "iemd": the candidate chosen by cross-validation;
+        ``candidates`` lists each with its risk.
+    report : dict
+        All of the above (and per-IMF sifting diagnostics) as plain data,
+        the same as the CLI's ``--json`` report per axis.
+    """
+
+    def __init__(self, denoised: NDArray[Any], imfs: NDArray[np.float64],
+                 residue: NDArray[np.float64], report: dict[str, Any]) -> None:
+        self.denoised = denoised
+        self.imfs = imfs
+        self.residue = residue
+        self.report = report
+        self.scheme: str = report["scheme"]
+        self.j: int = report["j"]
+        self.k: int = report["k"]
+        self.classes: list[str] = list(report["classes"])
+        self.bhattacharyya = np.asarray(report["bhattacharyya"], dtype=np.float64)
+        self.acf_variance = np.asarray(report["acf_variance"], dtype=np.float64)
+        self.models: list[dict[str, Any]] = list(report["models"])
+        self.candidates: list[dict[str, Any]] = list(report["candidates"])
+        self.chosen: str | None = report["chosen"]
+        self.noise_sigma: float | None = report["noise_sigma"]
+
+    def __repr__(self) -> str:
+        return (f"IemdResult(scheme={self.scheme!r}, n={self.denoised.size}, "
+                f"n_imfs={self.imfs.shape[0]}, j={self.j}, k={self.k}, chosen={self.chosen!r})")
+
+
+def _denoise_rows(x: ArrayLike, fs: float, scheme: str, axis: int, options: dict[str, Any],
+                  func: str) -> tuple[list[IemdResult], NDArray[Any], bool]:
+    a = np.asarray(x)
+    if a.ndim not in (1, 2):
+        raise ValueError(f"x must be 1-D or 2-D, got shape {a.shape}")
+    if not isinstance(fs, (int, float, np.integer, np.floating)) or isinstance(fs, bool):
+        raise TypeError(f"fs must be a number (Hz), got {type(fs).__name__}")
+    if not isinstance(scheme, str):
+        raise TypeError(f"scheme must be a string, got {type(scheme).__name__}")
+    f = _as_float64(a)
+    if f.ndim == 1:
+        rows = f.reshape(1, -1)
+    else:
+        if axis not in (0, 1, -1, -2):
+            raise ValueError(f"axis must be 0 or 1 for a 2-D array, got {axis}")
+        rows = np.ascontiguousarray(np.moveaxis(f, axis, -1))
+    opts = dict(options)
+    opts["scheme"] = scheme
+    out = _iemd.denoise_axes(rows, float(fs), _config_json(opts, func))
+    dtype = a.dtype if a.dtype in (np.float32, np.float64) else np.dtype(np.float64)
+    results = [IemdResult(d.astype(dtype, copy=False), imfs, res, json.loads(rep))
+               for d, imfs, res, rep in out]
+    return results, a, f.ndim == 1
+
+
+def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0,
+            **options: Any) -> NDArray[Any]:
+    """Denoises a gyro signal.
+
+    Parameters
+    ----------
+    x : array_like, 1-D or 2-D
+        Rates (e.g. deg/s), float64 or float32, any strides; 2-D holds
+        several axes of one recording (denoised in parallel).
+    fs : float, default 100.0
+        Sampling rate in Hz.
+    scheme : {"iemd", "paper", "emd", "ar"}, default "iemd"
+        "iemd": the robust default (per-record choice by cross-validation
+        among EMD interval thresholding, a whole-signal AR + RTS smoother and
+        EMD partial reconstruction); "paper": the paper's scheme 3 followed
+        literally; "emd": traditional EMD denoising (scheme 2); "ar": AR
+        model + Kalman smoother on the whole signal (scheme 1).
+    axis : int, default 0
+        For 2-D input, the time axis: 0 for shape (N, n_axes) (axes in
+        columns, as a CSV reads), 1 for (n_axes, N).
+    **options
+        Configuration fields (see :func:`default_config`), e.g.
+        ``smoother=False`` (causal Kalman filter), ``ar_max_order=10``,
+        ``max_siftings=50``.
+
+    Returns
+    -------
+    ndarray
+        Same shape as ``x``, in its dtype (float32 stays float32).
+
+    Example
+    -------
+    >>> t = np.arange(6000) / 100.0
+    >>> truth = 8.0 * np.sin(2 * np.pi * 0.4 * t)
+    >>> x = truth + np.random.default_rng(1).normal(0.0, 0.45, t.size)
+    >>> y = iemd.denoise(x, fs=100.0)
+    >>> bool(np.sqrt(np.mean((y - truth) ** 2)) < np.sqrt(np.mean((x - truth) ** 2)))
+    True
+    """
+    results, a, one_d = _denoise_rows(x, fs, scheme, axis, options, "denoise")
+    if one_d:
+        return results[0].denoised
+    stacked = np.stack([r.denoised for r in results], axis=0)
+    return np.moveaxis(stacked, -1, axis) if a.ndim == 2 else stacked
+
+
+def iemd(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0,
+         **options: Any) -> IemdResult | list[IemdResult]:
+    """Denoises like :func:`denoise` and returns everything computed.
+
+    Returns an :class:`IemdResult` for 1-D input, a list of them (one per
+    axis) for 2-D input.
+
+    Example
+    -------
+    >>> x = np.random.default_rng(2).normal(0.0, 0.3, 6000)
+    >>> r = iemd.iemd(x, fs=100.0, scheme="paper")
+    >>> r.imfs.shape[1] == x.size and 0 <= r.j <= r.imfs.shape[0]
+    True
+    """
+    results, _, one_d = _denoise_rows(x, fs, scheme, axis, options, "iemd")
+    return results[0] if one_d else results
 
 
 # ------------------------------------------------------------- instruments

@@ -11,6 +11,7 @@ __all__ = [
     "decompose",
     "decompose_axes",
     "default_config_json",
+    "denoise_axes",
     "noise_coefficients_json",
     "simulate",
 ]
@@ -52,3 +53,11 @@ def simulate(
 ) -> dict[str, Any]:
     """A seeded simulation; arrays with axes in columns."""
 
+
+def denoise_axes(
+    x: NDArray[np.float64], fs: float, config_json: str
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], str]]:
+    """Denoise each row of a (n_axes, N) float64 array at fs Hz, rows in parallel.
+
+    Returns per row (denoised, imfs, residue, report_json).
+    """

@@ -116,6 +116,50 @@ pub struct Denoised {
     pub chosen: Option<String>,
 }
 
+/// The part of [`Denoised`] without the series: what the CLI's `--json` report
+/// and the Python result's `report` hold, per axis. Units: the input's (deg/s
+/// for gyro rates); noise_sigma is the white-noise standard deviation per sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub scheme: Scheme,
+    pub n_imfs: usize,
+    /// Noise boundary j and signal boundary k (1-based, screening).
+    pub j: usize,
+    pub k: usize,
+    pub bhattacharyya: Vec<f64>,
+    pub acf_variance: Vec<f64>,
+    pub acf_lags: usize,
+    pub classes: Vec<Class>,
+    pub diagnostics: Vec<ImfDiagnostics>,
+    pub models: Vec<MixedModel>,
+    pub signal_model: Option<NoiseFit>,
+    pub noise_sigma: Option<f64>,
+    pub candidates: Vec<Candidate>,
+    pub chosen: Option<String>,
+}
+
+impl Denoised {
+    /// Everything but the series.
+    pub fn report(&self) -> Report {
+        Report {
+            scheme: self.scheme,
+            n_imfs: self.imfs.len(),
+            j: self.screening.j,
+            k: self.screening.k,
+            bhattacharyya: self.screening.bhattacharyya.clone(),
+            acf_variance: self.screening.acf_variance.clone(),
+            acf_lags: self.screening.acf_lags,
+            classes: self.classes.clone(),
+            diagnostics: self.diagnostics.clone(),
+            models: self.models.clone(),
+            signal_model: self.signal_model.clone(),
+            noise_sigma: self.noise_sigma,
+            candidates: self.candidates.clone(),
+            chosen: self.chosen.clone(),
+        }
+    }
+}
+
 /// Denoises one axis sampled at `fs` Hz.
 pub fn denoise(x: &[f64], fs: f64, cfg: &Config) -> Result<Denoised, Error> {
     cfg.validate()?;

@@ -23,10 +23,10 @@
 //!   ll = -1/2 sum (ln 2 pi S + e_t^2 / S).
 //! * R by maximum likelihood ([`fit_ar_plus_noise`]): for each R the AR part
 //!   comes from noise-compensated Yule-Walker (gamma_0 - R on the diagonal), and
-//!   R/R_max, with R_max the smallest eigenvalue bound (R < gamma_0 (1 - sum of
-//!   squared reflection coefficients) keeps the AR part valid), is searched on a
-//!   grid refined by golden section; the order p by the state-space BIC
-//!   -2 ll + (p + 2) ln N.
+//!   alpha = R/R_max, R_max the smallest eigenvalue of the (p+1) x (p+1)
+//!   autocovariance Toeplitz matrix (beyond it no valid AR part exists), is
+//!   searched on a grid dense in log(1 - alpha) and refined by golden section;
+//!   the order p by the state-space BIC -2 ll + (p + 2) ln N.
 
 use crate::model::{ArModel, autocovariance, levinson_durbin, mean};
 use serde::{Deserialize, Serialize};
@@ -51,6 +51,9 @@ pub struct SteadyState {
     j: Vec<f64>,
     /// Innovation variance S = P_00 + R.
     s: f64,
+    /// Process and measurement noise variances.
+    q: f64,
+    r: f64,
     /// Whether the Riccati iteration converged.
     pub converged: bool,
 }
@@ -77,38 +80,36 @@ fn companion_sandwich(phi: &[f64], m: &[f64], out: &mut [f64]) {
     }
 }
 
-/// Stationary covariance (Toeplitz of the autocovariances) of an AR model, by
-/// the inverse Levinson recursion's companion: iterate P = F P F' + Q from Q;
-/// falls back to q I scaled when the model is not stable.
+/// Stationary covariance of the AR state, P = F P F' + Q, by doubling:
+/// S_{k+1} = S_k + A_k S_k A_k', A_{k+1} = A_k^2 from S_0 = Q, A_0 = F (the sum
+/// of F^i Q F'^i over 2^k terms). O(p^3) per step, about log2 of the
+/// correlation time in steps. A model that is not stable (the sum diverges)
+/// gets q I, an uninformative but finite start.
 fn stationary_covariance(ar: &ArModel) -> Vec<f64> {
     let p = ar.order();
-    let mut pm = vec![0.0; p * p];
-    pm[0] = ar.sigma2;
-    let mut next = vec![0.0; p * p];
-    for _ in 0..20000 {
-        companion_sandwich(&ar.phi, &pm, &mut next);
-        next[0] += ar.sigma2;
-        let diff = next
-            .iter()
-            .zip(&pm)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        let scale = next[0].abs().max(f64::MIN_POSITIVE);
-        std::mem::swap(&mut pm, &mut next);
-        if !pm[0].is_finite() {
+    let mut a = vec![0.0; p * p];
+    a[..p].copy_from_slice(&ar.phi);
+    for i in 1..p {
+        a[i * p + i - 1] = 1.0;
+    }
+    let mut sum = vec![0.0; p * p];
+    sum[0] = ar.sigma2;
+    for _ in 0..64 {
+        let add = matmul(&matmul(&a, &sum, p), &transpose(&a, p), p);
+        let scale = sum[0].abs().max(f64::MIN_POSITIVE);
+        let delta = add.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        sum.iter_mut().zip(&add).for_each(|(s, d)| *s += d);
+        a = matmul(&a, &a, p);
+        if !sum.iter().all(|v| v.is_finite()) {
             break;
         }
-        if diff <= 1e-12 * scale {
-            return pm;
+        if delta <= 1e-15 * scale {
+            return sum;
         }
     }
-    if pm.iter().all(|v| v.is_finite()) {
-        pm
-    } else {
-        let mut eye = vec![0.0; p * p];
-        (0..p).for_each(|i| eye[i * p + i] = ar.sigma2.max(f64::MIN_POSITIVE));
-        eye
-    }
+    let mut eye = vec![0.0; p * p];
+    (0..p).for_each(|i| eye[i * p + i] = ar.sigma2.max(f64::MIN_POSITIVE));
+    eye
 }
 
 fn matmul(a: &[f64], b: &[f64], p: usize) -> Vec<f64> {
@@ -287,35 +288,15 @@ impl StateSpace {
                 pf[i * p + j] = pm[i * p + j] - k[i] * pm[j];
             }
         }
-        // J = P_f F' P^-1. (P_f F')_{ij} = sum_k P_f[i,k] F[j,k]: column 0 uses phi,
-        // column j >= 1 is P_f column j-1.
-        let mut pff = vec![0.0; p * p];
-        for i in 0..p {
-            pff[i * p] = (0..p).map(|c| pf[i * p + c] * phi[c]).sum();
-            for j in 1..p {
-                pff[i * p + j] = pf[i * p + j - 1];
-            }
-        }
-        let j = match invert(&pm, p) {
-            Some(inv) => {
-                let mut j = vec![0.0; p * p];
-                for a in 0..p {
-                    for b in 0..p {
-                        j[a * p + b] = (0..p).map(|c| pff[a * p + c] * inv[c * p + b]).sum();
-                    }
-                }
-                j
-            }
-            // A singular P (R = 0 and a deterministic model) makes the filter exact:
-            // nothing is left for the smoother to add.
-            None => vec![0.0; p * p],
-        };
+        let j = smoother_gain(&phi, &pf, &pm);
         SteadyState {
             p,
             phi,
             k,
             j,
             s,
+            q: self.ar.sigma2,
+            r,
             converged,
         }
     }
@@ -332,8 +313,16 @@ pub struct Filtered {
     pub loglik: f64,
 }
 
-/// Runs the steady-state filter (and, with `smooth`, the RTS smoother) on `y`
-/// (mean removed by the caller). O(N p) for the filter, O(N p^2) for the smoother.
+/// Longest exact (time-varying) start of [`run`], in samples.
+pub const TRANSIENT_CAP: usize = 50_000;
+
+/// Runs the Kalman filter (and, with `smooth`, the RTS smoother) on `y` (mean
+/// removed by the caller). The filter starts exact, from the stationary
+/// covariance, with time-varying gains (O(p^2) per sample, the smoother's gain
+/// J_t = P_{t|t} F' P_{t+1|t}^-1 kept for those samples) until its gain is
+/// within 1e-9 of the steady-state gain or [`TRANSIENT_CAP`] samples have
+/// passed, and goes on with the steady-state gains: O(N p) for the filter,
+/// O(N p^2) for the smoother, memory N p plus the transient's gains.
 pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     let p = ss.p;
     let n = y.len();
@@ -341,15 +330,33 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     let mut states = if smooth { vec![0.0; n * p] } else { Vec::new() };
     let mut filtered = Vec::with_capacity(n);
     let mut ll = 0.0;
-    let ln2pis = (2.0 * std::f64::consts::PI * ss.s).ln();
+    let two_pi = 2.0 * std::f64::consts::PI;
     let mut xf = vec![0.0; p];
+    // Exact start: the prediction covariance, the gain, and the smoother gains.
+    let mut pm = stationary_covariance(&ArModel {
+        phi: ss.phi.clone(),
+        sigma2: ss.q,
+    });
+    let mut pf = vec![0.0; p * p];
+    let mut next = vec![0.0; p * p];
+    let mut k = ss.k.clone();
+    let mut s = ss.s;
+    let mut transient = true;
+    let mut js: Vec<f64> = Vec::new();
+    let kmax = ss.k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for (t, &yt) in y.iter().enumerate() {
+        if transient {
+            s = pm[0] + ss.r;
+            for i in 0..p {
+                k[i] = if s > 0.0 { pm[i * p] / s } else { 0.0 };
+            }
+        }
         let e = yt - xp[0];
-        if ss.s > 0.0 {
-            ll -= 0.5 * (ln2pis + e * e / ss.s);
+        if s > 0.0 {
+            ll -= 0.5 * ((two_pi * s).ln() + e * e / s);
         }
         for i in 0..p {
-            xf[i] = xp[i] + ss.k[i] * e;
+            xf[i] = xp[i] + k[i] * e;
         }
         filtered.push(xf[0]);
         if smooth {
@@ -357,7 +364,37 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
         }
         xp[0] = (0..p).map(|i| ss.phi[i] * xf[i]).sum();
         xp[1..p].copy_from_slice(&xf[..p - 1]);
+        if transient {
+            for i in 0..p {
+                for j in 0..p {
+                    pf[i * p + j] = pm[i * p + j] - k[i] * pm[j];
+                }
+            }
+            companion_sandwich(&ss.phi, &pf, &mut next);
+            next[0] += ss.q;
+            if smooth {
+                js.extend(smoother_gain(&ss.phi, &pf, &next));
+            }
+            std::mem::swap(&mut pm, &mut next);
+            let s_next = pm[0] + ss.r;
+            let dk = (0..p)
+                .map(|i| {
+                    ((if s_next > 0.0 {
+                        pm[i * p] / s_next
+                    } else {
+                        0.0
+                    }) - ss.k[i])
+                        .abs()
+                })
+                .fold(0.0f64, f64::max);
+            if dk <= 1e-9 * kmax.max(f64::MIN_POSITIVE) || t + 1 >= TRANSIENT_CAP {
+                transient = false;
+                k.copy_from_slice(&ss.k);
+                s = ss.s;
+            }
+        }
     }
+    let t_exact = js.len() / (p * p);
     let smoothed = smooth.then(|| {
         let mut out = vec![0.0; n];
         if n == 0 {
@@ -373,8 +410,13 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
             for i in 1..p {
                 d[i] = xs[i] - xt[i - 1];
             }
+            let j = if t < t_exact {
+                &js[t * p * p..(t + 1) * p * p]
+            } else {
+                &ss.j[..]
+            };
             for i in 0..p {
-                xs[i] = xt[i] + (0..p).map(|c| ss.j[i * p + c] * d[c]).sum::<f64>();
+                xs[i] = xt[i] + (0..p).map(|c| j[i * p + c] * d[c]).sum::<f64>();
             }
             out[t] = xs[0];
         }
@@ -384,6 +426,25 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
         filtered,
         smoothed,
         loglik: ll,
+    }
+}
+
+/// J = P_f F' P_next^-1 for the companion F (zero when P_next is singular: the
+/// filter is then exact and the smoother adds nothing).
+fn smoother_gain(phi: &[f64], pf: &[f64], pnext: &[f64]) -> Vec<f64> {
+    let p = phi.len();
+    // (P_f F')_{ij} = sum_c P_f[i,c] F[j,c]: column 0 uses phi, column j >= 1 is
+    // P_f column j-1.
+    let mut pff = vec![0.0; p * p];
+    for i in 0..p {
+        pff[i * p] = (0..p).map(|c| pf[i * p + c] * phi[c]).sum();
+        for j in 1..p {
+            pff[i * p + j] = pf[i * p + j - 1];
+        }
+    }
+    match invert(pnext, p) {
+        Some(inv) => matmul(&pff, &inv, p),
+        None => vec![0.0; p * p],
     }
 }
 
@@ -397,6 +458,32 @@ pub struct NoiseFit {
     pub loglik: f64,
     /// State-space BIC of each order tried, the lowest order first.
     pub bic: Vec<f64>,
+}
+
+/// The largest R for which the autocovariances gamma_0 - R, gamma_1..gamma_p
+/// stay positive definite (the smallest eigenvalue of their Toeplitz matrix),
+/// by bisection on the Levinson-Durbin prediction errors (all positive exactly
+/// when the matrix is positive definite). O(p^2) per step, 60 steps.
+fn noise_bound(gamma: &[f64]) -> f64 {
+    let pd = |r: f64| {
+        let mut g = gamma.to_vec();
+        g[0] -= r;
+        let (models, _) = levinson_durbin(&g);
+        g[0] > 0.0 && models.len() == gamma.len() - 1 && models.iter().all(|m| m.sigma2 > 0.0)
+    };
+    let (mut lo, mut hi) = (0.0, gamma[0]);
+    if !pd(0.0) {
+        return 0.0;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if pd(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
 }
 
 /// AR part for a given R by noise-compensated Yule-Walker; `None` when R leaves
@@ -433,57 +520,56 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
     let mut bics = Vec::new();
     let pmax = pmax.min(yc.len().saturating_sub(1) / 4).max(1);
     for p in pmin.clamp(1, pmax)..=pmax {
-        // Largest admissible R: gamma_0 times the product of (1 - k_i^2) bounds it
-        // from above (the innovation variance of the order-p fit); search R/bound.
-        let (m, _) = levinson_durbin(&gamma[..=p]);
-        let Some(top) = m.last() else { break };
-        let rmax = top.sigma2;
-        let eval = |a: f64| loglik_at(yfit, &gamma, a * rmax, p);
-        let grid = [
-            0.0, 1e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99,
-            0.995, 0.999,
-        ];
-        let vals: Vec<Option<(f64, ArModel)>> = grid.iter().map(|&a| eval(a)).collect();
-        let Some(ib) = (0..grid.len())
-            .filter(|&i| vals[i].is_some())
-            .max_by(|&a, &b| {
-                vals[a]
-                    .as_ref()
-                    .unwrap()
-                    .0
-                    .total_cmp(&vals[b].as_ref().unwrap().0)
-            })
-        else {
+        let rmax = noise_bound(&gamma[..=p]);
+        if !(rmax > 0.0) {
             continue;
-        };
-        // Golden-section refinement between the grid neighbours.
+        }
+        // R = alpha R_max. The likelihood peak is sharp near alpha = 1 (a nearly
+        // deterministic signal part: q falls steeply as R approaches the true
+        // noise variance), so the grid is dense in log(1 - alpha) there.
+        let mut grid: Vec<f64> = vec![1e-6, 1e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
+        grid.extend((0..=17).map(|i| 1.0 - 10f64.powf(-(0.6 + 0.2 * i as f64))));
+        let eval = |a: f64| loglik_at(yfit, &gamma, a * rmax, p);
+        let vals: Vec<f64> = grid
+            .iter()
+            .map(|&a| eval(a).map_or(f64::NEG_INFINITY, |v| v.0))
+            .collect();
+        let ib = (0..grid.len())
+            .max_by(|&a, &b| vals[a].total_cmp(&vals[b]))
+            .unwrap_or(0);
+        if !vals[ib].is_finite() {
+            continue;
+        }
+        // Golden-section refinement between the grid neighbours, in
+        // u = -log10(1 - alpha), which spreads the points near 1.
+        let to_u = |a: f64| -(1.0 - a).max(1e-15).log10();
+        let to_a = |u: f64| 1.0 - 10f64.powf(-u);
         let (mut lo, mut hi) = (
-            grid[ib.saturating_sub(1)],
-            grid[(ib + 1).min(grid.len() - 1)],
-        );
-        let (mut ba, mut bl, mut bar) = (
-            grid[ib],
-            vals[ib].as_ref().unwrap().0,
-            vals[ib].as_ref().unwrap().1.clone(),
-        );
-        let g = 0.618_033_988_749_895;
-        for _ in 0..12 {
-            let (c, d) = (hi - g * (hi - lo), lo + g * (hi - lo));
-            let fc = eval(c).map(|v| v.0).unwrap_or(f64::NEG_INFINITY);
-            let fd = eval(d).map(|v| v.0).unwrap_or(f64::NEG_INFINITY);
-            if fc > fd {
-                hi = d
+            to_u(if ib > 0 { grid[ib - 1] } else { 0.0 }),
+            to_u(if ib + 1 < grid.len() {
+                grid[ib + 1]
             } else {
-                lo = c
+                1.0 - 1e-6
+            }),
+        );
+        let (mut ba, mut bl) = (grid[ib], vals[ib]);
+        let g = 0.618_033_988_749_895;
+        for _ in 0..16 {
+            let (c, d) = (hi - g * (hi - lo), lo + g * (hi - lo));
+            let fc = eval(to_a(c)).map_or(f64::NEG_INFINITY, |v| v.0);
+            let fd = eval(to_a(d)).map_or(f64::NEG_INFINITY, |v| v.0);
+            if fc > fd {
+                hi = d;
+            } else {
+                lo = c;
             }
-            for (a, f) in [(c, fc), (d, fd)] {
+            for (u, f) in [(c, fc), (d, fd)] {
                 if f > bl {
-                    if let Some((_, ar)) = eval(a) {
-                        (ba, bl, bar) = (a, f, ar);
-                    }
+                    (ba, bl) = (to_a(u), f);
                 }
             }
         }
+        let Some((_, bar)) = eval(ba) else { continue };
         let bic = -2.0 * bl + (p as f64 + 2.0) * nfit.ln();
         bics.push(bic);
         if best.as_ref().is_none_or(|b| bic < b.0) {
@@ -503,80 +589,56 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
 mod tests {
     use super::*;
 
-    /// Dense reference: the time-varying Kalman filter and RTS smoother with full
-    /// matrices, started at the steady-state prediction covariance (so its gains
-    /// equal the steady-state ones at every step).
+    /// Dense reference: the textbook time-varying Kalman filter and RTS smoother
+    /// with full matrices, from the stationary covariance (found by iterating
+    /// the Lyapunov equation), storing every covariance.
     fn dense_reference(ssm: &StateSpace, y: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let p = ssm.ar.order();
-        let ss = ssm.steady_state();
         let n = y.len();
         let mut f = vec![0.0; p * p];
         f[..p].copy_from_slice(&ssm.ar.phi);
         for i in 1..p {
             f[i * p + i - 1] = 1.0;
         }
-        let mul = |a: &[f64], b: &[f64]| -> Vec<f64> {
-            let mut c = vec![0.0; p * p];
-            for i in 0..p {
-                for j in 0..p {
-                    c[i * p + j] = (0..p).map(|k| a[i * p + k] * b[k * p + j]).sum();
-                }
-            }
-            c
-        };
-        let tr = |a: &[f64]| -> Vec<f64> {
-            let mut c = vec![0.0; p * p];
-            for i in 0..p {
-                for j in 0..p {
-                    c[j * p + i] = a[i * p + j];
-                }
-            }
-            c
-        };
-        // Steady-state P from the implementation's gain: recompute by iterating densely.
-        let mut pp = stationary_covariance(&ssm.ar);
-        for _ in 0..5000 {
+        let ft = transpose(&f, p);
+        let mut q = vec![0.0; p * p];
+        q[0] = ssm.ar.sigma2;
+        let mut p0 = q.clone();
+        for _ in 0..20000 {
+            let mut nx = matmul(&matmul(&f, &p0, p), &ft, p);
+            nx.iter_mut().zip(&q).for_each(|(a, b)| *a += b);
+            p0 = nx;
+        }
+        let mut pp = p0;
+        let mut xs = vec![vec![0.0; p]; n];
+        let mut pfs = Vec::with_capacity(n);
+        let mut pps = Vec::with_capacity(n);
+        let mut xp = vec![0.0; p];
+        for t in 0..n {
             let s = pp[0] + ssm.r;
+            let k: Vec<f64> = (0..p).map(|i| pp[i * p] / s).collect();
+            let e = y[t] - xp[0];
+            let xf: Vec<f64> = (0..p).map(|i| xp[i] + k[i] * e).collect();
             let mut pf = pp.clone();
             for i in 0..p {
                 for j in 0..p {
-                    pf[i * p + j] -= pp[i * p] * pp[j] / s;
+                    pf[i * p + j] -= k[i] * pp[j];
                 }
             }
-            let mut nx = mul(&mul(&f, &pf), &tr(&f));
-            nx[0] += ssm.ar.sigma2;
-            pp = nx;
-        }
-        let s = pp[0] + ssm.r;
-        let k: Vec<f64> = (0..p).map(|i| pp[i * p] / s).collect();
-        for i in 0..p {
-            assert!(
-                (k[i] - ss.k[i]).abs() < 1e-9,
-                "gain {i}: {} vs {}",
-                k[i],
-                ss.k[i]
-            );
-        }
-        let mut pf = pp.clone();
-        for i in 0..p {
-            for j in 0..p {
-                pf[i * p + j] -= k[i] * pp[j];
-            }
-        }
-        let j = mul(&mul(&pf, &tr(&f)), &invert(&pp, p).unwrap());
-        let mut xs = vec![vec![0.0; p]; n];
-        let mut xp = vec![0.0; p];
-        for t in 0..n {
-            let e = y[t] - xp[0];
-            let xf: Vec<f64> = (0..p).map(|i| xp[i] + k[i] * e).collect();
             xp = (0..p)
                 .map(|i| (0..p).map(|c| f[i * p + c] * xf[c]).sum())
                 .collect();
+            let mut nx = matmul(&matmul(&f, &pf, p), &ft, p);
+            nx.iter_mut().zip(&q).for_each(|(a, b)| *a += b);
             xs[t] = xf;
+            pfs.push(pf);
+            pps.push(nx.clone());
+            pp = nx;
         }
         let filt: Vec<f64> = xs.iter().map(|v| v[0]).collect();
         let mut sm = xs.clone();
         for t in (0..n - 1).rev() {
+            let j = matmul(&matmul(&pfs[t], &ft, p), &invert(&pps[t], p).unwrap(), p);
             let pred: Vec<f64> = (0..p)
                 .map(|i| (0..p).map(|c| f[i * p + c] * xs[t][c]).sum())
                 .collect();

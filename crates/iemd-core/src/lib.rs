@@ -22,7 +22,7 @@ pub use allan::{
     oadev,
 };
 pub use config::{Config, DenoiseConfig, EmdConfig, Scheme, ScreenConfig, StopRule};
-pub use denoise::{Denoised, denoise, denoise_axes};
+pub use denoise::{Denoised, Report, denoise, denoise_axes};
 pub use emd::{
     Decomposition, DecompositionStop, ImfDiagnostics, SiftStop, decompose, decompose_axes,
 };

@@ -239,6 +239,51 @@ fn simulate<'py>(
     Ok(d)
 }
 
+/// One denoised axis: (denoised (N,), imfs (n_imfs, N), residue (N,), report JSON).
+type DenoisedAxis<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    String,
+);
+
+/// Denoises each row of a (n_axes, N) float64 array sampled at `fs` Hz, the
+/// rows in parallel. Returns per row (denoised, imfs, residue, report_json),
+/// the report being `iemd_core::Report` as JSON. Use `iemd.denoise` or
+/// `iemd.iemd`, which take keyword options.
+#[pyfunction]
+fn denoise_axes<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray2<'py, f64>,
+    fs: f64,
+    config_json: &str,
+) -> PyResult<Vec<DenoisedAxis<'py>>> {
+    let cfg = parse_config(config_json)?;
+    let rows = rows_of(&x);
+    if rows.is_empty() {
+        return Err(Error::from(iemd_core::Error::EmptyInput).into());
+    }
+    let refs: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
+    let out = py
+        .detach(|| iemd_core::denoise_axes(&refs, fs, &cfg))
+        .map_err(Error::from)?;
+    out.into_iter()
+        .map(|d| {
+            let report = serde_json::to_string(&d.report()).map_err(Error::from)?;
+            let (imfs, residue) = to_numpy(
+                py,
+                Decomposition {
+                    imfs: d.imfs,
+                    residue: d.residue,
+                    diagnostics: d.diagnostics,
+                    stop: iemd_core::DecompositionStop::Monotonic,
+                },
+            )?;
+            Ok((PyArray1::from_vec(py, d.denoised), imfs, residue, report))
+        })
+        .collect()
+}
+
 #[pymodule]
 fn _iemd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -248,5 +293,6 @@ fn _iemd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(allan, m)?)?;
     m.add_function(wrap_pyfunction!(noise_coefficients_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(denoise_axes, m)?)?;
     Ok(())
 }
