@@ -353,7 +353,7 @@ def print_tables(cases_out, methods):
     has_iemd = "iemd" in methods
     head = f"{'case':<9}{'n':>3} " + "".join(m.rjust(colw(m)) for m in methods)
     if has_iemd:
-        head += f"{'best other':>14}{'ratio':>7}{'worst':>7}  best  chosen (records)"
+        head += f"{'best other':>14}{'ratio':>7}{'worst':>7}  best  iemd chose (records)"
     print("\nRMSE (deg/s), mean over records")
     print(head)
     for c in cases_out:
