@@ -178,6 +178,11 @@ def _plain(v):
     return v
 
 
+def _finite(v):
+    """Sort key: a failed method (NaN) is never the best."""
+    return math.inf if math.isnan(v) else v
+
+
 def metrics(est, truth, snr_defined):
     err = est - truth
     sse = float(np.sum(err * err))
@@ -299,9 +304,9 @@ def main(argv=None):
                 calls[m] += 1
             r = rec["methods"]
             if "iemd" in r:
-                best_other = min(r[m]["rmse"] for m in others)
-                rec["best_other"] = min(others, key=lambda m: r[m]["rmse"])
-                rec["ratio"] = r["iemd"]["rmse"] / best_other
+                best = min(others, key=lambda m: _finite(r[m]["rmse"]))
+                rec["best_other"] = best
+                rec["ratio"] = r["iemd"]["rmse"] / r[best]["rmse"]
                 rec["iemd_le_raw"] = bool(r["iemd"]["rmse"] <= r["raw"]["rmse"])
             per_record.append(rec)
             print(f"  done {case} {label} ({x.size} samples) at {time.perf_counter() - wall0:.0f} s",
@@ -315,7 +320,7 @@ def main(argv=None):
         c = dict(case=case, description=case_description(case, a.quick), records=per_record,
                  mean_rmse=mean_rmse, mean_snr_db=mean_snr)
         if "iemd" in methods:
-            best = min(others, key=lambda m: mean_rmse[m])
+            best = min(others, key=lambda m: _finite(mean_rmse[m]))
             c.update(best_other=best, ratio=mean_rmse["iemd"] / mean_rmse[best],
                      worst_record_ratio=max(rec["ratio"] for rec in per_record),
                      iemd_best=bool(mean_rmse["iemd"] < mean_rmse[best]),
