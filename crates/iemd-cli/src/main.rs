@@ -14,7 +14,7 @@ use clap::{Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "iemd", version, propagate_version = true)]
 #[command(
-    after_help = "Exit codes: 0 success, 2 bad input or usage, 1 internal failure.\n\nExamples:\n  iemd demo\n  iemd decompose gyro.csv --column gyr_x -o imfs.csv --json report.json"
+    after_help = "Exit codes: 0 success, 2 bad input or usage, 1 internal failure.\n\nExamples:\n  iemd demo\n  iemd denoise gyro.csv --columns gyr_x,gyr_y,gyr_z -o clean.csv --json report.json\n  iemd decompose gyro.csv --column gyr_x -o imfs.csv --json report.json"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -23,6 +23,7 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    Denoise(cmd::denoise::Args),
     Decompose(cmd::decompose::Args),
     Demo(cmd::demo::Args),
     Config(cmd::config::Args),
@@ -32,6 +33,7 @@ enum Command {
 
 fn run(cli: Cli) -> error::Result<()> {
     match cli.command {
+        Command::Denoise(a) => cmd::denoise::run(a),
         Command::Decompose(a) => cmd::decompose::run(a),
         Command::Demo(a) => cmd::demo::run(a),
         Command::Config(a) => cmd::config::run(a),

@@ -58,25 +58,23 @@ pub struct SteadyState {
     pub converged: bool,
 }
 
-/// F M F' for the companion F with first row `phi`: O(p^2).
+/// F M F' for the companion F with first row `phi` and a symmetric M, in
+/// O(p^2) without allocation: with v = M phi, (F M F')_00 = phi' v, the rest of
+/// row and column 0 is v shifted down by one, and the lower-right block is M
+/// shifted by one row and one column.
 fn companion_sandwich(phi: &[f64], m: &[f64], out: &mut [f64]) {
     let p = phi.len();
-    // A = F M: row 0 = phi' M, row i = M row i-1.
-    let mut a = vec![0.0; p * p];
-    for j in 0..p {
-        a[j] = (0..p).map(|k| phi[k] * m[k * p + j]).sum();
+    let mut v = [0.0f64; 64];
+    for i in 0..p {
+        v[i] = (0..p).map(|k| m[i * p + k] * phi[k]).sum();
+    }
+    out[0] = (0..p).map(|k| phi[k] * v[k]).sum();
+    for j in 1..p {
+        out[j] = v[j - 1];
+        out[j * p] = v[j - 1];
     }
     for i in 1..p {
-        for j in 0..p {
-            a[i * p + j] = m[(i - 1) * p + j];
-        }
-    }
-    // out = A F': column 0 = A phi, column j = A column j-1.
-    for i in 0..p {
-        out[i * p] = (0..p).map(|k| a[i * p + k] * phi[k]).sum();
-        for j in 1..p {
-            out[i * p + j] = a[i * p + j - 1];
-        }
+        out[i * p + 1..i * p + p].copy_from_slice(&m[(i - 1) * p..(i - 1) * p + p - 1]);
     }
 }
 
@@ -554,7 +552,7 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
         );
         let (mut ba, mut bl) = (grid[ib], vals[ib]);
         let g = 0.618_033_988_749_895;
-        for _ in 0..16 {
+        for _ in 0..10 {
             let (c, d) = (hi - g * (hi - lo), lo + g * (hi - lo));
             let fc = eval(to_a(c)).map_or(f64::NEG_INFINITY, |v| v.0);
             let fd = eval(to_a(d)).map_or(f64::NEG_INFINITY, |v| v.0);
@@ -574,6 +572,10 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
         bics.push(bic);
         if best.as_ref().is_none_or(|b| bic < b.0) {
             best = Some((bic, p, ba * rmax, bl, bar));
+        } else if best.as_ref().is_some_and(|b| p >= b.1 + 3) {
+            // Three orders past the best without improvement: the BIC's
+            // penalty only grows from here.
+            break;
         }
     }
     let (_, _, r, ll, ar) = best?;

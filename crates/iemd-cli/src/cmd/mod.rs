@@ -4,6 +4,7 @@ pub mod allan;
 pub mod config;
 pub mod decompose;
 pub mod demo;
+pub mod denoise;
 pub mod simulate;
 
 use std::path::Path;

@@ -1,0 +1,142 @@
+//! `iemd denoise`: denoise gyro rate columns and write them under their own
+//! names beside the time column, with an optional JSON report per axis.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args as ClapArgs;
+use iemd_core::{Scheme, denoise_axes};
+use serde_json::json;
+
+use crate::error::{CliError, Result};
+use crate::io::{self, ColumnSpec, Place, Request};
+
+/// Denoise gyro rate columns (deg/s or any unit) by interval empirical mode decomposition.
+#[derive(Debug, ClapArgs)]
+#[command(after_help = "\
+Schemes: iemd (default; per-record choice by even/odd cross-validation among EMD interval
+thresholding, a whole-signal AR + RTS smoother and EMD partial reconstruction), paper (the
+paper's scheme 3 followed literally), emd (scheme 2: drop the leading noise IMFs), ar (scheme 1:
+AR model + Kalman smoother on the whole signal).
+
+The output CSV has the input's time column (when it has one) and the denoised columns under
+their input names. The JSON report gives per axis: scheme, n_imfs, j, k, bhattacharyya,
+acf_variance, classes, per-IMF diagnostics, the fitted models (AR phi in the convention
+x_t = sum phi_i x_(t-i) + a_t, innovation variance sigma2 and measurement noise r in the
+input's unit squared), noise_sigma (input unit), the iemd candidates and the one chosen.
+
+Examples:
+  iemd denoise walk.csv --columns 2,3,4 -o clean.csv --json report.json
+  iemd denoise log.csv --columns gyro_x,gyro_y,gyro_z --scheme paper -o paper.csv")]
+pub struct Args {
+    /// Input table (`-` for standard input).
+    #[arg(value_name = "INPUT")]
+    input: String,
+    /// Output CSV (`-` for standard output).
+    #[arg(short, long, value_name = "OUT.csv")]
+    output: String,
+    /// Columns to denoise, comma-separated header names or 1-based indexes.
+    /// Default: the first column that is not the time column.
+    #[arg(short, long, value_name = "NAMES", value_delimiter = ',')]
+    columns: Vec<String>,
+    /// Sampling rate in Hz. Default: from the time column, else 100 Hz.
+    #[arg(long, value_name = "HZ")]
+    fs: Option<f64>,
+    /// The time column (seconds), when its name is not `time*`, `t` or `timestamp`.
+    #[arg(long, value_name = "NAME|INDEX")]
+    time_column: Option<String>,
+    /// Denoising scheme: iemd, paper, emd or ar. Default: the configuration's (iemd).
+    #[arg(long, value_name = "SCHEME")]
+    scheme: Option<String>,
+    /// Causal Kalman filter instead of the RTS smoother (real-time use).
+    #[arg(long)]
+    causal: bool,
+    /// Write the JSON report; `-`: standard output.
+    #[arg(long, value_name = "REPORT.json")]
+    json: Option<String>,
+    /// Configuration file, JSON or TOML (see `iemd config --print-default`).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let input = Place::parse(&args.input);
+    let output = Place::parse(&args.output);
+    let report = args.json.as_deref().map(Place::parse);
+    io::check_not_input(&output, &input, "-o")?;
+    if let Some(r) = &report {
+        io::check_not_input(r, &input, "--json")?;
+        if *r == Place::Std && output == Place::Std {
+            return Err(CliError::input(
+                "-o - and --json - cannot both use standard output",
+            ));
+        }
+        if *r == output {
+            return Err(CliError::input("-o and --json name the same file"));
+        }
+    }
+    let mut cfg = super::load_config(args.config.as_deref())?;
+    if let Some(s) = &args.scheme {
+        cfg.denoise.scheme = s
+            .parse::<Scheme>()
+            .map_err(|e| CliError::input(format!("--scheme: {e}")))?;
+    }
+    if args.causal {
+        cfg.denoise.smoother = false;
+    }
+    let req = Request {
+        columns: args.columns.iter().map(|c| ColumnSpec::parse(c)).collect(),
+        fs: args.fs,
+        time: args.time_column.as_deref().map(ColumnSpec::parse),
+    };
+    let table = io::read_table(&input, &req)?;
+    if table.time_jitter > 0.05 {
+        eprintln!(
+            "warning: {}: time steps deviate from the median by up to {:.0}%; using fs = {} Hz",
+            table.source,
+            100.0 * table.time_jitter,
+            table.fs
+        );
+    }
+    let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();
+    let t0 = Instant::now();
+    let results = denoise_axes(&axes, table.fs, &cfg)
+        .map_err(|e| CliError::input(format!("{}: {e}", table.source)))?;
+    let elapsed = t0.elapsed().as_secs_f64();
+
+    let mut header: Vec<&str> = Vec::new();
+    let mut cols: Vec<&[f64]> = Vec::new();
+    if let Some(t) = &table.time {
+        header.push(&t.name);
+        cols.push(&t.values);
+    }
+    for (c, r) in table.columns.iter().zip(&results) {
+        header.push(&c.name);
+        cols.push(&r.denoised);
+    }
+    io::write_atomic(&output, |w| io::write_csv(w, &header, &cols))?;
+
+    if let Some(r) = &report {
+        let axes: Vec<serde_json::Value> = table
+            .columns
+            .iter()
+            .zip(&results)
+            .map(|(c, d)| json!({"column": c.name, "report": d.report()}))
+            .collect();
+        let value = json!({
+            "input": table.source,
+            "samples": table.columns[0].values.len(),
+            "fs_hz": table.fs,
+            "fs_source": table.fs_source.as_str(),
+            "scheme": cfg.denoise.scheme,
+            "smoother": cfg.denoise.smoother,
+            "elapsed_s": elapsed,
+            "axes": axes,
+        });
+        io::write_atomic(r, |w| {
+            serde_json::to_writer_pretty(&mut *w, &value)?;
+            writeln!(w)
+        })?;
+    }
+    Ok(())
+}
