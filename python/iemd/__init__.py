@@ -24,6 +24,7 @@ __version__: str = _iemd.__version__
 __all__ = [
     "IemdResult",
     "allan",
+    "ar_fit",
     "decompose",
     "denoise",
     "iemd",
@@ -357,6 +358,42 @@ def iemd(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0,
     """
     results, _, one_d = _denoise_rows(x, fs, scheme, axis, options, "iemd")
     return results[0] if one_d else results
+
+
+def ar_fit(x: ArrayLike, order: int, method: str = "least_squares") -> tuple[NDArray[np.float64], float]:
+    """Fits an AR(order) model to a series, its mean removed.
+
+    Convention: x_t = phi_1 x_(t-1) + ... + phi_p x_(t-p) + a_t (the paper's
+    Table 3 lists the polynomial coefficients, -phi).
+
+    Parameters
+    ----------
+    x : array_like, 1-D
+    order : int
+        The order p >= 1.
+    method : {"least_squares", "yule_walker"}
+        Least squares over t >= p (the paper), or Yule-Walker on the biased
+        autocovariances (Levinson-Durbin).
+
+    Returns
+    -------
+    (phi, sigma2)
+        phi of shape (p,), and the innovation variance (residual sum of
+        squares over the equations, or the Levinson prediction error).
+
+    Example
+    -------
+    >>> phi, s2 = iemd.ar_fit(np.sin(np.arange(500) * 0.3), 2, "yule_walker")
+    >>> phi.shape
+    (2,)
+    """
+    if not isinstance(order, (int, np.integer)) or isinstance(order, bool):
+        raise TypeError(f"order must be an int, got {type(order).__name__}")
+    a = _as_float64(x)
+    if a.ndim != 1:
+        raise ValueError(f"x must be 1-D, got shape {a.shape}")
+    phi, s2 = _iemd.ar_fit(a, int(order), method)
+    return np.asarray(phi, dtype=np.float64), float(s2)
 
 
 # ------------------------------------------------------------- instruments

@@ -8,6 +8,7 @@ from numpy.typing import NDArray
 __all__ = [
     "__version__",
     "allan",
+    "ar_fit",
     "decompose",
     "decompose_axes",
     "default_config_json",
@@ -61,3 +62,6 @@ def denoise_axes(
 
     Returns per row (denoised, imfs, residue, report_json).
     """
+
+def ar_fit(x: NDArray[np.float64], order: int, method: str) -> tuple[list[float], float]:
+    """AR(order) fit (mean removed): (phi, sigma2), x_t = sum phi_i x_(t-i) + a_t."""

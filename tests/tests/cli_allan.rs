@@ -1,61 +1,13 @@
 //! End to end: `iemd simulate` and `iemd allan`, checked against the library.
 //! Tests on recordings skip, saying so, when `../shared/data/` is absent.
 
+mod common;
+use common::{data, iemd, read_csv, stderr};
+
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use iemd_core::allan::{TauSet, noise_coefficients, oadev};
 use iemd_core::simulate::{Profile, Simulation, simulate};
-
-fn iemd_bin() -> PathBuf {
-    // target/<profile>/deps/cli_allan-<hash> -> target/<profile>/iemd
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(Path::parent).unwrap();
-    let bin = dir.join(format!("iemd{}", std::env::consts::EXE_SUFFIX));
-    assert!(
-        bin.exists(),
-        "{} not found: run `cargo test --workspace` (or `cargo build -p iemd-cli`) first",
-        bin.display()
-    );
-    bin
-}
-
-fn iemd(args: &[&str]) -> Output {
-    Command::new(iemd_bin()).args(args).output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn data(rel: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/data")
-        .join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!(
-            "SKIP: {} not found (the shared recordings are not beside this clone)",
-            p.display()
-        );
-        None
-    }
-}
-
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let mut cols = vec![Vec::new(); names.len()];
-    for line in lines {
-        for (c, f) in line.split(',').enumerate() {
-            cols[c].push(f.parse::<f64>().unwrap());
-        }
-    }
-    (names, cols)
-}
 
 fn rel(a: f64, b: f64) -> f64 {
     if a == b { 0.0 } else { ((a - b) / b).abs() }

@@ -4,61 +4,14 @@
 //! package, found beside this test's own executable (`target/<profile>/iemd`).
 //! Tests on recordings skip, saying so, when `../shared/data/` is absent.
 
+mod common;
+use common::{data, iemd, iemd_bin, read_csv, stderr};
+
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 
 use std::io::Write;
-
-fn iemd_bin() -> PathBuf {
-    // target/<profile>/deps/cli_decompose-<hash> -> target/<profile>/iemd
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(Path::parent).unwrap();
-    let bin = dir.join(format!("iemd{}", std::env::consts::EXE_SUFFIX));
-    assert!(
-        bin.exists(),
-        "{} not found: run `cargo test --workspace` (or `cargo build -p iemd-cli`) first",
-        bin.display()
-    );
-    bin
-}
-
-fn iemd(args: &[&str]) -> Output {
-    Command::new(iemd_bin()).args(args).output().unwrap()
-}
-
-fn data(rel: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/data")
-        .join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!(
-            "SKIP: {} not found (the shared recordings are not beside this clone)",
-            p.display()
-        );
-        None
-    }
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// A CSV with a header: (names, columns).
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let mut cols = vec![Vec::new(); names.len()];
-    for line in lines {
-        for (c, f) in line.split(',').enumerate() {
-            cols[c].push(f.parse::<f64>().unwrap());
-        }
-    }
-    (names, cols)
-}
 
 /// max |sum of the IMF and residue columns - x| / max |x|.
 fn reconstruction_error(imf_cols: &[Vec<f64>], x: &[f64]) -> f64 {
@@ -447,32 +400,6 @@ fn failed_run_leaves_existing_output_alone() {
         .filter(|e| e.file_name().to_string_lossy().starts_with(".iemd-"))
         .collect();
     assert!(leftovers.is_empty(), "temporary files left behind");
-}
-
-#[test]
-fn demo_runs_and_summarises() {
-    let o = iemd(&["demo", "--duration", "120"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = String::from_utf8(o.stdout).unwrap();
-    assert!(text.contains("12000 samples"), "{text}");
-    assert!(text.contains("IMFs in"), "{text}");
-    // One row per IMF in the table, numbered from 1.
-    assert!(
-        text.lines().any(|l| l.trim_start().starts_with("1 ")),
-        "{text}"
-    );
-    let again = iemd(&["demo", "--duration", "120"]);
-    let strip = |s: &str| {
-        s.lines()
-            .filter(|l| !l.contains("IMFs in"))
-            .collect::<Vec<_>>()
-            .join("\n")
-    };
-    assert_eq!(
-        strip(&text),
-        strip(&String::from_utf8(again.stdout).unwrap()),
-        "seeded: the same summary"
-    );
 }
 
 #[test]

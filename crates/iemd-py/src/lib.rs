@@ -284,6 +284,41 @@ fn denoise_axes<'py>(
         .collect()
 }
 
+/// AR(order) fit of a 1-D float64 series, mean removed: method
+/// "least_squares" (regression over t >= order) or "yule_walker" (biased
+/// autocovariances, Levinson-Durbin). Returns (phi, sigma2) with
+/// x_t = sum phi_i x_{t-i} + a_t. Use `iemd.ar_fit`.
+#[pyfunction]
+fn ar_fit(x: PyReadonlyArray1<'_, f64>, order: usize, method: &str) -> PyResult<(Vec<f64>, f64)> {
+    let v = x.as_array().to_vec();
+    iemd_core::error::check_finite(&v, None).map_err(Error::from)?;
+    if order == 0 || v.len() <= 2 * order + 1 {
+        return Err(Error::from(iemd_core::Error::TooShort {
+            len: v.len(),
+            min: 2 * order.max(1) + 2,
+            what: "an AR fit of this order",
+        })
+        .into());
+    }
+    let m = match method {
+        "least_squares" => iemd_core::model::least_squares(&v, order)
+            .0
+            .into_iter()
+            .find(|(p, _)| *p == order)
+            .map(|(_, m)| m),
+        "yule_walker" => iemd_core::model::yule_walker(&v, order).pop(),
+        _ => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "method must be \"least_squares\" or \"yule_walker\", got {method:?}"
+            )));
+        }
+    };
+    let m = m.ok_or_else(|| {
+        pyo3::exceptions::PyValueError::new_err("the normal equations are singular at this order")
+    })?;
+    Ok((m.phi, m.sigma2))
+}
+
 #[pymodule]
 fn _iemd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -294,5 +329,6 @@ fn _iemd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(noise_coefficients_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(denoise_axes, m)?)?;
+    m.add_function(wrap_pyfunction!(ar_fit, m)?)?;
     Ok(())
 }

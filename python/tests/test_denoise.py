@@ -1,0 +1,173 @@
+"""iemd.denoise / iemd.iemd as a user calls them, and the AR fits against statsmodels."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import iemd
+
+from conftest import data_file, iemd_cli
+
+FS = 100.0
+
+
+def swing(n: int = 12000, seed: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    t = np.arange(n) / FS
+    truth = 8.0 * np.sin(2 * np.pi * 0.4 * t)
+    return truth + np.random.default_rng(seed).normal(0.0, 0.45, n), truth
+
+
+def rmse(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((a - b) ** 2)))
+
+
+@pytest.mark.parametrize("scheme", ["iemd", "paper", "emd", "ar"])
+def test_every_scheme_beats_raw_on_a_swing(scheme: str) -> None:
+    x, truth = swing()
+    y = iemd.denoise(x, fs=FS, scheme=scheme)
+    assert y.shape == x.shape and y.dtype == np.float64
+    assert np.all(np.isfinite(y))
+    assert rmse(y, truth) < rmse(x, truth)
+
+
+def test_result_object_holds_the_screening_and_choice() -> None:
+    x, _ = swing()
+    r = iemd.iemd(x, fs=FS)
+    assert isinstance(r, iemd.IemdResult)
+    n_imfs = r.imfs.shape[0]
+    assert r.imfs.shape == (n_imfs, x.size) and r.residue.shape == x.shape
+    np.testing.assert_allclose(r.imfs.sum(axis=0) + r.residue, x, rtol=0, atol=1e-10)
+    assert 0 <= r.j <= n_imfs and 0 <= r.k <= n_imfs
+    assert len(r.classes) == n_imfs and set(r.classes) <= {"noise", "mixed", "signal"}
+    assert r.bhattacharyya.shape == (n_imfs,) and r.acf_variance.shape == (n_imfs,)
+    assert r.chosen in {c["name"] for c in r.candidates}
+    best = min(r.candidates, key=lambda c: c["cv_risk"])
+    assert r.chosen == best["name"]
+    p = iemd.iemd(x, fs=FS, scheme="paper")
+    assert len(p.models) == max(p.k - p.j, 0)
+    for m in p.models:
+        assert 1 <= len(m["least_squares"]["phi"]) <= 10
+        assert m["whiteness"]["lags"] >= 1
+
+
+def test_shapes_dtypes_and_axes() -> None:
+    x, _ = swing(4000)
+    x3 = np.stack([x, x[::-1].copy(), 0.5 * x], axis=1)  # (N, 3), axes in columns
+    y3 = iemd.denoise(x3, fs=FS)
+    assert y3.shape == x3.shape
+    for a in range(3):
+        np.testing.assert_array_equal(y3[:, a], iemd.denoise(x3[:, a], fs=FS))
+    yt = iemd.denoise(x3.T, fs=FS, axis=1)
+    np.testing.assert_array_equal(yt, y3.T)
+    y32 = iemd.denoise(x.astype(np.float32), fs=FS)
+    assert y32.dtype == np.float32
+    # Negative strides and Fortran order read correctly.
+    np.testing.assert_array_equal(iemd.denoise(x[::-1], fs=FS), iemd.denoise(x[::-1].copy(), fs=FS))
+    np.testing.assert_array_equal(iemd.denoise(np.asfortranarray(x3), fs=FS), y3)
+
+
+def test_errors_are_value_and_type_errors() -> None:
+    x, _ = swing(2000)
+    bad = x.copy()
+    bad[5] = np.nan
+    with pytest.raises(ValueError, match="index 5"):
+        iemd.denoise(bad, fs=FS)
+    with pytest.raises(ValueError):
+        iemd.denoise(x[:10], fs=FS)
+    with pytest.raises(ValueError):
+        iemd.denoise(x, fs=-1.0)
+    with pytest.raises(ValueError):
+        iemd.denoise(x, fs=FS, scheme="wavelet")
+    with pytest.raises(TypeError, match="smoothr"):
+        iemd.denoise(x, fs=FS, smoothr=False)
+    with pytest.raises(TypeError):
+        iemd.denoise(np.array(["a"] * 100), fs=FS)
+    with pytest.raises(ValueError):
+        iemd.denoise(np.zeros((10, 10, 10)), fs=FS)
+
+
+def test_threads_give_identical_results() -> None:
+    x, _ = swing(6000)
+    ref = iemd.denoise(x, fs=FS)
+    out: list[np.ndarray] = []
+    threads = [threading.Thread(target=lambda: out.append(iemd.denoise(x, fs=FS))) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(out) == 3
+    for y in out:
+        np.testing.assert_array_equal(y, ref)
+
+
+def test_causal_filter_option() -> None:
+    x, truth = swing()
+    y = iemd.denoise(x, fs=FS, scheme="ar", smoother=False)
+    ys = iemd.denoise(x, fs=FS, scheme="ar")
+    assert rmse(ys, truth) < rmse(y, truth) < rmse(x, truth)
+
+
+def ar2(n: int = 5000, seed: int = 3) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    e = rng.standard_normal(n)
+    x = np.zeros(n)
+    for t in range(2, n):
+        x[t] = 1.6 * x[t - 1] - 0.8 * x[t - 2] + e[t]
+    return x + 0.3
+
+
+@pytest.mark.parametrize("order", [1, 2, 5])
+def test_least_squares_matches_statsmodels_autoreg(order: int) -> None:
+    from statsmodels.tsa.ar_model import AutoReg
+
+    x = ar2()
+    phi, s2 = iemd.ar_fit(x, order, "least_squares")
+    res = AutoReg(x - x.mean(), lags=order, trend="n").fit()
+    np.testing.assert_allclose(phi, res.params, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(s2, res.sigma2, rtol=1e-8)
+
+
+@pytest.mark.parametrize("order", [1, 2, 5])
+def test_yule_walker_matches_statsmodels(order: int) -> None:
+    from statsmodels.regression.linear_model import yule_walker
+
+    x = ar2()
+    phi, s2 = iemd.ar_fit(x, order, "yule_walker")
+    rho, sigma = yule_walker(x, order=order, method="mle", demean=True)
+    np.testing.assert_allclose(phi, rho, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(s2, sigma**2, rtol=1e-8)
+
+
+def test_cli_and_package_agree_on_a_real_recording(tmp_path) -> None:
+    src = data_file("Fusion/sensor_data.csv")
+    out = tmp_path / "clean.csv"
+    col = "Gyroscope X (deg/s)"
+    subprocess.run([str(iemd_cli()), "denoise", str(src), "--columns", col, "-o", str(out)], check=True)
+    with open(src, newline="") as f:
+        rows = list(csv.reader(f))
+    head = rows[0]
+    data = np.array([[float(v) for v in r] for r in rows[1:]])
+    t = data[:, head.index("Time (s)")]
+    x = data[:, head.index(col)]
+    fs = 1.0 / np.median(np.diff(t))
+    with open(out, newline="") as f:
+        got = list(csv.reader(f))
+    assert got[0] == ["Time (s)", col]
+    cli = np.array([float(r[1]) for r in got[1:]])
+    np.testing.assert_array_equal(cli, iemd.denoise(x, fs=fs))
+    # Denoising keeps the real motion: the manoeuvres (peaks near 365 deg/s) survive.
+    assert np.max(np.abs(cli)) > 0.9 * np.max(np.abs(x))
+
+
+def test_large_three_axis_array_denoises() -> None:
+    rng = np.random.default_rng(9)
+    t = np.arange(360000) / FS
+    x = np.stack([8 * np.sin(2 * np.pi * 0.1 * (k + 1) * t) for k in range(3)], axis=1)
+    x += rng.normal(0.0, 0.3, x.shape)
+    y = iemd.denoise(x, fs=FS, scheme="emd")
+    assert y.shape == (360000, 3) and np.all(np.isfinite(y))
