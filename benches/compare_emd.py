@@ -47,6 +47,7 @@ def main() -> None:
     ap.add_argument("--skip-pyemd", action="store_true", help="leave out PyEMD (about a minute)")
     ap.add_argument("--seconds", type=float, default=3600.0, help="length of the signal in s (at 100 Hz)")
     ap.add_argument("--repeat", type=int, default=3, help="runs of iemd and emd.sift; the best is kept")
+    ap.add_argument("--fixed", type=int, default=10, help="siftings per IMF of the like-for-like run")
     args = ap.parse_args()
 
     n = int(args.seconds * FS)
@@ -94,6 +95,33 @@ def main() -> None:
         ratios.append(f"PyEMD/iemd {t_py / t_iemd:.1f}")
     ratios.append(f"emd/iemd {t_sift / t_iemd:.2f}")
     print(", ".join(parts) + "; ratio " + ", ".join(ratios))
+
+    # Like for like: the same stop rule everywhere, exactly 10 siftings per IMF
+    # (iemd "fixed", emd.sift stop_method="fixed", PyEMD FIXE=10), so the ratio
+    # measures the cost of a sifting and not the choice of stop rule. iemd's
+    # default (Rilling's criterion) rarely holds on a long noisy record, so most
+    # of its IMFs run to the 50-sifting cap; emd.sift's default is an SD rule.
+    fixed = {"rule": "fixed", "siftings": args.fixed}
+    t_if, (imfs_f, _) = best_of(args.repeat, lambda: iemd.decompose(x, stop=fixed))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        t_sf, sift_f = best_of(
+            args.repeat,
+            lambda: emd.sift.sift(x, imf_opts={"stop_method": "fixed", "max_iters": args.fixed}),
+        )
+    line = (
+        f"fixed {args.fixed} siftings: iemd {t_if:.3g} s ({imfs_f.shape[0]} IMFs), "
+        f"emd.sift {t_sf:.3g} s ({sift_f.shape[1]} IMFs)"
+    )
+    ratio = f"emd/iemd {t_sf / t_if:.1f}"
+    if not args.skip_pyemd:
+        e = EMD(FIXE=args.fixed)
+        t0 = time.perf_counter()
+        e.emd(x)
+        t_pf = time.perf_counter() - t0
+        line += f", PyEMD {t_pf:.3g} s ({e.get_imfs_and_residue()[0].shape[0]} IMFs)"
+        ratio = f"PyEMD/iemd {t_pf / t_if:.0f}, " + ratio
+    print(line + "; ratio " + ratio)
 
 
 if __name__ == "__main__":

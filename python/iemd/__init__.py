@@ -247,6 +247,12 @@ class IemdResult:
     report : dict
         All of the above (and per-IMF sifting diagnostics) as plain data,
         the same as the CLI's ``--json`` report per axis.
+
+    Example
+    -------
+    >>> r = iemd.iemd(np.random.default_rng(3).normal(0.0, 0.3, 4000), fs=100.0)
+    >>> r.denoised.shape, len(r.classes) == r.imfs.shape[0]
+    ((4000,), True)
     """
 
     def __init__(self, denoised: NDArray[Any], imfs: NDArray[np.float64],
