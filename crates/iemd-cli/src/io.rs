@@ -519,6 +519,42 @@ fn jitter(t: &[f64]) -> f64 {
 }
 
 /// Refuses an output that would overwrite the input.
+/// Checks the outputs of a command that writes a table and maybe a report:
+/// neither may be the input, and they may not be the same place.
+pub fn check_outputs(input: &Place, output: &Place, report: Option<&Place>) -> Result<()> {
+    check_not_input(output, input, "-o")?;
+    if let Some(r) = report {
+        check_not_input(r, input, "--json")?;
+        if *r == Place::Std && *output == Place::Std {
+            return Err(CliError::input(
+                "-o - and --json - cannot both use standard output",
+            ));
+        }
+        if r == output {
+            return Err(CliError::input("-o and --json name the same file"));
+        }
+    }
+    Ok(())
+}
+
+/// Warns on standard error about a jittering or repeating time column.
+pub fn warn_about_time(table: &Table) {
+    if table.time_jitter > 0.05 {
+        eprintln!(
+            "warning: {}: time steps deviate from the median by up to {:.0}%; using fs = {} Hz",
+            table.source,
+            100.0 * table.time_jitter,
+            table.fs
+        );
+    }
+    if table.time_repeats > 0 {
+        eprintln!(
+            "warning: {}: {} rows repeat the previous row's time",
+            table.source, table.time_repeats
+        );
+    }
+}
+
 pub fn check_not_input(output: &Place, input: &Place, what: &str) -> Result<()> {
     match (output, input) {
         (Place::File(o), Place::File(i)) if same_file(o, i) => Err(CliError::input(format!(

@@ -33,7 +33,8 @@
 //!     - `emd`: the significance-gated partial reconstruction above;
 //!     - `raw`: the input itself, so the choice is never worse than doing nothing
 //!       by the risk estimate;
-//!   by a risk estimate that never sees the truth: even/odd two-fold cross
+//!
+//!   The choice is made by a risk estimate that never sees the truth: even/odd two-fold cross
 //!   validation. Each candidate denoises the even samples (at fs/2) and predicts
 //!   the odd ones by band-limited half-sample interpolation (FFT of the
 //!   half-sample-symmetric extension), and vice versa; the candidate with the

@@ -5,6 +5,12 @@
 //! One module per pipeline stage; data flows one way:
 //! [`emd`] (decompose) -> screen -> model -> filter -> reconstruct.
 
+// `!(x > 0.0)` is how the numerical code says "not positive, or NaN": the
+// negation is what treats NaN as failing, which `x <= 0.0` would not.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the formulas (G[i][j], phi[k]) in the linear algebra.
+#![allow(clippy::needless_range_loop)]
+
 pub mod allan;
 pub mod config;
 pub mod denoise;

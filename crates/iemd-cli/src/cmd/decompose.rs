@@ -51,18 +51,7 @@ pub fn run(args: Args) -> Result<()> {
     let input = Place::parse(&args.input);
     let output = Place::parse(&args.output);
     let report = args.json.as_deref().map(Place::parse);
-    io::check_not_input(&output, &input, "-o")?;
-    if let Some(r) = &report {
-        io::check_not_input(r, &input, "--json")?;
-        if *r == Place::Std && output == Place::Std {
-            return Err(CliError::input(
-                "-o - and --json - cannot both use standard output",
-            ));
-        }
-        if *r == output {
-            return Err(CliError::input("-o and --json name the same file"));
-        }
-    }
+    io::check_outputs(&input, &output, report.as_ref())?;
     let cfg = super::load_config(args.config.as_deref())?;
     let req = Request {
         columns: args
@@ -75,20 +64,7 @@ pub fn run(args: Args) -> Result<()> {
         time: args.time_column.as_deref().map(ColumnSpec::parse),
     };
     let table = io::read_table(&input, &req)?;
-    if table.time_jitter > 0.05 {
-        eprintln!(
-            "warning: {}: time steps deviate from the median by up to {:.0}%; using fs = {} Hz",
-            table.source,
-            100.0 * table.time_jitter,
-            table.fs
-        );
-    }
-    if table.time_repeats > 0 {
-        eprintln!(
-            "warning: {}: {} rows repeat the previous row's time",
-            table.source, table.time_repeats
-        );
-    }
+    io::warn_about_time(&table);
     let x = &table.columns[0].values;
     let t0 = Instant::now();
     let d =

@@ -63,18 +63,7 @@ pub fn run(args: Args) -> Result<()> {
     let input = Place::parse(&args.input);
     let output = Place::parse(&args.output);
     let report = args.json.as_deref().map(Place::parse);
-    io::check_not_input(&output, &input, "-o")?;
-    if let Some(r) = &report {
-        io::check_not_input(r, &input, "--json")?;
-        if *r == Place::Std && output == Place::Std {
-            return Err(CliError::input(
-                "-o - and --json - cannot both use standard output",
-            ));
-        }
-        if *r == output {
-            return Err(CliError::input("-o and --json name the same file"));
-        }
-    }
+    io::check_outputs(&input, &output, report.as_ref())?;
     let mut cfg = super::load_config(args.config.as_deref())?;
     if let Some(s) = &args.scheme {
         cfg.denoise.scheme = s
@@ -90,14 +79,7 @@ pub fn run(args: Args) -> Result<()> {
         time: args.time_column.as_deref().map(ColumnSpec::parse),
     };
     let table = io::read_table(&input, &req)?;
-    if table.time_jitter > 0.05 {
-        eprintln!(
-            "warning: {}: time steps deviate from the median by up to {:.0}%; using fs = {} Hz",
-            table.source,
-            100.0 * table.time_jitter,
-            table.fs
-        );
-    }
+    io::warn_about_time(&table);
     let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();
     let t0 = Instant::now();
     let results = denoise_axes(&axes, table.fs, &cfg)
