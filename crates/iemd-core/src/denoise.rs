@@ -89,18 +89,34 @@ pub struct Candidate {
     pub cv_risk: f64,
 }
 
-/// Everything the denoiser computed for one axis.
+/// Everything the denoiser computed for one axis: the series and the report.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Denoised {
     /// The denoised series, same length as the input.
     pub denoised: Vec<f64>,
-    pub scheme: Scheme,
-    /// The decomposition of the input.
+    /// The decomposition of the input: IMF_1 first, and the residue.
     pub imfs: Vec<Vec<f64>>,
     pub residue: Vec<f64>,
+    /// Everything else: screening, classes, models, the `iemd` choice.
+    pub report: Report,
+}
+
+/// What the denoiser found besides the series: what the CLI's `--json` report
+/// and the Python result's `report` hold, per axis. Units: the input's (deg/s
+/// for gyro rates); noise_sigma is the white-noise standard deviation per sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub scheme: Scheme,
+    pub n_imfs: usize,
+    /// Sifting diagnostics of each IMF.
     pub diagnostics: Vec<ImfDiagnostics>,
-    /// Screening results (j, k, distances, ACF variances).
-    pub screening: Screening,
+    /// Noise boundary j and signal boundary k (1-based, screening), and the
+    /// screening statistics.
+    pub j: usize,
+    pub k: usize,
+    pub bhattacharyya: Vec<f64>,
+    pub acf_variance: Vec<f64>,
+    pub acf_lags: usize,
     /// Class of each IMF as the scheme used it (`paper`: the screening's;
     /// `emd`: noise or signal; `iemd`: for interval thresholding noise when no
     /// interval was kept, signal when all were, mixed otherwise, and signal for
@@ -112,53 +128,9 @@ pub struct Denoised {
     pub signal_model: Option<NoiseFit>,
     /// Noise level sigma read from IMF_1 (schemes `emd`, `iemd`).
     pub noise_sigma: Option<f64>,
-    /// `iemd`: the candidates and their risks, and the one chosen.
+    /// `iemd`: the candidates with their risks, and the one chosen.
     pub candidates: Vec<Candidate>,
     pub chosen: Option<String>,
-}
-
-/// The part of [`Denoised`] without the series: what the CLI's `--json` report
-/// and the Python result's `report` hold, per axis. Units: the input's (deg/s
-/// for gyro rates); noise_sigma is the white-noise standard deviation per sample.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Report {
-    pub scheme: Scheme,
-    pub n_imfs: usize,
-    /// Noise boundary j and signal boundary k (1-based, screening).
-    pub j: usize,
-    pub k: usize,
-    pub bhattacharyya: Vec<f64>,
-    pub acf_variance: Vec<f64>,
-    pub acf_lags: usize,
-    pub classes: Vec<Class>,
-    pub diagnostics: Vec<ImfDiagnostics>,
-    pub models: Vec<MixedModel>,
-    pub signal_model: Option<NoiseFit>,
-    pub noise_sigma: Option<f64>,
-    pub candidates: Vec<Candidate>,
-    pub chosen: Option<String>,
-}
-
-impl Denoised {
-    /// Everything but the series.
-    pub fn report(&self) -> Report {
-        Report {
-            scheme: self.scheme,
-            n_imfs: self.imfs.len(),
-            j: self.screening.j,
-            k: self.screening.k,
-            bhattacharyya: self.screening.bhattacharyya.clone(),
-            acf_variance: self.screening.acf_variance.clone(),
-            acf_lags: self.screening.acf_lags,
-            classes: self.classes.clone(),
-            diagnostics: self.diagnostics.clone(),
-            models: self.models.clone(),
-            signal_model: self.signal_model.clone(),
-            noise_sigma: self.noise_sigma,
-            candidates: self.candidates.clone(),
-            chosen: self.chosen.clone(),
-        }
-    }
 }
 
 /// Denoises one axis sampled at `fs` Hz.
@@ -203,73 +175,67 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
     let d = decompose(x, &cfg.emd).expect("input checked");
     let screening = screen(x, &d.imfs, &cfg.screen);
     let dc = &cfg.denoise;
-    let n_imfs = d.n_imfs();
-    let mut out = Denoised {
-        denoised: Vec::new(),
+    let mut report = Report {
         scheme: dc.scheme,
-        imfs: Vec::new(),
-        residue: Vec::new(),
+        n_imfs: d.n_imfs(),
         diagnostics: d.diagnostics.clone(),
-        classes: (0..n_imfs).map(|i| screening.class(i)).collect(),
-        screening,
+        j: screening.j,
+        k: screening.k,
+        bhattacharyya: screening.bhattacharyya.clone(),
+        acf_variance: screening.acf_variance.clone(),
+        acf_lags: screening.acf_lags,
+        classes: (0..d.n_imfs()).map(|i| screening.class(i)).collect(),
         models: Vec::new(),
         signal_model: None,
         noise_sigma: None,
         candidates: Vec::new(),
         chosen: None,
     };
-    match dc.scheme {
+    let denoised = match dc.scheme {
         Scheme::Paper => {
-            let (y, models) = paper_scheme(&d, &out.screening, dc);
-            out.denoised = y;
-            out.models = models;
+            let (y, models) = paper_scheme(&d, &screening, dc);
+            report.models = models;
+            y
         }
         Scheme::Ar => {
             let (y, m) = ar_scheme(x, dc);
-            out.denoised = y;
-            out.signal_model = m;
+            report.signal_model = m;
+            y
         }
-        Scheme::Emd => {
+        Scheme::Emd | Scheme::Iemd => {
+            let kind = if dc.scheme == Scheme::Emd {
+                Kind::Emd
+            } else {
+                let kinds = [Kind::IntervalThreshold, Kind::ArRts, Kind::Emd, Kind::Raw];
+                let risks = cross_validate(x, &kinds, cfg);
+                let best = (0..kinds.len())
+                    .min_by(|&a, &b| risks[a].total_cmp(&risks[b]))
+                    .unwrap_or(kinds.len() - 1);
+                report.candidates = kinds
+                    .iter()
+                    .zip(&risks)
+                    .map(|(k, &r)| Candidate {
+                        name: k.name().to_string(),
+                        cv_risk: r,
+                    })
+                    .collect();
+                report.chosen = Some(kinds[best].name().to_string());
+                kinds[best]
+            };
             let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
-            let (y, keep_from, sigma) = emd_scheme(&d, &cal);
-            out.classes = (0..n_imfs)
-                .map(|i| {
-                    if i < keep_from {
-                        Class::Noise
-                    } else {
-                        Class::Signal
-                    }
-                })
-                .collect();
-            out.denoised = y;
-            out.noise_sigma = Some(sigma);
+            let r = apply(kind, x, &d, &cal, dc);
+            report.classes = r.classes;
+            report.signal_model = r.model;
+            report.noise_sigma = Some(sigma_of(&d, &cal));
+            r.y
         }
-        Scheme::Iemd => {
-            let kinds = [Kind::IntervalThreshold, Kind::ArRts, Kind::Emd, Kind::Raw];
-            let risks = cross_validate(x, &kinds, cfg);
-            let best = (0..kinds.len())
-                .min_by(|&a, &b| risks[a].total_cmp(&risks[b]))
-                .unwrap_or(3);
-            out.candidates = kinds
-                .iter()
-                .zip(&risks)
-                .map(|(k, &r)| Candidate {
-                    name: k.name().to_string(),
-                    cv_risk: r,
-                })
-                .collect();
-            out.chosen = Some(kinds[best].name().to_string());
-            let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
-            let r = apply(kinds[best], x, &d, &cal, dc);
-            out.denoised = r.y;
-            out.signal_model = r.model;
-            out.noise_sigma = Some(sigma_of(&d, &cal));
-            out.classes = r.classes;
-        }
+    };
+    Denoised {
+        denoised,
+        imfs: d.imfs,
+        residue: d.residue,
+        report,
     }
-    out.imfs = d.imfs;
-    out.residue = d.residue;
-    out
 }
 
 fn sum_into(y: &mut [f64], v: &[f64]) {

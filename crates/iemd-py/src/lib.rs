@@ -23,16 +23,20 @@ fn parse_config(config_json: &str) -> Result<Config, Error> {
 
 /// IMFs as one (n_imfs, N) C-ordered array and the residue.
 fn to_numpy(py: Python<'_>, d: Decomposition) -> PyResult<Imfs<'_>> {
-    let n = d.residue.len();
-    let rows = d.imfs.len();
+    imfs_to_numpy(py, d.imfs, d.residue)
+}
+
+fn imfs_to_numpy(py: Python<'_>, imfs: Vec<Vec<f64>>, residue: Vec<f64>) -> PyResult<Imfs<'_>> {
+    let n = residue.len();
+    let rows = imfs.len();
     let mut flat = Vec::with_capacity(rows * n);
-    d.imfs.iter().for_each(|imf| flat.extend_from_slice(imf));
+    imfs.iter().for_each(|imf| flat.extend_from_slice(imf));
     let imfs = Array2::from_shape_vec((rows, n), flat).map_err(|e| {
         PyRuntimeError::new_err(format!("internal failure: IMFs of unequal length: {e}"))
     })?;
     Ok((
         PyArray2::from_owned_array(py, imfs),
-        PyArray1::from_vec(py, d.residue),
+        PyArray1::from_vec(py, residue),
     ))
 }
 
@@ -269,16 +273,8 @@ fn denoise_axes<'py>(
         .map_err(Error::from)?;
     out.into_iter()
         .map(|d| {
-            let report = serde_json::to_string(&d.report()).map_err(Error::from)?;
-            let (imfs, residue) = to_numpy(
-                py,
-                Decomposition {
-                    imfs: d.imfs,
-                    residue: d.residue,
-                    diagnostics: d.diagnostics,
-                    stop: iemd_core::DecompositionStop::Monotonic,
-                },
-            )?;
+            let report = serde_json::to_string(&d.report).map_err(Error::from)?;
+            let (imfs, residue) = imfs_to_numpy(py, d.imfs, d.residue)?;
             Ok((PyArray1::from_vec(py, d.denoised), imfs, residue, report))
         })
         .collect()

@@ -84,7 +84,7 @@ pub fn run(args: Args) -> Result<()> {
         let e: Vec<f64> = (0..3)
             .map(|a| rmse(&res[a].denoised, &out.truth_gyro[a]))
             .collect();
-        let r = res[0].report();
+        let r = &res[0].report;
         let note = match scheme {
             Scheme::Iemd => format!("chose {}", r.chosen.as_deref().unwrap_or("-")),
             _ => format!("j {} k {} of {} IMFs", r.j, r.k, r.n_imfs),

@@ -103,7 +103,7 @@ pub fn run(args: Args) -> Result<()> {
             .columns
             .iter()
             .zip(&results)
-            .map(|(c, d)| json!({"column": c.name, "report": d.report()}))
+            .map(|(c, d)| json!({"column": c.name, "report": d.report}))
             .collect();
         let value = json!({
             "input": table.source,

@@ -36,11 +36,11 @@ fn every_scheme_denoises_a_swing() {
         assert!(d.denoised.iter().all(|v| v.is_finite()));
         let e = rmse(&d.denoised, &truth);
         assert!(e < raw, "{s:?}: rmse {e} vs raw {raw}");
-        assert_eq!(d.classes.len(), d.imfs.len());
+        assert_eq!(d.report.classes.len(), d.imfs.len());
     }
     let d = denoise(&x, fs, &Config::default()).unwrap();
-    assert_eq!(d.candidates.len(), 4);
-    assert!(d.chosen.is_some());
+    assert_eq!(d.report.candidates.len(), 4);
+    assert!(d.report.chosen.is_some());
     assert!(rmse(&d.denoised, &truth) < 0.5 * raw);
 }
 
@@ -73,11 +73,11 @@ fn iemd_keeps_a_swept_sine() {
         .max_by(|&a, &b| energy[a].total_cmp(&energy[b]))
         .unwrap();
     assert_ne!(
-        d.classes[top],
+        d.report.classes[top],
         Class::Noise,
         "{:?} chosen {:?}",
-        d.classes,
-        d.chosen
+        d.report.classes,
+        d.report.chosen
     );
     assert!(rmse(&d.denoised, &truth) < rmse(&x, &truth));
     let kept: f64 = d
@@ -102,13 +102,13 @@ fn paper_screening_orders_noise_mixed_signal() {
         .map(|(i, e)| e + 5.0 * (2.0 * PI * 0.05 * i as f64 / fs).sin())
         .collect();
     let d = denoise(&x, fs, &with_scheme(Scheme::Paper)).unwrap();
-    let s = &d.screening;
+    let s = &d.report;
     assert!(s.j >= 1 && s.j <= s.k.max(s.j), "j {} k {}", s.j, s.k);
-    assert_eq!(d.classes[0], Class::Noise);
-    assert_eq!(*d.classes.last().unwrap(), Class::Signal);
+    assert_eq!(d.report.classes[0], Class::Noise);
+    assert_eq!(*d.report.classes.last().unwrap(), Class::Signal);
     assert!(s.acf_variance[0] < 0.01, "{:?}", s.acf_variance);
-    assert_eq!(d.models.len(), s.k.saturating_sub(s.j));
-    for m in &d.models {
+    assert_eq!(d.report.models.len(), s.k.saturating_sub(s.j));
+    for m in &d.report.models {
         assert!(m.least_squares.order() >= 1 && m.least_squares.order() <= 10);
     }
 }
