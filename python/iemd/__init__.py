@@ -315,8 +315,9 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
         Sampling rate in Hz.
     scheme : {"iemd", "paper", "emd", "ar"}, default "iemd"
         "iemd": the robust default (per-record choice by cross-validation
-        among EMD interval thresholding, a whole-signal AR + RTS smoother and
-        EMD partial reconstruction); "paper": the paper's scheme 3 followed
+        among EMD interval thresholding, a whole-signal AR + RTS smoother,
+        EMD partial reconstruction, the paper scheme, the mean and the raw
+        input); "paper": the paper's scheme 3 followed
         literally; "emd": traditional EMD denoising (scheme 2); "ar": AR
         model + Kalman smoother on the whole signal (scheme 1).
     axis : int, default 0

@@ -31,6 +31,10 @@
 //!       the residue is kept. It localises steps and bursts;
 //!     - `ar_rts`: scheme 1 on the whole signal (tones, swings);
 //!     - `emd`: the significance-gated partial reconstruction above;
+//!     - `paper`: scheme 3 as above (on still records its screening removes
+//!       almost everything, which is then right);
+//!     - `mean`: the record's mean, the best estimate of a still record whose
+//!       noise is white;
 //!     - `raw`: the input itself, so the choice is never worse than doing nothing
 //!       by the risk estimate;
 //!
@@ -118,9 +122,10 @@ pub struct Report {
     pub acf_variance: Vec<f64>,
     pub acf_lags: usize,
     /// Class of each IMF as the scheme used it (`paper`: the screening's;
-    /// `emd`: noise or signal; `iemd`: for interval thresholding noise when no
-    /// interval was kept, signal when all were, mixed otherwise, and signal for
-    /// every IMF when a whole-signal candidate was chosen, since it drops none).
+    /// `emd`: noise or signal; `iemd`: as the chosen candidate used them: for
+    /// interval thresholding noise when no interval was kept, signal when all
+    /// were, mixed otherwise; signal for every IMF under `ar_rts` and `raw`,
+    /// which drop none; noise for every IMF under `mean`).
     pub classes: Vec<Class>,
     /// Models of the mixed IMFs (scheme `paper`).
     pub models: Vec<MixedModel>,
@@ -206,7 +211,14 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
             let kind = if dc.scheme == Scheme::Emd {
                 Kind::Emd
             } else {
-                let kinds = [Kind::IntervalThreshold, Kind::ArRts, Kind::Emd, Kind::Raw];
+                let kinds = [
+                    Kind::IntervalThreshold,
+                    Kind::ArRts,
+                    Kind::Emd,
+                    Kind::Paper,
+                    Kind::Mean,
+                    Kind::Raw,
+                ];
                 let risks = cross_validate(x, &kinds, cfg);
                 let best = (0..kinds.len())
                     .min_by(|&a, &b| risks[a].total_cmp(&risks[b]))
@@ -223,7 +235,7 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
                 kinds[best]
             };
             let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
-            let r = apply(kind, x, &d, &cal, dc);
+            let r = apply(kind, x, &d, &cal, cfg);
             report.classes = r.classes;
             report.signal_model = r.model;
             report.noise_sigma = Some(sigma_of(&d, &cal));
@@ -411,6 +423,8 @@ enum Kind {
     ArRts,
     Emd,
     Raw,
+    Paper,
+    Mean,
 }
 
 impl Kind {
@@ -420,6 +434,8 @@ impl Kind {
             Kind::ArRts => "ar_rts",
             Kind::Emd => "emd",
             Kind::Raw => "raw",
+            Kind::Paper => "paper",
+            Kind::Mean => "mean",
         }
     }
 }
@@ -430,13 +446,8 @@ struct Applied {
     classes: Vec<Class>,
 }
 
-fn apply(
-    kind: Kind,
-    x: &[f64],
-    d: &Decomposition,
-    cal: &Calibration,
-    dc: &DenoiseConfig,
-) -> Applied {
+fn apply(kind: Kind, x: &[f64], d: &Decomposition, cal: &Calibration, cfg: &Config) -> Applied {
+    let dc = &cfg.denoise;
     match kind {
         Kind::IntervalThreshold => {
             let (y, classes) = interval_threshold(d, cal, dc.threshold_c);
@@ -477,6 +488,23 @@ fn apply(
             model: None,
             classes: vec![Class::Signal; d.n_imfs()],
         },
+        Kind::Paper => {
+            let screening = screen(x, &d.imfs, &cfg.screen);
+            let (y, _) = paper_scheme(d, &screening, dc);
+            Applied {
+                y,
+                model: None,
+                classes: (0..d.n_imfs()).map(|i| screening.class(i)).collect(),
+            }
+        }
+        Kind::Mean => {
+            let m = model::mean(x);
+            Applied {
+                y: vec![m; x.len()],
+                model: None,
+                classes: vec![Class::Noise; d.n_imfs()],
+            }
+        }
     }
 }
 
@@ -497,7 +525,7 @@ fn cross_validate(x: &[f64], kinds: &[Kind], cfg: &Config) -> Vec<f64> {
             &cfg.emd,
         );
         for (r, &kind) in risk.iter_mut().zip(kinds) {
-            let est = apply(kind, train, &d, &cal, dc).y;
+            let est = apply(kind, train, &d, &cal, cfg).y;
             let pred = fractional_shift(&est, shift, test.len(), &mut planner);
             *r += test
                 .iter()

@@ -15,7 +15,8 @@ use crate::io::{self, ColumnSpec, Place, Request};
 #[derive(Debug, ClapArgs)]
 #[command(after_help = "\
 Schemes: iemd (default; per-record choice by even/odd cross-validation among EMD interval
-thresholding, a whole-signal AR + RTS smoother and EMD partial reconstruction), paper (the
+thresholding, a whole-signal AR + RTS smoother, EMD partial reconstruction, the paper scheme,
+the mean and the raw input), paper (the
 paper's scheme 3 followed literally), emd (scheme 2: drop the leading noise IMFs), ar (scheme 1:
 AR model + Kalman smoother on the whole signal).
 

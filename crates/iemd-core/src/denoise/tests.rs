@@ -39,7 +39,7 @@ fn every_scheme_denoises_a_swing() {
         assert_eq!(d.report.classes.len(), d.imfs.len());
     }
     let d = denoise(&x, fs, &Config::default()).unwrap();
-    assert_eq!(d.report.candidates.len(), 4);
+    assert_eq!(d.report.candidates.len(), 6);
     assert!(d.report.chosen.is_some());
     assert!(rmse(&d.denoised, &truth) < 0.5 * raw);
 }
