@@ -652,8 +652,10 @@ mod tests {
         (filt, sm.iter().map(|v| v[0]).collect())
     }
 
-    fn noisy_ar2(n: usize) -> Vec<f64> {
-        let mut s = 99u64;
+    /// An AR(2) resonator x (innovations uniform, variance 1/12) and y = x plus
+    /// uniform noise of variance 4/12, from a fixed LCG.
+    fn noisy_ar2(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut s = seed;
         let mut u = || {
             s = s
                 .wrapping_mul(6364136223846793005)
@@ -664,12 +666,13 @@ mod tests {
         for t in 2..n {
             x[t] = 1.6 * x[t - 1] - 0.8 * x[t - 2] + u();
         }
-        x.iter().map(|v| v + 2.0 * u()).collect()
+        let y = x.iter().map(|v| v + 2.0 * u()).collect();
+        (x, y)
     }
 
     #[test]
     fn matches_dense_reference() {
-        let y = noisy_ar2(400);
+        let (_, y) = noisy_ar2(400, 99);
         let m = StateSpace {
             ar: ArModel {
                 phi: vec![1.6, -0.8],
@@ -693,18 +696,7 @@ mod tests {
     #[test]
     fn smoothing_reduces_error_and_ml_finds_the_noise() {
         let n = 20000;
-        let mut s = 5u64;
-        let mut u = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
-        let mut x = vec![0.0; n];
-        for t in 2..n {
-            x[t] = 1.6 * x[t - 1] - 0.8 * x[t - 2] + u();
-        }
-        let y: Vec<f64> = x.iter().map(|v| v + 2.0 * u()).collect();
+        let (x, y) = noisy_ar2(n, 5);
         let fit = fit_ar_plus_noise(&y, 1, 6, 20000).unwrap();
         let r_true = 4.0 / 12.0;
         assert!(

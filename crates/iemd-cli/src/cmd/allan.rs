@@ -8,7 +8,7 @@ use iemd_core::allan::{self, NoiseReport, TauSet};
 use serde_json::json;
 
 use crate::error::{CliError, Result};
-use crate::io::{self, ColumnSpec, Place, Request, Table};
+use crate::io::{self, Place, Table};
 
 /// Allan deviation of gyro rate columns (deg/s) with the IEEE Std 952 noise coefficients.
 #[derive(Debug, ClapArgs)]
@@ -23,19 +23,8 @@ Examples:
   iemd allan static.csv --columns gyro_x,gyro_y,gyro_z --plot allan.svg
   iemd allan gyro2_x.txt --fs 1 --taus decade --json -")]
 pub struct Args {
-    /// Input table (`-` for standard input).
-    #[arg(value_name = "INPUT")]
-    input: String,
-    /// Columns to analyse, comma-separated header names or 1-based indexes.
-    /// Default: the first column that is not the time column.
-    #[arg(short, long, value_name = "NAMES", value_delimiter = ',')]
-    columns: Vec<String>,
-    /// Sampling rate in Hz. Default: from the time column, else 100 Hz.
-    #[arg(long, value_name = "HZ")]
-    fs: Option<f64>,
-    /// The time column (seconds), when its name is not `time*`, `t` or `timestamp`.
-    #[arg(long, value_name = "NAME|INDEX")]
-    time_column: Option<String>,
+    #[command(flatten)]
+    src: super::InputColumns,
     /// Averaging times: octave (m = 1, 2, 4, ...), decade (1, 2, 5 per decade), all, or a number of log-spaced points.
     #[arg(long, default_value = "octave", value_name = "SET")]
     taus: String,
@@ -48,7 +37,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let input = Place::parse(&args.input);
+    let input = args.src.place();
     let report = args.json.as_deref().map(Place::parse);
     if let Some(r) = &report {
         io::check_not_input(r, &input, "--json")?;
@@ -57,11 +46,7 @@ pub fn run(args: Args) -> Result<()> {
         io::check_not_input(&Place::File(p.clone()), &input, "--plot")?;
     }
     let taus = TauSet::parse(&args.taus).map_err(|e| CliError::input(format!("--taus: {e}")))?;
-    let req = Request {
-        columns: args.columns.iter().map(|c| ColumnSpec::parse(c)).collect(),
-        fs: args.fs,
-        time: args.time_column.as_deref().map(ColumnSpec::parse),
-    };
+    let req = args.src.request();
     let table = io::read_table(&input, &req)?;
     let reports: Vec<NoiseReport> = {
         let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();

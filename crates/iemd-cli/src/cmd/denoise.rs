@@ -9,7 +9,7 @@ use iemd_core::{Scheme, denoise_axes};
 use serde_json::json;
 
 use crate::error::{CliError, Result};
-use crate::io::{self, ColumnSpec, Place, Request};
+use crate::io::{self, Place};
 
 /// Denoise gyro rate columns (deg/s or any unit) by interval empirical mode decomposition.
 #[derive(Debug, ClapArgs)]
@@ -30,22 +30,11 @@ Examples:
   iemd denoise walk.csv --columns 2,3,4 -o clean.csv --json report.json
   iemd denoise log.csv --columns gyro_x,gyro_y,gyro_z --scheme paper -o paper.csv")]
 pub struct Args {
-    /// Input table (`-` for standard input).
-    #[arg(value_name = "INPUT")]
-    input: String,
+    #[command(flatten)]
+    src: super::InputColumns,
     /// Output CSV (`-` for standard output).
     #[arg(short, long, value_name = "OUT.csv")]
     output: String,
-    /// Columns to denoise, comma-separated header names or 1-based indexes.
-    /// Default: the first column that is not the time column.
-    #[arg(short, long, value_name = "NAMES", value_delimiter = ',')]
-    columns: Vec<String>,
-    /// Sampling rate in Hz. Default: from the time column, else 100 Hz.
-    #[arg(long, value_name = "HZ")]
-    fs: Option<f64>,
-    /// The time column (seconds), when its name is not `time*`, `t` or `timestamp`.
-    #[arg(long, value_name = "NAME|INDEX")]
-    time_column: Option<String>,
     /// Denoising scheme: iemd, paper, emd or ar. Default: the configuration's (iemd).
     #[arg(long, value_name = "SCHEME")]
     scheme: Option<String>,
@@ -61,7 +50,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let input = Place::parse(&args.input);
+    let input = args.src.place();
     let output = Place::parse(&args.output);
     let report = args.json.as_deref().map(Place::parse);
     io::check_outputs(&input, &output, report.as_ref())?;
@@ -74,11 +63,7 @@ pub fn run(args: Args) -> Result<()> {
     if args.causal {
         cfg.denoise.smoother = false;
     }
-    let req = Request {
-        columns: args.columns.iter().map(|c| ColumnSpec::parse(c)).collect(),
-        fs: args.fs,
-        time: args.time_column.as_deref().map(ColumnSpec::parse),
-    };
+    let req = args.src.request();
     let table = io::read_table(&input, &req)?;
     io::warn_about_time(&table);
     let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();

@@ -12,6 +12,41 @@ use std::path::Path;
 use iemd_core::Config;
 
 use crate::error::{CliError, Result};
+use crate::io::{ColumnSpec, Place, Request};
+
+/// The input of a subcommand that reads rate columns (`allan`, `denoise`).
+#[derive(Debug, clap::Args)]
+pub struct InputColumns {
+    /// Input table (`-` for standard input).
+    #[arg(value_name = "INPUT")]
+    pub input: String,
+    /// Columns to use, comma-separated header names or 1-based indexes.
+    /// Default: the first column that is not the time column.
+    #[arg(short, long, value_name = "NAMES", value_delimiter = ',')]
+    pub columns: Vec<String>,
+    /// Sampling rate in Hz. Default: from the time column, else 100 Hz.
+    #[arg(long, value_name = "HZ")]
+    pub fs: Option<f64>,
+    /// The time column (seconds), when its name is not `time*`, `t` or `timestamp`.
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub time_column: Option<String>,
+}
+
+impl InputColumns {
+    /// Where the input is read from.
+    pub fn place(&self) -> Place {
+        Place::parse(&self.input)
+    }
+
+    /// What to read from it.
+    pub fn request(&self) -> Request {
+        Request {
+            columns: self.columns.iter().map(|c| ColumnSpec::parse(c)).collect(),
+            fs: self.fs,
+            time: self.time_column.as_deref().map(ColumnSpec::parse),
+        }
+    }
+}
 
 /// Reads a configuration file, JSON or TOML (by extension; otherwise JSON is
 /// tried first), onto [`Config`]: missing fields keep their defaults, unknown
