@@ -242,8 +242,10 @@ class IemdResult:
         x_t = sum phi_i x_{t-i} + a_t, BIC per order, whiteness, the
         state-space model with R).
     chosen : str or None
-        Scheme "iemd": the candidate chosen by cross-validation;
-        ``candidates`` lists each with its risk.
+        Scheme "iemd": the candidate chosen ("mean" outright when the
+        still-record test on the Allan deviation passes, ``still_p_value``
+        >= 1e-3; otherwise by cross-validation, ``candidates`` listing each
+        with its risk).
     report : dict
         All of the above (and per-IMF sifting diagnostics) as plain data,
         the same as the CLI's ``--json`` report per axis.
@@ -270,6 +272,7 @@ class IemdResult:
         self.models: list[dict[str, Any]] = list(report["models"])
         self.candidates: list[dict[str, Any]] = list(report["candidates"])
         self.chosen: str | None = report["chosen"]
+        self.still_p_value: float | None = report["still_p_value"]
         self.noise_sigma: float | None = report["noise_sigma"]
 
     def __repr__(self) -> str:

@@ -38,7 +38,18 @@
 //!     - `raw`: the input itself, so the choice is never worse than doing nothing
 //!       by the risk estimate;
 //!
-//!   The choice is made by a risk estimate that never sees the truth: even/odd two-fold cross
+//!   First, a still-record test: the record's own overlapping Allan deviation
+//!   (octave taus) is fitted by the IEEE 952 model sum C_n tau^n
+//!   ([`crate::allan`]), and chi^2 = sum_tau edf/2 ((sigma_hat^2 - model)/model)^2
+//!   is compared with chi^2(#taus - #terms). When the model explains the curve
+//!   (p >= 1e-3) the record holds sensor noise about a constant rate only: its
+//!   slow wander is bias instability and rate random walk, which a
+//!   cross-validation would keep as signal (it is predictable from
+//!   neighbouring samples), so `mean` is chosen outright. On simulated records
+//!   chi^2/dof is 0.5-0.8 static or at a constant rate and above 600 for swing,
+//!   sweep and vehicle; 1-2.6 on the still imucal poses and 81 on their turns.
+//!
+//!   Otherwise the choice is made by a risk estimate that never sees the truth: even/odd two-fold cross
 //!   validation. Each candidate denoises the even samples (at fs/2) and predicts
 //!   the odd ones by band-limited half-sample interpolation (FFT of the
 //!   half-sample-symmetric extension), and vice versa; the candidate with the
@@ -133,7 +144,10 @@ pub struct Report {
     pub signal_model: Option<NoiseFit>,
     /// Noise level sigma read from IMF_1 (schemes `emd`, `iemd`).
     pub noise_sigma: Option<f64>,
-    /// `iemd`: the candidates with their risks, and the one chosen.
+    /// `iemd`: the p-value of the still-record test (None when the record is
+    /// too short for it), the candidates with their cross-validated risks (not
+    /// computed for a still record), and the one chosen.
+    pub still_p_value: Option<f64>,
     pub candidates: Vec<Candidate>,
     pub chosen: Option<String>,
 }
@@ -193,6 +207,7 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
         models: Vec::new(),
         signal_model: None,
         noise_sigma: None,
+        still_p_value: None,
         candidates: Vec::new(),
         chosen: None,
     };
@@ -208,8 +223,14 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
             y
         }
         Scheme::Emd | Scheme::Iemd => {
+            if dc.scheme == Scheme::Iemd {
+                report.still_p_value = still_p_value(x);
+            }
             let kind = if dc.scheme == Scheme::Emd {
                 Kind::Emd
+            } else if report.still_p_value.is_some_and(|p| p >= STILL_P) {
+                report.chosen = Some(Kind::Mean.name().to_string());
+                Kind::Mean
             } else {
                 let kinds = [
                     Kind::IntervalThreshold,
@@ -506,6 +527,32 @@ fn apply(kind: Kind, x: &[f64], d: &Decomposition, cal: &Calibration, cfg: &Conf
             }
         }
     }
+}
+
+/// Significance level of the still-record test.
+const STILL_P: f64 = 1e-3;
+
+/// p-value of the hypothesis that the record is sensor noise about a constant:
+/// the IEEE 952 model fitted to its Allan deviation explains every tau (module
+/// doc). Taus in samples (fs = 1): the fit's quality does not depend on the
+/// unit of time. `None` when the record is too short for a fit with a degree of
+/// freedom left. O(N).
+fn still_p_value(x: &[f64]) -> Option<f64> {
+    let rep = crate::allan::noise_coefficients(x, 1.0, &crate::allan::TauSet::Octave).ok()?;
+    let c = rep.coefficients.c;
+    let av = &rep.allan;
+    let (mut chi2, mut used) = (0.0, 0usize);
+    for ((&t, &a), &edf) in av.tau.iter().zip(&av.adev).zip(&av.edf) {
+        let model: f64 = (0..5)
+            .map(|n| c[n].unwrap_or(0.0) * t.powi(n as i32 - 2))
+            .sum();
+        if model > 0.0 && edf > 0.0 {
+            chi2 += 0.5 * edf * ((a * a - model) / model).powi(2);
+            used += 1;
+        }
+    }
+    let terms = c.iter().filter(|v| v.is_some()).count();
+    (used > terms).then(|| model::chi2_sf(chi2, (used - terms) as f64))
 }
 
 /// Even/odd two-fold cross-validated risk of each candidate.

@@ -169,3 +169,24 @@ fn half_sample_shift_of_a_smooth_signal() {
         );
     }
 }
+
+#[test]
+fn still_records_take_the_mean_and_moving_ones_do_not() {
+    use crate::simulate::{Profile, Simulation, simulate};
+    for (name, still) in [
+        ("static", true),
+        ("rotation", true),
+        ("swing", false),
+        ("sweep", false),
+    ] {
+        let profile = Profile::named(name).unwrap();
+        let sim = Simulation::from_preset(profile, "3dm-10a", 100.0, 300.0, 1, 4).unwrap();
+        let out = simulate(&sim).unwrap();
+        let d = denoise(&out.gyro[0], 100.0, &Config::default()).unwrap();
+        let p = d.report.still_p_value.unwrap();
+        assert_eq!(p >= 1e-3, still, "{name}: p {p}");
+        assert_eq!(d.report.chosen.as_deref() == Some("mean"), still, "{name}");
+        let e = rmse(&d.denoised, &out.truth_gyro[0]);
+        assert!(e < rmse(&out.gyro[0], &out.truth_gyro[0]), "{name}");
+    }
+}
