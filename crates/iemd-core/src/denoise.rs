@@ -379,8 +379,8 @@ fn sigma_of(d: &Decomposition, cal: &Calibration) -> f64 {
 }
 
 /// Scheme 2: drop the leading IMFs not significantly above the noise energy.
-/// Returns the estimate, the index of the first kept IMF and sigma.
-fn emd_scheme(d: &Decomposition, cal: &Calibration) -> (Vec<f64>, usize, f64) {
+/// Returns the estimate and the index of the first kept IMF.
+fn emd_scheme(d: &Decomposition, cal: &Calibration) -> (Vec<f64>, usize) {
     let sigma = sigma_of(d, cal);
     let n = d.residue.len() as f64;
     let keep_from = d
@@ -397,7 +397,7 @@ fn emd_scheme(d: &Decomposition, cal: &Calibration) -> (Vec<f64>, usize, f64) {
     for imf in &d.imfs[keep_from..] {
         sum_into(&mut y, imf);
     }
-    (y, keep_from, sigma)
+    (y, keep_from)
 }
 
 /// EMD interval thresholding (hard, per zero-crossing interval).
@@ -488,7 +488,7 @@ fn apply(kind: Kind, x: &[f64], d: &Decomposition, cal: &Calibration, cfg: &Conf
             }
         }
         Kind::Emd => {
-            let (y, keep_from, _) = emd_scheme(d, cal);
+            let (y, keep_from) = emd_scheme(d, cal);
             let classes = (0..d.n_imfs())
                 .map(|i| {
                     if i < keep_from {
