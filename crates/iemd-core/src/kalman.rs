@@ -567,7 +567,10 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
                 }
             }
         }
-        let Some((_, bar)) = eval(ba) else { continue };
+        // The AR part at the best R (the likelihood there is known already).
+        let Some(bar) = nc_yule_walker(&gamma, ba * rmax, p) else {
+            continue;
+        };
         let bic = -2.0 * bl + (p as f64 + 2.0) * nfit.ln();
         bics.push(bic);
         if best.as_ref().is_none_or(|b| bic < b.0) {

@@ -22,10 +22,10 @@
 //! * Whiteness of the residual: the paper's criterion (equation (14)),
 //!   sqrt(N) |rho_k| / sqrt(1 + 2 sum_{i<k} rho_i^2) <= 1.96 for each lag k, and
 //!   the Ljung-Box statistic Q = N (N+2) sum_k rho_k^2 / (N-k) against
-//!   chi^2(lags) (the p-value by the Wilson-Hilferty approximation, accurate to
-//!   about 1e-3 for the 10-40 degrees of freedom used here).
+//!   chi^2(lags) (the p-value from statrs).
 
 use serde::{Deserialize, Serialize};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// A fitted AR(p) model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -272,30 +272,13 @@ pub fn whiteness(r: &[f64], lags: usize) -> Whiteness {
     }
 }
 
-/// Upper tail of chi^2(k) by the Wilson-Hilferty cube-root normal approximation.
+/// Upper tail P(X > x) of chi^2(k) (statrs' regularised incomplete gamma); 1
+/// for x <= 0 or an invalid k.
 pub fn chi2_sf(x: f64, k: f64) -> f64 {
     if !(x > 0.0) {
         return 1.0;
     }
-    let z = ((x / k).powf(1.0 / 3.0) - (1.0 - 2.0 / (9.0 * k))) / (2.0 / (9.0 * k)).sqrt();
-    0.5 * erfc(z / std::f64::consts::SQRT_2)
-}
-
-/// Complementary error function (Numerical Recipes erfcc, relative error < 1.2e-7).
-pub fn erfc(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let r = t
-        * (-z * z - 1.26551223
-            + t * (1.00002368
-                + t * (0.37409196
-                    + t * (0.09678418
-                        + t * (-0.18628806
-                            + t * (0.27886807
-                                + t * (-1.13520398
-                                    + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
-            .exp();
-    if x >= 0.0 { r } else { 2.0 - r }
+    ChiSquared::new(k).map_or(1.0, |d| d.sf(x))
 }
 
 /// Which model family the ACF/PACF cut-offs point to (paper Table 1): AR when
@@ -452,6 +435,5 @@ mod tests {
     fn chi2_tail_is_close() {
         // chi2.sf(31.41, 20) = 0.0500 (scipy).
         assert!((chi2_sf(31.4104, 20.0) - 0.05).abs() < 2e-3);
-        assert!((erfc(0.5) - 0.4795001221869535).abs() < 1e-6);
     }
 }
