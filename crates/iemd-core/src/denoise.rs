@@ -190,10 +190,44 @@ pub fn denoise_axes(axes: &[&[f64]], fs: f64, cfg: &Config) -> Result<Vec<Denois
     Ok(crate::parallel::map(axes, |x| denoise_checked(x, cfg)))
 }
 
+/// What a scheme computes without the decomposition of the record, beside it.
+enum Side {
+    None,
+    /// Scheme `ar`: the estimate and the model.
+    Ar(Vec<f64>, Option<NoiseFit>),
+    /// Schemes `emd` and `iemd`: the candidate to apply, the still-record
+    /// p-value and the cross-validated candidates (`iemd`).
+    Choice {
+        kind: Kind,
+        still_p_value: Option<f64>,
+        candidates: Vec<Candidate>,
+    },
+}
+
 fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
-    let d = decompose(x, &cfg.emd).expect("input checked");
-    let screening = screen(x, &d.imfs, &cfg.screen);
     let dc = &cfg.denoise;
+    // The decomposition and screening of the record, and beside them what does
+    // not need them (the whole-signal AR fit, the cross-validation).
+    let ((d, screening), side) = crate::parallel::join(
+        || {
+            let d = decompose(x, &cfg.emd).expect("input checked");
+            let s = screen(x, &d.imfs, &cfg.screen);
+            (d, s)
+        },
+        || match dc.scheme {
+            Scheme::Paper => Side::None,
+            Scheme::Ar => {
+                let (y, m) = ar_scheme(x, dc);
+                Side::Ar(y, m)
+            }
+            Scheme::Emd => Side::Choice {
+                kind: Kind::Emd,
+                still_p_value: None,
+                candidates: Vec::new(),
+            },
+            Scheme::Iemd => choose(x, cfg),
+        },
+    );
     let mut report = Report {
         scheme: dc.scheme,
         n_imfs: d.n_imfs(),
@@ -211,52 +245,28 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
         candidates: Vec::new(),
         chosen: None,
     };
-    let denoised = match dc.scheme {
-        Scheme::Paper => {
+    let denoised = match side {
+        Side::None => {
             let (y, models) = paper_scheme(&d, &screening, dc);
             report.models = models;
             y
         }
-        Scheme::Ar => {
-            let (y, m) = ar_scheme(x, dc);
+        Side::Ar(y, m) => {
             report.signal_model = m;
             y
         }
-        Scheme::Emd | Scheme::Iemd => {
+        Side::Choice {
+            kind,
+            still_p_value,
+            candidates,
+        } => {
             if dc.scheme == Scheme::Iemd {
-                report.still_p_value = still_p_value(x);
+                report.still_p_value = still_p_value;
+                report.candidates = candidates;
+                report.chosen = Some(kind.name().to_string());
             }
-            let kind = if dc.scheme == Scheme::Emd {
-                Kind::Emd
-            } else if report.still_p_value.is_some_and(|p| p >= STILL_P) {
-                report.chosen = Some(Kind::Mean.name().to_string());
-                Kind::Mean
-            } else {
-                let kinds = [
-                    Kind::IntervalThreshold,
-                    Kind::ArRts,
-                    Kind::Emd,
-                    Kind::Paper,
-                    Kind::Mean,
-                    Kind::Raw,
-                ];
-                let risks = cross_validate(x, &kinds, cfg);
-                let best = (0..kinds.len())
-                    .min_by(|&a, &b| risks[a].total_cmp(&risks[b]))
-                    .unwrap_or(kinds.len() - 1);
-                report.candidates = kinds
-                    .iter()
-                    .zip(&risks)
-                    .map(|(k, &r)| Candidate {
-                        name: k.name().to_string(),
-                        cv_risk: r,
-                    })
-                    .collect();
-                report.chosen = Some(kinds[best].name().to_string());
-                kinds[best]
-            };
             let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
-            let r = apply(kind, x, &d, &cal, cfg);
+            let r = apply(kind, x, &d, &screening, &cal, cfg);
             report.classes = r.classes;
             report.signal_model = r.model;
             report.noise_sigma = Some(sigma_of(&d, &cal));
@@ -268,6 +278,43 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
         imfs: d.imfs,
         residue: d.residue,
         report,
+    }
+}
+
+/// The `iemd` choice: `mean` for a still record, else the candidate with the
+/// smallest cross-validated risk.
+fn choose(x: &[f64], cfg: &Config) -> Side {
+    let still_p_value = still_p_value(x);
+    if still_p_value.is_some_and(|p| p >= STILL_P) {
+        return Side::Choice {
+            kind: Kind::Mean,
+            still_p_value,
+            candidates: Vec::new(),
+        };
+    }
+    let kinds = [
+        Kind::IntervalThreshold,
+        Kind::ArRts,
+        Kind::Emd,
+        Kind::Paper,
+        Kind::Mean,
+        Kind::Raw,
+    ];
+    let risks = cross_validate(x, &kinds, cfg);
+    let best = (0..kinds.len())
+        .min_by(|&a, &b| risks[a].total_cmp(&risks[b]))
+        .unwrap_or(kinds.len() - 1);
+    Side::Choice {
+        kind: kinds[best],
+        still_p_value,
+        candidates: kinds
+            .iter()
+            .zip(&risks)
+            .map(|(k, &r)| Candidate {
+                name: k.name().to_string(),
+                cv_risk: r,
+            })
+            .collect(),
     }
 }
 
@@ -467,7 +514,14 @@ struct Applied {
     classes: Vec<Class>,
 }
 
-fn apply(kind: Kind, x: &[f64], d: &Decomposition, cal: &Calibration, cfg: &Config) -> Applied {
+fn apply(
+    kind: Kind,
+    x: &[f64],
+    d: &Decomposition,
+    screening: &Screening,
+    cal: &Calibration,
+    cfg: &Config,
+) -> Applied {
     let dc = &cfg.denoise;
     match kind {
         Kind::IntervalThreshold => {
@@ -510,8 +564,7 @@ fn apply(kind: Kind, x: &[f64], d: &Decomposition, cal: &Calibration, cfg: &Conf
             classes: vec![Class::Signal; d.n_imfs()],
         },
         Kind::Paper => {
-            let screening = screen(x, &d.imfs, &cfg.screen);
-            let (y, _) = paper_scheme(d, &screening, dc);
+            let (y, _) = paper_scheme(d, screening, dc);
             Applied {
                 y,
                 model: None,
@@ -555,34 +608,46 @@ fn still_p_value(x: &[f64]) -> Option<f64> {
     (used > terms).then(|| model::chi2_sf(chi2, (used - terms) as f64))
 }
 
-/// Even/odd two-fold cross-validated risk of each candidate.
+/// Even/odd two-fold cross-validated risk of each candidate; the two folds run
+/// in parallel, each summed in a fixed order.
 fn cross_validate(x: &[f64], kinds: &[Kind], cfg: &Config) -> Vec<f64> {
     let even: Vec<f64> = x.iter().step_by(2).copied().collect();
     let odd: Vec<f64> = x.iter().skip(1).step_by(2).copied().collect();
-    let dc = &cfg.denoise;
-    let mut planner = FftPlanner::new();
-    let mut risk = vec![0.0; kinds.len()];
     // Fold 1: fit on even, predict odd at +1/2; fold 2: fit on odd, predict even at -1/2.
-    for (train, test, shift) in [(&even, &odd, 0.5), (&odd, &even, -0.5)] {
-        let d = decompose(train, &cfg.emd).expect("finite input");
-        let cal = calibration(
-            train.len(),
-            dc.calibration_len,
-            dc.calibration_runs,
-            &cfg.emd,
-        );
-        for (r, &kind) in risk.iter_mut().zip(kinds) {
-            let est = apply(kind, train, &d, &cal, cfg).y;
+    let (r1, r2) = crate::parallel::join(
+        || fold_errors(&even, &odd, 0.5, kinds, cfg),
+        || fold_errors(&odd, &even, -0.5, kinds, cfg),
+    );
+    r1.iter()
+        .zip(&r2)
+        .map(|(a, b)| (a + b) / x.len() as f64)
+        .collect()
+}
+
+/// Sum of squared prediction errors of each candidate fitted on `train` and
+/// shifted by `shift` samples onto `test`.
+fn fold_errors(train: &[f64], test: &[f64], shift: f64, kinds: &[Kind], cfg: &Config) -> Vec<f64> {
+    let dc = &cfg.denoise;
+    let d = decompose(train, &cfg.emd).expect("finite input");
+    let screening = screen(train, &d.imfs, &cfg.screen);
+    let cal = calibration(
+        train.len(),
+        dc.calibration_len,
+        dc.calibration_runs,
+        &cfg.emd,
+    );
+    let mut planner = FftPlanner::new();
+    kinds
+        .iter()
+        .map(|&kind| {
+            let est = apply(kind, train, &d, &screening, &cal, cfg).y;
             let pred = fractional_shift(&est, shift, test.len(), &mut planner);
-            *r += test
-                .iter()
+            test.iter()
                 .zip(&pred)
                 .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>();
-        }
-    }
-    risk.iter_mut().for_each(|r| *r /= x.len() as f64);
-    risk
+                .sum::<f64>()
+        })
+        .collect()
 }
 
 /// Band-limited values of `v` at positions i + shift, i = 0..len, from the FFT of

@@ -342,6 +342,8 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     let mut transient = true;
     let mut js: Vec<f64> = Vec::new();
     let kmax = ss.k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // Steady-state part of the log-likelihood: sum e^2 and the sample count.
+    let (mut ss_e2, mut ss_count) = (0.0f64, 0usize);
     for (t, &yt) in y.iter().enumerate() {
         if transient {
             s = pm[0] + ss.r;
@@ -350,8 +352,14 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
             }
         }
         let e = yt - xp[0];
-        if s > 0.0 {
-            ll -= 0.5 * ((two_pi * s).ln() + e * e / s);
+        if transient {
+            if s > 0.0 {
+                ll -= 0.5 * ((two_pi * s).ln() + e * e / s);
+            }
+        } else {
+            // Constant innovation variance: its log term is added once, below.
+            ss_e2 += e * e;
+            ss_count += 1;
         }
         for i in 0..p {
             xf[i] = xp[i] + k[i] * e;
@@ -391,6 +399,9 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
                 s = ss.s;
             }
         }
+    }
+    if ss_count > 0 && ss.s > 0.0 {
+        ll -= 0.5 * (ss_count as f64 * (two_pi * ss.s).ln() + ss_e2 / ss.s);
     }
     let t_exact = js.len() / (p * p);
     let smoothed = smooth.then(|| {
@@ -551,20 +562,30 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
             }),
         );
         let (mut ba, mut bl) = (grid[ib], vals[ib]);
+        // Each step keeps one interior point (g^2 = 1 - g) and evaluates one new one.
         let g = 0.618_033_988_749_895;
-        for _ in 0..10 {
-            let (c, d) = (hi - g * (hi - lo), lo + g * (hi - lo));
-            let fc = eval(to_a(c)).map_or(f64::NEG_INFINITY, |v| v.0);
-            let fd = eval(to_a(d)).map_or(f64::NEG_INFINITY, |v| v.0);
-            if fc > fd {
-                hi = d;
-            } else {
-                lo = c;
+        let ll = |u: f64| eval(to_a(u)).map_or(f64::NEG_INFINITY, |v| v.0);
+        let (mut c, mut d) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        let (mut fc, mut fd) = (ll(c), ll(d));
+        for (u, f) in [(c, fc), (d, fd)] {
+            if f > bl {
+                (ba, bl) = (to_a(u), f);
             }
-            for (u, f) in [(c, fc), (d, fd)] {
-                if f > bl {
-                    (ba, bl) = (to_a(u), f);
-                }
+        }
+        for _ in 0..10 {
+            let (u, f) = if fc > fd {
+                (hi, d, fd) = (d, c, fc);
+                c = hi - g * (hi - lo);
+                fc = ll(c);
+                (c, fc)
+            } else {
+                (lo, c, fc) = (c, d, fd);
+                d = lo + g * (hi - lo);
+                fd = ll(d);
+                (d, fd)
+            };
+            if f > bl {
+                (ba, bl) = (to_a(u), f);
             }
         }
         // The AR part at the best R (the likelihood there is known already).

@@ -100,21 +100,21 @@ fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
 
 /// The calibration for records of `n` samples (cached).
 pub fn calibration(n: usize, max_len: usize, runs: usize, emd: &EmdConfig) -> Arc<Calibration> {
-    static CACHE: OnceLock<Mutex<HashMap<String, Arc<Calibration>>>> = OnceLock::new();
+    type Cell = Arc<OnceLock<Arc<Calibration>>>;
+    static CACHE: OnceLock<Mutex<HashMap<String, Cell>>> = OnceLock::new();
     let len = n.min(max_len).max(64);
     let key = format!("{len}/{runs}/{emd:?}");
-    let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
-    if let Some(c) = cache.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
-        return c.clone();
-    }
-    // Computed outside the lock: axes in parallel may compute it twice, with the
-    // same (deterministic) result.
-    let c = Arc::new(calibrate_uncached(len, runs.max(1), emd));
-    cache
+    let cell = CACHE
+        .get_or_init(|| Mutex::new(HashMap::new()))
         .lock()
         .unwrap_or_else(|e| e.into_inner())
-        .insert(key, c.clone());
-    c
+        .entry(key)
+        .or_default()
+        .clone();
+    // Computed outside the map's lock, once: a second caller for the same key
+    // (another axis, the other cross-validation half) waits for the first.
+    cell.get_or_init(|| Arc::new(calibrate_uncached(len, runs.max(1), emd)))
+        .clone()
 }
 
 /// Noise level sigma of a record from its first IMF.

@@ -1,8 +1,9 @@
 //! Every parallelism decision of the library lives here.
 //!
-//! Work is parallel across independent items only (the axes of a recording),
-//! each item is computed by the same sequential code, so results are
-//! bit-identical whatever the number of threads. Set `IEMD_PARALLELISM=false`
+//! Work is parallel across independent items only (the axes of a recording,
+//! and within one axis the decomposition of the record and the two halves of
+//! its cross-validation), each item is computed by the same sequential code, so
+//! results are bit-identical whatever the number of threads. Set `IEMD_PARALLELISM=false`
 //! (or `0`, `off`) to run everything on the calling thread; the number of
 //! threads otherwise follows rayon (`RAYON_NUM_THREADS`, or a pool the caller
 //! installs, as the CLI's `--threads` does).
@@ -34,5 +35,21 @@ where
         items.par_iter().map(f).collect()
     } else {
         items.iter().map(f).collect()
+    }
+}
+
+/// `(a(), b())`, the two on different threads when parallelism is enabled and a
+/// thread is free (rayon's work stealing); the result does not depend on which.
+pub fn join<A, B, RA, RB>(a: A, b: B) -> (RA, RB)
+where
+    A: FnOnce() -> RA + Send,
+    B: FnOnce() -> RB + Send,
+    RA: Send,
+    RB: Send,
+{
+    if enabled() {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
     }
 }

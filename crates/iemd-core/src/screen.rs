@@ -13,13 +13,20 @@
 //!   j = argmax_{i=1..n-1} |L(i+1) - L(i)| (1-based): IMF_1..IMF_j are noise.
 //!   The signal is centred first: a large mean rate would otherwise set every
 //!   distance apart.
-//! * ACF: the biased, normalised autocorrelation of each IMF by FFT (zero
-//!   padding to at least 2N, rustfft), rho(0) = 1; its variance over the lags
-//!   1..=M (M = N - 1 unless `acf_max_lag` is set) is below the threshold
-//!   (default 0.01) for noise-like IMFs. k = the last IMF below the threshold
-//!   (0 when none is): IMF_{j+1}..IMF_k are mixed, IMF_{k+1}..IMF_n signal.
-//!   Cost O(N log N) per IMF.
+//! * ACF: the biased, normalised autocorrelation of each IMF, rho_k = c_k / c_0
+//!   with c_k = sum_t (x_t - m)(x_{t+k} - m); its variance over the lags 1..=M
+//!   (M = N - 1 unless `acf_max_lag` is set) is below the threshold (default
+//!   0.01) for noise-like IMFs. k = the last IMF below the threshold (0 when
+//!   none is): IMF_{j+1}..IMF_k are mixed, IMF_{k+1}..IMF_n signal.
+//!   The variance needs only sum rho_k and sum rho_k^2. With X the DFT of the
+//!   centred IMF zero-padded to L >= 2N - 1 (no wrap-around), |X_f|^2 is the DFT
+//!   of c over lags -(N-1)..N-1, so over all lags sum_{k=1}^{N-1} c_k =
+//!   (|X_0|^2 - c_0) / 2 and (Parseval) sum_{k=1}^{N-1} c_k^2 =
+//!   ((1/L) sum_f |X_f|^4 - c_0^2) / 2: one real forward FFT (realfft) per IMF and no inverse. With `acf_max_lag`
+//!   the ACF itself is formed (forward and inverse FFT). L is the smallest even
+//!   5-smooth length >= 2N - 1. Cost O(N log N) per IMF.
 
+use realfft::RealFftPlanner;
 use rustfft::{FftPlanner, num_complex::Complex};
 use serde::{Deserialize, Serialize};
 
@@ -73,7 +80,7 @@ pub fn screen(x: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig) -> Screening {
         .acf_max_lag
         .unwrap_or(usize::MAX)
         .min(n.saturating_sub(1));
-    let mut planner = FftPlanner::new();
+    let mut planner = RealFftPlanner::new();
     let acf_variance: Vec<f64> = imfs
         .iter()
         .map(|imf| acf_variance(imf, acf_lags, &mut planner))
@@ -214,22 +221,54 @@ pub fn bhattacharyya_distances(xc: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig
         .collect()
 }
 
-/// Biased normalised ACF rho(0..=maxlag) by FFT. O(N log N).
-pub fn acf(x: &[f64], maxlag: usize, planner: &mut FftPlanner<f64>) -> Vec<f64> {
+/// The smallest even 5-smooth number (2^a 3^b 5^c, a >= 1) >= `min`: a length
+/// that the FFT handles at full speed.
+fn fft_len(min: usize) -> usize {
+    let mut l = min.max(2);
+    l += l % 2;
+    loop {
+        let mut r = l / 2;
+        for f in [2, 3, 5] {
+            while r % f == 0 {
+                r /= f;
+            }
+        }
+        if r == 1 {
+            return l;
+        }
+        l += 2;
+    }
+}
+
+/// The power spectrum |X_f|^2, f = 0..=L/2, of the centred `x` zero-padded to
+/// L = [`fft_len`](2N - 1), and L.
+fn power_spectrum(x: &[f64], planner: &mut RealFftPlanner<f64>) -> (Vec<f64>, usize) {
     let n = x.len();
     let m = x.iter().sum::<f64>() / n.max(1) as f64;
-    let nfft = (2 * n).max(2).next_power_of_two();
-    let mut a: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v - m, 0.0)).collect();
-    a.resize(nfft, Complex::new(0.0, 0.0));
-    planner.plan_fft_forward(nfft).process(&mut a);
-    a.iter_mut()
-        .for_each(|c| *c = Complex::new(c.norm_sqr(), 0.0));
-    planner.plan_fft_inverse(nfft).process(&mut a);
-    let c0 = a[0].re;
+    let l = fft_len(2 * n.max(1) - 1);
+    let fwd = planner.plan_fft_forward(l);
+    let mut a = fwd.make_input_vec();
+    a.iter_mut().zip(x).for_each(|(o, &v)| *o = v - m);
+    let mut spec = fwd.make_output_vec();
+    fwd.process(&mut a, &mut spec)
+        .expect("buffer lengths from the plan");
+    (spec.iter().map(|c| c.norm_sqr()).collect(), l)
+}
+
+/// Biased normalised ACF rho(0..=maxlag) by FFT. O(N log N).
+pub fn acf(x: &[f64], maxlag: usize, planner: &mut RealFftPlanner<f64>) -> Vec<f64> {
+    let n = x.len();
+    let (power, l) = power_spectrum(x, planner);
+    let inv = planner.plan_fft_inverse(l);
+    let mut spec: Vec<Complex<f64>> = power.iter().map(|&p| Complex::new(p, 0.0)).collect();
+    let mut c = inv.make_output_vec();
+    inv.process(&mut spec, &mut c)
+        .expect("buffer lengths from the plan");
+    let c0 = c[0];
     (0..=maxlag.min(n.saturating_sub(1)))
         .map(|k| {
             if c0 > 0.0 {
-                a[k].re / c0
+                c[k] / c0
             } else if k == 0 {
                 1.0
             } else {
@@ -239,15 +278,37 @@ pub fn acf(x: &[f64], maxlag: usize, planner: &mut FftPlanner<f64>) -> Vec<f64> 
         .collect()
 }
 
-/// Variance of rho(1..=maxlag) (population variance about its mean).
-fn acf_variance(x: &[f64], maxlag: usize, planner: &mut FftPlanner<f64>) -> f64 {
-    let r = acf(x, maxlag, planner);
-    let v = &r[1.min(r.len())..];
-    if v.is_empty() {
+/// Variance of rho(1..=maxlag) (population variance about its mean): over all
+/// lags by Parseval (module doc), else from the ACF itself.
+fn acf_variance(x: &[f64], maxlag: usize, planner: &mut RealFftPlanner<f64>) -> f64 {
+    let n = x.len();
+    let maxlag = maxlag.min(n.saturating_sub(1));
+    if maxlag == 0 {
         return 0.0;
     }
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / v.len() as f64
+    if maxlag < n - 1 {
+        let r = acf(x, maxlag, planner);
+        let v = &r[1..];
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        return v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / v.len() as f64;
+    }
+    let (power, l) = power_spectrum(x, planner);
+    // c_0 = (1/L) sum_f |X_f|^2 and (1/L) sum_f |X_f|^4 over the full spectrum:
+    // the bins 1..L/2 - 1 stand for two each (real input), 0 and L/2 for one.
+    let (mut s2, mut s4) = (0.0, 0.0);
+    for (f, &p) in power.iter().enumerate() {
+        let w = if f == 0 || f == l / 2 { 1.0 } else { 2.0 };
+        s2 += w * p;
+        s4 += w * p * p;
+    }
+    let c0 = s2 / l as f64;
+    if !(c0 > 0.0) {
+        return 0.0;
+    }
+    let sum_rho = 0.5 * (power[0] - c0) / c0;
+    let sum_rho2 = (0.5 * (s4 / l as f64 - c0 * c0) / (c0 * c0)).max(0.0);
+    let m = sum_rho / maxlag as f64;
+    (sum_rho2 / maxlag as f64 - m * m).max(0.0)
 }
 
 #[cfg(test)]
@@ -259,7 +320,7 @@ mod tests {
         let x: Vec<f64> = (0..300)
             .map(|i| ((i * 31 % 17) as f64).sin() + 0.01 * i as f64)
             .collect();
-        let r = acf(&x, 20, &mut FftPlanner::new());
+        let r = acf(&x, 20, &mut RealFftPlanner::new());
         let m = x.iter().sum::<f64>() / 300.0;
         let c = |k: usize| {
             (0..300 - k)
@@ -269,6 +330,47 @@ mod tests {
         for k in 0..=20 {
             assert!((r[k] - c(k) / c(0)).abs() < 1e-12, "lag {k}");
         }
+    }
+
+    #[test]
+    fn acf_variance_over_all_lags_matches_the_acf() {
+        // The Parseval form (all lags) against the variance of the ACF itself,
+        // on noise, a tone, and odd and even lengths.
+        let mut planner = RealFftPlanner::new();
+        for n in [2usize, 3, 17, 300, 1001] {
+            for tone in [false, true] {
+                let x: Vec<f64> = (0..n)
+                    .map(|i| {
+                        let noise = ((i * 7919 + 13) % 1009) as f64 / 1009.0 - 0.5;
+                        if tone {
+                            (0.07 * i as f64).sin() + 0.1 * noise
+                        } else {
+                            noise
+                        }
+                    })
+                    .collect();
+                let r = acf(&x, n - 1, &mut planner);
+                let v = &r[1..];
+                let m = v.iter().sum::<f64>() / v.len() as f64;
+                let direct = v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / v.len() as f64;
+                let fast = acf_variance(&x, n - 1, &mut planner);
+                assert!(
+                    (fast - direct).abs() <= 1e-12 * direct.max(1e-3),
+                    "n {n}, tone {tone}: {fast} vs {direct}"
+                );
+            }
+        }
+        assert_eq!(acf_variance(&[1.0], 0, &mut planner), 0.0);
+        assert_eq!(acf_variance(&[2.0; 50], 49, &mut planner), 0.0);
+    }
+
+    #[test]
+    fn fft_lengths_are_even_and_5_smooth() {
+        assert_eq!(fft_len(1), 2);
+        assert_eq!(fft_len(7), 8);
+        assert_eq!(fft_len(719_999), 720_000);
+        assert_eq!(fft_len(23), 24);
+        assert_eq!(fft_len(31), 32);
     }
 
     #[test]
