@@ -158,16 +158,47 @@ struct Sifter<'a> {
     cfg: &'a EmdConfig,
     /// The proto-IMF being sifted.
     h: Vec<f64>,
-    /// The upper envelope, then (overwritten in place) the envelope mean;
-    /// both envelopes carry `spline::PAD` samples of padding.
-    upper: Vec<f64>,
-    lower: Vec<f64>,
+    /// The upper envelope (whose values become the envelope mean) and the lower.
+    upper: Envelope,
+    lower: Envelope,
     /// Extrema of `h` (or of the residue between IMFs).
     ext: Extrema,
+    /// Whether the two envelopes are built on two threads (long records, with
+    /// parallelism enabled); each is the same sequential code either way.
+    parallel: bool,
+}
+
+/// One envelope: its knots, spline scratch and values (with `spline::PAD`
+/// samples of padding).
+struct Envelope {
     knot_t: Vec<i64>,
     knot_y: Vec<f64>,
     spline: SplineScratch,
+    values: Vec<f64>,
 }
+
+impl Envelope {
+    fn new(n: usize) -> Self {
+        Envelope {
+            knot_t: Vec::new(),
+            knot_y: Vec::new(),
+            spline: SplineScratch::default(),
+            values: vec![0.0; n + spline::PAD],
+        }
+    }
+
+    /// The spline through the extrema `ext` of `h` and their mirror images.
+    fn build(&mut self, h: &[f64], ext: &[i64], left: (i64, &Few), right: (i64, &Few)) {
+        build_knots(h, ext, left, right, &mut self.knot_t, &mut self.knot_y);
+        self.spline.fit(&self.knot_t, &self.knot_y);
+        self.spline
+            .eval_padded(&self.knot_t, &self.knot_y, &mut self.values, h.len());
+    }
+}
+
+/// Records at least this long build their two envelopes on two threads: a
+/// sifting pass then costs about a millisecond, far above the cost of a join.
+const PARALLEL_ENVELOPES_FROM: usize = 16_384;
 
 /// What one pass over the envelopes measures, for every stop rule at once.
 #[derive(Default)]
@@ -185,12 +216,10 @@ impl<'a> Sifter<'a> {
         Sifter {
             cfg,
             h: vec![0.0; n],
-            upper: vec![0.0; n + spline::PAD],
-            lower: vec![0.0; n + spline::PAD],
+            upper: Envelope::new(n),
+            lower: Envelope::new(n),
             ext: Extrema::default(),
-            knot_t: Vec::new(),
-            knot_y: Vec::new(),
-            spline: SplineScratch::default(),
+            parallel: n >= PARALLEL_ENVELOPES_FROM && crate::parallel::enabled(),
         }
     }
 
@@ -279,7 +308,8 @@ impl<'a> Sifter<'a> {
             }
             // h <- h - m, and the extrema of the new h, in one pass.
             let n = self.h.len();
-            self.ext.subtract_and_scan(&mut self.h, &self.upper[..n]);
+            self.ext
+                .subtract_and_scan(&mut self.h, &self.upper.values[..n]);
             siftings += 1;
         };
         ImfDiagnostics {
@@ -299,23 +329,17 @@ impl<'a> Sifter<'a> {
         let (lsym, lmax, lmin) = mirror_plan(&self.h, maxima, minima, k, End::Left);
         let (rsym, rmax, rmin) = mirror_plan(&self.h, maxima, minima, k, End::Right);
         let n = self.h.len();
-        for (ext, l, r, out) in [
-            (maxima, &lmax, &rmax, &mut self.upper),
-            (minima, &lmin, &rmin, &mut self.lower),
-        ] {
-            build_knots(
-                &self.h,
-                ext,
-                (lsym, l),
-                (rsym, r),
-                &mut self.knot_t,
-                &mut self.knot_y,
-            );
-            self.spline.fit(&self.knot_t, &self.knot_y);
-            self.spline.eval_padded(&self.knot_t, &self.knot_y, out, n);
+        let (h, upper, lower) = (&self.h[..], &mut self.upper, &mut self.lower);
+        let mut build_upper = move || upper.build(h, maxima, (lsym, &lmax), (rsym, &rmax));
+        let mut build_lower = move || lower.build(h, minima, (lsym, &lmin), (rsym, &rmin));
+        if self.parallel {
+            rayon::join(build_upper, build_lower);
+        } else {
+            build_upper();
+            build_lower();
         }
         let mut st = EnvelopeStats::default();
-        let (u, l) = (&mut self.upper[..n], &self.lower[..n]);
+        let (u, l) = (&mut self.upper.values[..n], &self.lower.values[..n]);
         if let StopRule::Cauchy { .. } = self.cfg.stop {
             // Four partial sums in a fixed order: vectorises, and stays
             // deterministic.
