@@ -439,19 +439,24 @@ impl Ins {
     }
 }
 
-/// Attitude from gyros alone (no Earth rate, no navigation-frame rotation):
-/// q_k = q_{k-1} q(phi_k) with the coning-corrected rotation vector of the module
-/// doc; `gyro[axis][k]` in rad/s, sampled every `dt`. Returns the final attitude.
-/// O(N), no allocation.
+/// One attitude step from gyros alone (no navigation-frame rotation): q q(phi) with
+/// the coning-corrected rotation vector phi of the module doc for the rates `w0`
+/// at the start and `w1` at the end of an interval of `dt` s (rad/s).
+pub fn attitude_step(q: [f64; 4], w0: [f64; 3], w1: [f64; 3], dt: f64) -> [f64; 4] {
+    let c = cross(w0, w1);
+    let phi = [0, 1, 2].map(|i| 0.5 * (w0[i] + w1[i]) * dt + dt * dt / 12.0 * c[i]);
+    normalise(quat_mul(q, quat_from_rotvec(phi)))
+}
+
+/// Attitude from gyros alone ([`attitude_step`] per interval); `gyro[axis][k]` in
+/// rad/s, sampled every `dt`. Returns the final attitude. O(N), no allocation.
 pub fn integrate_attitude(initial: [f64; 4], gyro: [&[f64]; 3], dt: f64) -> [f64; 4] {
     let n = gyro.iter().map(|g| g.len()).min().unwrap_or(0);
     let mut q = normalise(initial);
     for k in 1..n {
         let w0 = [gyro[0][k - 1], gyro[1][k - 1], gyro[2][k - 1]];
         let w1 = [gyro[0][k], gyro[1][k], gyro[2][k]];
-        let c = cross(w0, w1);
-        let phi = [0, 1, 2].map(|i| 0.5 * (w0[i] + w1[i]) * dt + dt * dt / 12.0 * c[i]);
-        q = normalise(quat_mul(q, quat_from_rotvec(phi)));
+        q = attitude_step(q, w0, w1, dt);
     }
     q
 }

@@ -5,6 +5,7 @@ pub mod config;
 pub mod decompose;
 pub mod demo;
 pub mod denoise;
+pub mod evaluate;
 pub mod simulate;
 
 use std::path::Path;
