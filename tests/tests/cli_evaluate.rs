@@ -48,7 +48,11 @@ fn evaluate_writes_tables_json_and_plots() {
         assert!(raw > 0.2 && raw < 0.5, "{exp} raw RMSE {raw}");
         for r in rows {
             let e = finite(r, "rmse_deg_per_s");
-            assert!(e > 0.0 && e <= raw * 1.01, "{exp} {}: {e} vs raw {raw}", r["scheme"]);
+            assert!(
+                e > 0.0 && e <= raw * 1.01,
+                "{exp} {}: {e} vs raw {raw}",
+                r["scheme"]
+            );
             if exp != "static" {
                 finite(r, "snr_db");
             } else {
@@ -101,8 +105,14 @@ fn evaluate_writes_tables_json_and_plots() {
         "position_error.svg",
     ] {
         let svg = fs::read_to_string(plots.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{name}");
-        assert!(svg.contains("<polyline") || svg.contains("<path"), "{name} has no line");
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{name}"
+        );
+        assert!(
+            svg.contains("<polyline") || svg.contains("<path"),
+            "{name} has no line"
+        );
     }
 }
 

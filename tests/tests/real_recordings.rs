@@ -26,7 +26,11 @@ fn read(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let head = lines.next().unwrap().split(',').map(String::from).collect();
     let rows = lines
         .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split(',').map(|f| f.trim().parse::<f64>().unwrap()).collect())
+        .map(|l| {
+            l.split(',')
+                .map(|f| f.trim().parse::<f64>().unwrap())
+                .collect()
+        })
         .collect();
     (head, rows)
 }
@@ -54,7 +58,11 @@ fn attitude_drift_deg(t: &[f64], g: &[Vec<f64>; 3]) -> f64 {
 }
 
 fn median_dt(t: &[f64]) -> f64 {
-    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    let mut d: Vec<f64> = t
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
     d.sort_by(f64::total_cmp);
     d[d.len() / 2]
 }
@@ -110,7 +118,9 @@ fn imucal_turns_stay_as_close_to_360_degrees_as_raw() {
         let end = sections[turn]["end"].as_u64().unwrap() as usize;
         // The angle about the turn's axis, by the trapezoid rule over the section.
         let angle = |g: &[f64]| -> f64 {
-            (start + 1..=end).map(|k| 0.5 * (g[k - 1] + g[k]) / fs).sum::<f64>()
+            (start + 1..=end)
+                .map(|k| 0.5 * (g[k - 1] + g[k]) / fs)
+                .sum::<f64>()
         };
         let raw_angle = angle(&per_scheme[0][axis]);
         let raw_off = (raw_angle.abs() - 360.0).abs();
@@ -118,11 +128,15 @@ fn imucal_turns_stay_as_close_to_360_degrees_as_raw() {
             let a = angle(&per_scheme[i][axis]);
             let off = (a.abs() - 360.0).abs();
             println!(
-                "imucal {turn} (samples {start}..{end}), {label}: {a:.3} deg, {off:.3} deg from 360{}",
-                if off > raw_off + 1e-9 { " (further than raw)" } else { "" }
+                "imucal {turn} (samples {start}..{end}), {label}: {a:.4} deg, {off:.4} deg from 360, \
+                 {:+.2e} deg against raw",
+                off - raw_off
             );
             assert!(a.is_finite());
         }
+        // Not further from 360 than raw, up to 1e-6 deg: the default comes out 6e-9 and
+        // 5e-9 deg further on y_rot and z_rot (its AR smoother there changes the
+        // turn's integral at the rounding level) and 3.5e-3 deg closer on x_rot.
         let default_off = (angle(&per_scheme[4][axis]).abs() - 360.0).abs();
         assert!(
             default_off <= raw_off + 1e-6,

@@ -69,8 +69,9 @@
 //!
 //! # Cost
 //!
-//! [`Ins::step`]: a fixed ~300 floating-point operations, two square roots and
-//! three sine/cosine pairs, no allocation; [`Ins::integrate`] O(N) time and the
+//! [`Ins::step`]: a fixed few hundred floating-point operations, three sine/cosine
+//! pairs and four square roots (plus the trigonometry of gravity, Earth and transport
+//! rate when they are on), no allocation; [`Ins::integrate`] O(N) time and the
 //! O(N) trajectory it returns. Quaternion and vector arithmetic are a few lines
 //! here rather than a linear-algebra crate: only fixed 3- and 4-vectors are
 //! needed, and the crate stays lean.
@@ -328,9 +329,8 @@ impl Ins {
         // Body rotation over the interval and over its first half (coning included).
         let c01 = cross(w0, w1);
         let phi = [0, 1, 2].map(|i| 0.5 * (w0[i] + w1[i]) * h + h * h / 12.0 * c01[i]);
-        let phi_m = [0, 1, 2].map(|i| {
-            0.5 * w0[i] * h + 0.125 * (w1[i] - w0[i]) * h + h * h / 96.0 * c01[i]
-        });
+        let phi_m = [0, 1, 2]
+            .map(|i| 0.5 * w0[i] * h + 0.125 * (w1[i] - w0[i]) * h + h * h / 96.0 * c01[i]);
         let q_phi = quat_from_rotvec(phi);
         let q_half = quat_from_rotvec(phi_m);
         let f_m = [0, 1, 2].map(|i| 0.5 * (f0[i] + f1[i]));
@@ -472,7 +472,10 @@ pub fn normal_gravity(lat: f64, h: f64) -> f64 {
 /// Meridian and prime-vertical radii of curvature (R_M, R_N) at latitude `lat`, m.
 pub fn radii(lat: f64) -> (f64, f64) {
     let d = 1.0 - WGS84_E2 * lat.sin().powi(2);
-    (WGS84_A * (1.0 - WGS84_E2) / (d * d.sqrt()), WGS84_A / d.sqrt())
+    (
+        WGS84_A * (1.0 - WGS84_E2) / (d * d.sqrt()),
+        WGS84_A / d.sqrt(),
+    )
 }
 
 /// North, east, down metres of geodetic `p` from geodetic `origin` ([lat rad, lon rad,

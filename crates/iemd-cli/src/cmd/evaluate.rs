@@ -28,7 +28,9 @@
 //! "rmse_deg_per_s", "snr_db" (null when the truth is zero), "paper_rmse_deg_per_s",
 //! "paper_snr_db" (eqs. 20-21, null for raw), "seconds", "chosen" (iemd's candidate
 //! or null), "allan" (static only: "q_deg", "n_deg_per_sqrt_h", "b_deg_per_h",
-//! "k_deg_per_h_1p5", "r_deg_per_h2", each null when not identified) } ],
+//! "k_deg_per_h_1p5", "r_deg_per_h2", each null when not identified, and the slope
+//! readings "n_reading_deg_per_sqrt_h", "b_reading_deg_per_h",
+//! "k_reading_deg_per_h_1p5", null where the curve has no such part) } ],
 //! "paper_figures": {..} }` and Vehicle = `{ "preset", "fs_hz", "duration_s",
 //! "outage_s", "outages": [ { "start_s" } ], "rows": [ { "scheme", "seconds",
 //! "as_simulated": Err, "bias_aligned": Err } ], "paper_figures" }`, Err =
@@ -129,9 +131,21 @@ pub struct Allan {
     pub b_deg_per_h: Option<f64>,
     pub k_deg_per_h_1p5: Option<f64>,
     pub r_deg_per_h2: Option<f64>,
+    /// Slope readings off the curve: N at tau = 1 s, B = minimum / 0.6643, K at tau = 3 s.
+    pub n_reading_deg_per_sqrt_h: Option<f64>,
+    pub b_reading_deg_per_h: Option<f64>,
+    pub k_reading_deg_per_h_1p5: Option<f64>,
 }
 
 impl Allan {
+    fn readings(&self) -> [Option<f64>; 3] {
+        [
+            self.n_reading_deg_per_sqrt_h,
+            self.b_reading_deg_per_h,
+            self.k_reading_deg_per_h_1p5,
+        ]
+    }
+
     fn values(&self) -> [Option<f64>; 5] {
         [
             self.q_deg,
@@ -213,16 +227,28 @@ pub struct Evaluation {
     pub vehicle: Vehicle,
 }
 
+/// North and east position errors of one outage, per sample, m.
+pub type NeErrors = (Vec<f64>, Vec<f64>);
+
+/// One rate-table record for the before/after plot.
+pub struct SignalPlot {
+    pub name: &'static str,
+    pub fs: f64,
+    pub truth: Vec<f64>,
+    pub raw: Vec<f64>,
+    pub denoised: Vec<(&'static str, Vec<f64>)>,
+}
+
 /// What the plots need besides the tables.
 pub struct PlotData {
-    /// (experiment, fs, truth, raw, per scheme denoised) for the signal plots.
-    pub signals: Vec<(&'static str, f64, Vec<f64>, Vec<f64>, Vec<(&'static str, Vec<f64>)>)>,
+    pub signals: Vec<SignalPlot>,
     /// (experiment, the `paper` scheme's result) for IMFs, distances, ACF variances.
     pub screening: Vec<(&'static str, Denoised)>,
     /// Static Allan deviations: (scheme, tau, adev).
     pub allan: Vec<(&'static str, Vec<f64>, Vec<f64>)>,
-    /// First outage: time from its start, and per scheme (north, east) errors.
-    pub outage: (Vec<f64>, Vec<(&'static str, Vec<f64>, Vec<f64>)>),
+    /// First outage: time from its start, s, and per scheme the errors.
+    pub outage_t: Vec<f64>,
+    pub outage: Vec<(&'static str, NeErrors)>,
 }
 
 fn internal(e: impl std::fmt::Display) -> CliError {
@@ -259,7 +285,8 @@ fn table_experiment(
     figures: serde_json::Value,
 ) -> Result<Experiment> {
     let fs = 100.0;
-    let sim = Simulation::from_preset(profile, "3dm-10a", fs, duration, 1, seed).map_err(internal)?;
+    let sim =
+        Simulation::from_preset(profile, "3dm-10a", fs, duration, 1, seed).map_err(internal)?;
     let out = simulate(&sim).map_err(internal)?;
     let x = &out.gyro[0];
     let truth = &out.truth_gyro[0];
@@ -270,8 +297,8 @@ fn table_experiment(
         let (y, chosen, full) = match scheme {
             None => (x.clone(), None, None),
             Some(s) => {
-                let mut r = denoise_axes(&[x.as_slice()], fs, &scheme_cfg(base, s))
-                    .map_err(internal)?;
+                let mut r =
+                    denoise_axes(&[x.as_slice()], fs, &scheme_cfg(base, s)).map_err(internal)?;
                 let d = r.remove(0);
                 (d.denoised.clone(), d.report.chosen.clone(), Some(d))
             }
@@ -297,6 +324,9 @@ fn table_experiment(
                     b_deg_per_h: r.coefficients.b_deg_per_h,
                     k_deg_per_h_1p5: r.coefficients.k_deg_per_h_1p5,
                     r_deg_per_h2: r.coefficients.r_deg_per_h2,
+                    n_reading_deg_per_sqrt_h: r.readings.n_deg_per_sqrt_h,
+                    b_reading_deg_per_h: r.readings.b_deg_per_h,
+                    k_reading_deg_per_h_1p5: r.readings.k_deg_per_h_1p5,
                 },
                 None => Allan {
                     q_deg: None,
@@ -304,6 +334,9 @@ fn table_experiment(
                     b_deg_per_h: None,
                     k_deg_per_h_1p5: None,
                     r_deg_per_h2: None,
+                    n_reading_deg_per_sqrt_h: None,
+                    b_reading_deg_per_h: None,
+                    k_reading_deg_per_h_1p5: None,
                 },
             })
         } else {
@@ -328,9 +361,13 @@ fn table_experiment(
             denoised_for_plot.push((label, y));
         }
     }
-    plots
-        .signals
-        .push((name, fs, truth.clone(), x.clone(), denoised_for_plot));
+    plots.signals.push(SignalPlot {
+        name,
+        fs,
+        truth: truth.clone(),
+        raw: x.clone(),
+        denoised: denoised_for_plot,
+    });
     let profile_name = match sim.profile {
         Profile::Static => "static",
         Profile::Rotation { .. } => "rotation",
@@ -356,7 +393,9 @@ fn straight_windows(out: &SimOutput, len: usize) -> Vec<usize> {
     let n = out.time.len();
     let bent: Vec<bool> = (0..n)
         .map(|k| {
-            let w = (0..3).map(|a| out.truth_gyro[a][k].abs()).fold(0.0, f64::max);
+            let w = (0..3)
+                .map(|a| out.truth_gyro[a][k].abs())
+                .fold(0.0, f64::max);
             let v = nav.velocity_m_per_s[0][k].hypot(nav.velocity_m_per_s[1][k]);
             w > 1e-9 || v < 1.0
         })
@@ -386,7 +425,7 @@ fn outage_errors(
     gyro: &[Vec<f64>],
     starts: &[usize],
     len: usize,
-) -> Result<Vec<(Vec<f64>, Vec<f64>)>> {
+) -> Result<Vec<NeErrors>> {
     let nav = out.nav.as_ref().expect("vehicle truth");
     let acc = out.accel.as_ref().expect("vehicle accelerometers");
     let ins = Ins::new(InsConfig {
@@ -407,7 +446,11 @@ fn outage_errors(
         let tr = ins
             .integrate(
                 &st,
-                [&gyro[0][r.clone()], &gyro[1][r.clone()], &gyro[2][r.clone()]],
+                [
+                    &gyro[0][r.clone()],
+                    &gyro[1][r.clone()],
+                    &gyro[2][r.clone()],
+                ],
                 [&acc[0][r.clone()], &acc[1][r.clone()], &acc[2][r.clone()]],
                 dt,
             )
@@ -424,9 +467,12 @@ fn outage_errors(
     Ok(res)
 }
 
-fn pos_err(errs: &[(Vec<f64>, Vec<f64>)]) -> PosErr {
-    let stats = |pick: &dyn Fn(&(Vec<f64>, Vec<f64>)) -> &Vec<f64>| {
-        let all: Vec<f64> = errs.iter().flat_map(|e| pick(e).iter().copied()).collect();
+fn pos_err(errs: &[NeErrors]) -> PosErr {
+    let stats = |north: bool| {
+        let all: Vec<f64> = errs
+            .iter()
+            .flat_map(|e| if north { &e.0 } else { &e.1 }.iter().copied())
+            .collect();
         let n = all.len().max(1) as f64;
         let mean_abs = all.iter().map(|v| v.abs()).sum::<f64>() / n;
         let mean = all.iter().sum::<f64>() / n;
@@ -434,8 +480,8 @@ fn pos_err(errs: &[(Vec<f64>, Vec<f64>)]) -> PosErr {
         let max = all.iter().map(|v| v.abs()).fold(0.0, f64::max);
         (mean_abs, std, max)
     };
-    let (nm, ns, nx) = stats(&|e| &e.0);
-    let (em, es, ex) = stats(&|e| &e.1);
+    let (nm, ns, nx) = stats(true);
+    let (em, es, ex) = stats(false);
     PosErr {
         north_abs_mean_m: nm,
         north_std_m: ns,
@@ -453,8 +499,8 @@ fn vehicle_experiment(
     plots: &mut PlotData,
 ) -> Result<Vehicle> {
     let fs = 300.0;
-    let sim =
-        Simulation::from_preset(Profile::Vehicle, "imu-200a", fs, duration, 3, seed).map_err(internal)?;
+    let sim = Simulation::from_preset(Profile::Vehicle, "imu-200a", fs, duration, 3, seed)
+        .map_err(internal)?;
     let out = simulate(&sim).map_err(internal)?;
     let len = (OUTAGE_S * fs).round() as usize;
     let starts = straight_windows(&out, len);
@@ -490,7 +536,7 @@ fn vehicle_experiment(
             })
             .collect();
         let errs_aligned = outage_errors(&out, &aligned, &starts, len)?;
-        curves.push((label, errs[0].0.clone(), errs[0].1.clone()));
+        curves.push((label, errs[0].clone()));
         rows.push(VehicleRow {
             scheme: label,
             seconds,
@@ -499,7 +545,8 @@ fn vehicle_experiment(
         });
     }
     let t: Vec<f64> = (0..=len).map(|k| k as f64 / fs).collect();
-    plots.outage = (t, curves);
+    plots.outage_t = t;
+    plots.outage = curves;
     Ok(Vehicle {
         preset: "imu-200a",
         fs_hz: fs,
@@ -528,7 +575,8 @@ pub fn run(args: Args) -> Result<()> {
         signals: Vec::new(),
         screening: Vec::new(),
         allan: Vec::new(),
-        outage: (Vec::new(), Vec::new()),
+        outage_t: Vec::new(),
+        outage: Vec::new(),
     };
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir)
@@ -605,7 +653,9 @@ pub fn run(args: Args) -> Result<()> {
 fn write_plots(dir: &Path, p: &PlotData) -> Result<()> {
     let files = plot::all(p).map_err(|e| CliError::internal(format!("plot: {e}")))?;
     for (name, svg) in files {
-        io::write_atomic(&Place::File(dir.join(name)), |w| w.write_all(svg.as_bytes()))?;
+        io::write_atomic(&Place::File(dir.join(name)), |w| {
+            w.write_all(svg.as_bytes())
+        })?;
     }
     Ok(())
 }
@@ -629,7 +679,9 @@ fn tables(e: &Evaluation) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let paper_col = |scheme: &str, fig: &serde_json::Value, key: &str| -> Option<f64> {
-        fig.get(scheme).and_then(|v| v.get(key)).and_then(|v| v.as_f64())
+        fig.get(scheme)
+            .and_then(|v| v.get(key))
+            .and_then(|v| v.as_f64())
     };
     let table = |s: &mut String, title: &str, x: &Experiment, key: &str| {
         let _ = writeln!(
@@ -639,15 +691,8 @@ fn tables(e: &Evaluation) -> String {
         );
         let _ = writeln!(
             s,
-            "  {:<6} {:>11} {:>9} {:>11} {:>9} {:>12} {:>7}  {}",
-            "scheme",
-            "RMSE deg/s",
-            "SNR dB",
-            "eq20 RMSE",
-            "eq21 SNR",
-            "paper's fig.",
-            "time s",
-            "note"
+            "  {:<6} {:>11} {:>9} {:>11} {:>9} {:>12} {:>7}  note",
+            "scheme", "RMSE deg/s", "SNR dB", "eq20 RMSE", "eq21 SNR", "paper's fig.", "time s",
         );
         for r in &x.rows {
             let fig = paper_col(r.scheme, &x.paper_figures, key);
@@ -675,7 +720,11 @@ fn tables(e: &Evaluation) -> String {
          paper's fig.: its own figure where its text gives it (its raw row beside ours, its \
          IEMD beside `paper`), '-' elsewhere",
         e.seed,
-        if e.quick { ", quick (short records)" } else { "" }
+        if e.quick {
+            ", quick (short records)"
+        } else {
+            ""
+        }
     );
     table(
         &mut s,
@@ -717,6 +766,34 @@ fn tables(e: &Evaluation) -> String {
         "  {:<6} {:>16} {:>16} {:>16} {:>16} {:>16}",
         "paper's", "(-70%)", "(-83%)", "(-43%)", "(-35%)", "(-34%)"
     );
+    let _ = writeln!(
+        s,
+        "  slope readings off the same curves: N at tau = 1 s, B = minimum / 0.6643, K at tau = 3 s"
+    );
+    let _ = writeln!(
+        s,
+        "  {:<6} {:>16} {:>16} {:>16}",
+        "scheme", "N deg/h^0.5", "B deg/h", "K deg/h^1.5"
+    );
+    let raw_read = e.still.rows[0].allan.as_ref().map(|a| a.readings());
+    for r in &e.still.rows {
+        let v = r.allan.as_ref().map(|a| a.readings()).unwrap_or([None; 3]);
+        let cells: Vec<String> = (0..3)
+            .map(|i| {
+                let base = raw_read.and_then(|b| b[i]);
+                if r.scheme == "raw" {
+                    f(v[i], 4)
+                } else {
+                    format!("{} ({})", f(v[i], 4), pct(v[i], base))
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "  {:<6} {:>16} {:>16} {:>16}",
+            r.scheme, cells[0], cells[1], cells[2]
+        );
+    }
     table(
         &mut s,
         "Table 6. Rotation test (10 deg/s)",
@@ -730,7 +807,11 @@ fn tables(e: &Evaluation) -> String {
         "snr_db",
     );
     let v = &e.vehicle;
-    let starts: Vec<String> = v.outages.iter().map(|o| format!("{:.0}", o.start_s)).collect();
+    let starts: Vec<String> = v
+        .outages
+        .iter()
+        .map(|o| format!("{:.0}", o.start_s))
+        .collect();
     let _ = writeln!(
         s,
         "\nTable 9. Vehicle test: position error over {} outages of {:.0} s in straight motion \

@@ -24,7 +24,9 @@ fn quaternion_helpers_agree_with_euler_angles() {
 fn somigliana_gravity_matches_published_values() {
     // WGS-84 normal gravity on the ellipsoid: equator 9.7803253359, pole 9.8321849378.
     assert!((normal_gravity(0.0, 0.0) - 9.780_325_335_9).abs() < 1e-9);
-    assert!((normal_gravity(std::f64::consts::FRAC_PI_2 - 1e-12, 0.0) - 9.832_184_937_8).abs() < 1e-8);
+    assert!(
+        (normal_gravity(std::f64::consts::FRAC_PI_2 - 1e-12, 0.0) - 9.832_184_937_8).abs() < 1e-8
+    );
     // Free-air gradient about 3.086e-6 s^-2 at mid latitudes.
     let d = normal_gravity(0.785, 0.0) - normal_gravity(0.785, 1000.0);
     assert!((d - 3.086e-3).abs() < 1e-5, "{d}");
@@ -91,7 +93,11 @@ fn constant_rate_turn_gives_the_right_heading() {
     let e = euler_from_quat(st.attitude);
     assert!((e[2] - std::f64::consts::FRAC_PI_2).abs() < 1e-10, "{e:?}");
     assert!(e[0].abs() < 1e-12 && e[1].abs() < 1e-12);
-    assert!(st.position.iter().all(|p| p.abs() < 1e-9), "{:?}", st.position);
+    assert!(
+        st.position.iter().all(|p| p.abs() < 1e-9),
+        "{:?}",
+        st.position
+    );
 }
 
 /// A rotation about a moving axis (coning-like): q(t) = qz(a t) qx(b t) has the body
@@ -196,7 +202,8 @@ fn simulated_vehicle_with_perfect_sensors_reproduces_its_trajectory() {
     assert!(max_err < 0.1, "max position error {max_err} m");
     assert!(path > 3000.0 && dist > 100.0, "{path} {dist}");
     let yaw = euler_from_quat(tr.attitude[last])[2];
-    let dyaw = (yaw - nav.attitude_deg[2][last].to_radians()).rem_euclid(2.0 * std::f64::consts::PI);
+    let dyaw =
+        (yaw - nav.attitude_deg[2][last].to_radians()).rem_euclid(2.0 * std::f64::consts::PI);
     assert!(dyaw.min(2.0 * std::f64::consts::PI - dyaw) < 1e-6, "{dyaw}");
 }
 
@@ -224,7 +231,10 @@ fn bad_options_and_records_are_errors() {
         Err(Error::NonFinite { index: 1, .. })
     ));
     assert!(ins.integrate(&st, [&a, &a, &a], [&a, &a, &a], 0.0).is_err());
-    assert!(ins.integrate(&st, [&[], &[], &[]], [&[], &[], &[]], 0.01).is_err());
+    assert!(
+        ins.integrate(&st, [&[], &[], &[]], [&[], &[], &[]], 0.01)
+            .is_err()
+    );
     let json = serde_json::to_string(&InsConfig::default()).unwrap();
     let back: InsConfig = serde_json::from_str(&json).unwrap();
     assert_eq!(back, InsConfig::default());

@@ -44,7 +44,11 @@ fn thin(pts: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
     pts.into_iter().step_by(step).collect()
 }
 
-fn draw_chart(area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>, c: &Chart, series: &[Series]) -> Res<()> {
+fn draw_chart(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    c: &Chart,
+    series: &[Series],
+) -> Res<()> {
     let tx = |v: f64| if c.log_x { v.log10() } else { v };
     let ty = |v: f64| if c.log_y { v.log10() } else { v };
     let ok = |p: &(f64, f64)| {
@@ -52,7 +56,13 @@ fn draw_chart(area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>, c: &Ch
     };
     let data: Vec<Vec<(f64, f64)>> = series
         .iter()
-        .map(|s| s.pts.iter().filter(|p| ok(p)).map(|&(x, y)| (tx(x), ty(y))).collect())
+        .map(|s| {
+            s.pts
+                .iter()
+                .filter(|p| ok(p))
+                .map(|&(x, y)| (tx(x), ty(y)))
+                .collect()
+        })
         .collect();
     let all = data.iter().flatten();
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
@@ -126,7 +136,9 @@ fn draw_chart(area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>, c: &Ch
         chart
             .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))?
             .label(s.name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
         if s.marks {
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
         }
@@ -140,7 +152,10 @@ fn draw_chart(area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>, c: &Ch
     Ok(())
 }
 
-fn render(size: (u32, u32), f: impl FnOnce(&DrawingArea<SVGBackend<'_>, plotters::coord::Shift>) -> Res<()>) -> Res<String> {
+fn render(
+    size: (u32, u32),
+    f: impl FnOnce(&DrawingArea<SVGBackend<'_>, plotters::coord::Shift>) -> Res<()>,
+) -> Res<String> {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
@@ -163,10 +178,15 @@ fn class_colour(c: Class) -> RGBColor {
 pub fn all(p: &PlotData) -> Res<Vec<(String, String)>> {
     let mut files = Vec::new();
     // Signal before and after: the first 10 s.
-    for (name, fs, truth, raw, den) in &p.signals {
+    for sp in &p.signals {
+        let (name, fs, truth, raw, den) = (sp.name, &sp.fs, &sp.truth, &sp.raw, &sp.denoised);
         let n = ((10.0 * fs) as usize).min(truth.len());
         let pts = |v: &[f64]| -> Vec<(f64, f64)> {
-            v[..n].iter().enumerate().map(|(k, &y)| (k as f64 / fs, y)).collect()
+            v[..n]
+                .iter()
+                .enumerate()
+                .map(|(k, &y)| (k as f64 / fs, y))
+                .collect()
         };
         let mut series = vec![Series {
             name: "raw".into(),
@@ -189,14 +209,20 @@ pub fn all(p: &PlotData) -> Res<Vec<(String, String)>> {
             marks: false,
         });
         let c = Chart {
-            title: format!("{name}: gyro rate before and after denoising (first {:.0} s)", n as f64 / fs),
+            title: format!(
+                "{name}: gyro rate before and after denoising (first {:.0} s)",
+                n as f64 / fs
+            ),
             x_desc: "time (s)",
             y_desc: "rate (deg/s)",
             log_x: false,
             log_y: false,
             hlines: vec![],
         };
-        files.push((format!("signal_{name}.svg"), render((1000, 600), |a| draw_chart(a, &c, &series))?));
+        files.push((
+            format!("signal_{name}.svg"),
+            render((1000, 600), |a| draw_chart(a, &c, &series))?,
+        ));
     }
     // IMFs coloured by class (the `paper` scheme's screening).
     for (name, d) in &p.screening {
@@ -216,13 +242,26 @@ pub fn all(p: &PlotData) -> Res<Vec<(String, String)>> {
             for (i, area) in panels.iter().enumerate() {
                 let (v, colour, label) = if i < d.imfs.len() {
                     let c = r.classes.get(i).copied().unwrap_or(Class::Signal);
-                    (&d.imfs[i], class_colour(c), format!("IMF {} ({c:?})", i + 1).to_lowercase())
+                    (
+                        &d.imfs[i],
+                        class_colour(c),
+                        format!("IMF {} ({c:?})", i + 1).to_lowercase(),
+                    )
                 } else {
                     (&d.residue, BLACK, "residue".to_string())
                 };
-                let pts = thin(v.iter().enumerate().map(|(k, &y)| (k as f64, y)).collect(), 2000);
-                let (lo, hi) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
-                let (lo, hi) = if hi > lo { (lo, hi) } else { (lo - 1.0, lo + 1.0) };
+                let pts = thin(
+                    v.iter().enumerate().map(|(k, &y)| (k as f64, y)).collect(),
+                    2000,
+                );
+                let (lo, hi) = pts
+                    .iter()
+                    .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+                let (lo, hi) = if hi > lo {
+                    (lo, hi)
+                } else {
+                    (lo - 1.0, lo + 1.0)
+                };
                 let mut ch = ChartBuilder::on(area)
                     .margin(2)
                     .y_label_area_size(70)
@@ -248,7 +287,11 @@ pub fn all(p: &PlotData) -> Res<Vec<(String, String)>> {
             .enumerate()
             .map(|(i, (name, d))| Series {
                 name: format!("{name} (j {}, k {})", d.report.j, d.report.k),
-                pts: v(&d.report).iter().enumerate().map(|(k, &y)| ((k + 1) as f64, y)).collect(),
+                pts: v(&d.report)
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &y)| ((k + 1) as f64, y))
+                    .collect(),
                 colour: COLOURS[1 + i % (COLOURS.len() - 1)],
                 marks: true,
             })
@@ -256,14 +299,19 @@ pub fn all(p: &PlotData) -> Res<Vec<(String, String)>> {
     };
     let bh = by_imf(&|r| &r.bhattacharyya);
     let c = Chart {
-        title: "Bhattacharyya distance L(i) of each IMF to the signal (noise boundary j: largest jump)".into(),
+        title:
+            "Bhattacharyya distance L(i) of each IMF to the signal (noise boundary j: largest jump)"
+                .into(),
         x_desc: "IMF i",
         y_desc: "L(i)",
         log_x: false,
         log_y: false,
         hlines: vec![],
     };
-    files.push(("bhattacharyya.svg".into(), render((1000, 600), |a| draw_chart(a, &c, &bh))?));
+    files.push((
+        "bhattacharyya.svg".into(),
+        render((1000, 600), |a| draw_chart(a, &c, &bh))?,
+    ));
     let acf = by_imf(&|r| &r.acf_variance);
     let c = Chart {
         title: "Variance of each IMF's autocorrelation (signal boundary k: last below 0.01)".into(),
@@ -273,7 +321,10 @@ pub fn all(p: &PlotData) -> Res<Vec<(String, String)>> {
         log_y: true,
         hlines: vec![(0.01, "threshold 0.01".into())],
     };
-    files.push(("acf_variance.svg".into(), render((1000, 600), |a| draw_chart(a, &c, &acf))?));
+    files.push((
+        "acf_variance.svg".into(),
+        render((1000, 600), |a| draw_chart(a, &c, &acf))?,
+    ));
     // Allan deviations of the static record.
     let al: Vec<Series> = p
         .allan
@@ -294,19 +345,25 @@ pub fn all(p: &PlotData) -> Res<Vec<(String, String)>> {
         log_y: true,
         hlines: vec![],
     };
-    files.push(("allan.svg".into(), render((1000, 650), |a| draw_chart(a, &c, &al))?));
+    files.push((
+        "allan.svg".into(),
+        render((1000, 650), |a| draw_chart(a, &c, &al))?,
+    ));
     // Position errors over the first outage.
-    let (t, curves) = &p.outage;
+    let (t, curves) = (&p.outage_t, &p.outage);
     let svg = render((1000, 900), |root| {
         let halves = root.split_evenly((2, 1));
         for (h, (area, axis)) in halves.iter().zip(["north", "east"]).enumerate() {
             let series: Vec<Series> = curves
                 .iter()
                 .enumerate()
-                .map(|(i, (s, n, e))| Series {
+                .map(|(i, (s, (n, e)))| Series {
                     name: s.to_string(),
                     pts: thin(
-                        t.iter().copied().zip(if h == 0 { n } else { e }.iter().copied()).collect(),
+                        t.iter()
+                            .copied()
+                            .zip(if h == 0 { n } else { e }.iter().copied())
+                            .collect(),
                         1500,
                     ),
                     colour: COLOURS[i % COLOURS.len()],
