@@ -71,7 +71,7 @@ pub struct Args {
     /// Write SVG plots into DIR (created if missing).
     #[arg(long, value_name = "DIR")]
     plots: Option<PathBuf>,
-    /// Shorter records (static 10 min, rotation and swing 2 min, one lap of the drive).
+    /// Shorter records (static 10 min, rotation and swing 2 min, a 140 s drive).
     #[arg(long)]
     quick: bool,
     /// Still shorter records, for the end-to-end tests in unoptimised builds.
@@ -113,7 +113,7 @@ fn lengths(a: &Args) -> Lengths {
         Lengths {
             static_s: 600.0,
             table_s: 120.0,
-            vehicle_s: 220.0,
+            vehicle_s: 140.0,
         }
     } else {
         Lengths {
@@ -596,7 +596,7 @@ pub fn run(args: Args) -> Result<()> {
             "raw": { "rmse_deg_per_s": 0.3497 },
             "paper": { "rmse_deg_per_s": 0.1001,
                        "allan_reduction_percent": { "q": 70, "n": 83, "b": 43, "k": 35, "r": 34 } },
-            "note": "the paper's RMSE compares with its static reference; Table 5's values themselves are not given here, only the reductions",
+            "note": "Table 5's values themselves are not given here, only the paper's reductions",
         }),
     )?;
     let rotation = table_experiment(
