@@ -6,13 +6,26 @@ arrays and maps keyword options onto the Rust configuration.
 Options are keyword arguments named after the fields of the configuration
 sections (see :func:`default_config`), for example ``max_siftings=20`` sets
 ``{"emd": {"max_siftings": 20}}``. A whole section can be given as a dict
-(``emd={"max_siftings": 20}``). An unknown keyword raises ``TypeError``.
+(``emd={"max_siftings": 20}``). An unknown keyword raises ``TypeError``
+naming it.
+
+Arrays: 1-D, or 2-D with ``axis=`` naming the time axis; anything
+``numpy.asarray`` turns into real numbers (lists, pandas Series and
+DataFrames). Series-shaped results (denoised series, IMFs, residues) come
+back in the input's dtype when it is float32 or float64 (float64 otherwise);
+the work is done in float64. Any strides are read correctly; float64 data
+whose series are contiguous in memory (1-D, or each time series of a 2-D
+array, as in a C-ordered (n_axes, N) or a Fortran-ordered (N, n_axes) array
+or a DataFrame) are read without a copy. The GIL is released while Rust
+works, so Python threads calling the package run in parallel. Bad values
+(NaN, inf, too short an input, an option out of range) raise ``ValueError``;
+wrong types ``TypeError``.
 """
 
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -88,14 +101,16 @@ def _plain(value: Any) -> Any:
     raise TypeError(f"option value {value!r} of type {type(value).__name__} is not supported")
 
 
-def _config_json(options: dict[str, Any], func: str) -> str:
+def _config_json(options: dict[str, Any], func: str, only: tuple[str, ...] | None = None) -> str:
     """Maps keyword options onto the configuration and returns its JSON.
 
     A keyword is a section name (its value a dict of that section's fields)
-    or a field name of exactly one section.
+    or a field name of exactly one section; ``only`` names the sections that
+    ``func`` uses (the others' keywords are unexpected there).
     """
     cfg = default_config()
-    sections = {name: sec for name, sec in cfg.items() if isinstance(sec, dict)}
+    sections = {name: sec for name, sec in cfg.items()
+                if isinstance(sec, dict) and (only is None or name in only)}
     owners: dict[str, list[str]] = {}
     for sname, sec in sections.items():
         for field in sec:
@@ -122,12 +137,59 @@ def _config_json(options: dict[str, Any], func: str) -> str:
     return json.dumps(cfg, default=_plain)
 
 
-def _as_float64(x: ArrayLike, name: str = "x") -> NDArray[np.float64]:
+def _samples(x: ArrayLike, name: str = "x") -> tuple[NDArray[np.float64], np.dtype[Any]]:
+    """x as float64 (its strides kept: the extension reads any strides, so
+    float64 input is never copied here), and the dtype of series-shaped
+    results: float32 for float32 input, float64 otherwise."""
     a = np.asarray(x)
     if a.dtype.kind not in "fiu":
         raise TypeError(f"{name} must hold real numbers (float64 or float32), got dtype {a.dtype}")
-    # Contiguous float64 for Rust; a copy only when the input is not already.
-    return np.ascontiguousarray(a, dtype=np.float64)
+    out = np.dtype(np.float32) if a.dtype.kind == "f" and a.dtype.itemsize == 4 else np.dtype(np.float64)
+    return a.astype(np.float64, copy=False), out
+
+
+def _as_float64(x: ArrayLike, name: str = "x") -> NDArray[np.float64]:
+    return _samples(x, name)[0]
+
+
+def _real(value: Any, name: str, func: str) -> float:
+    """A real-number argument (Python or numpy scalar), else TypeError."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{func}() {name} must be a real number, got {type(value).__name__}")
+    return float(value)
+
+
+def _int(value: Any, name: str, func: str) -> int:
+    """An integer argument (Python or numpy), else TypeError."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{func}() {name} must be an int, got {type(value).__name__}")
+    return int(value)
+
+
+def _str(value: Any, name: str, func: str) -> str:
+    if not isinstance(value, str):
+        raise TypeError(f"{func}() {name} must be a string, got {type(value).__name__}")
+    return value
+
+
+def _time_rows(a: NDArray[np.float64], axis: Any, func: str) -> NDArray[np.float64]:
+    """A (n_axes, N) view of a 2-D array whose time axis is ``axis`` (no copy)."""
+    ax = _int(axis, "axis", func)
+    if ax not in (0, 1, -1, -2):
+        raise ValueError(f"{func}() axis must be 0 or 1 for a 2-D array, got {ax}")
+    return np.moveaxis(a, ax, -1)
+
+
+def _pack_columns(series: list[NDArray[np.float64]], like: NDArray[Any], axis: int,
+                  dtype: np.dtype[Any]) -> NDArray[Any]:
+    """Series of length N stacked into an array of the 2-D input's shape (time
+    along ``axis``), in its memory order (C or Fortran) and in ``dtype``."""
+    order: Literal["C", "F"] = "F" if like.flags.f_contiguous and not like.flags.c_contiguous else "C"
+    out = np.empty(like.shape, dtype=dtype, order=order)
+    rows = np.moveaxis(out, axis, -1)
+    for k, y in enumerate(series):
+        rows[k] = y
+    return out
 
 
 def decompose(x: ArrayLike, **options: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -141,21 +203,24 @@ def decompose(x: ArrayLike, **options: Any) -> tuple[NDArray[np.float64], NDArra
     Parameters
     ----------
     x : array_like, 1-D
-        The samples (any unit, e.g. deg/s), float64 or float32 (converted to
-        float64), any strides. NaN or inf raise ``ValueError``.
+        The samples (any unit, e.g. deg/s; the IMFs are in the same unit),
+        float64 or float32, any strides, a list or a pandas Series. NaN or
+        inf raise ``ValueError``.
     **options
-        Fields of the configuration (see :func:`default_config`), e.g.
-        ``max_siftings=50`` (cap per IMF), ``max_imfs=None`` (no limit),
-        ``mirror_extrema=2``, ``stop="rilling"`` / ``"cauchy"`` (SD 0.2) /
-        ``"s_number"`` (S 4) / ``"fixed"`` (10 siftings), or a dict such as
+        Fields of the ``emd`` section of the configuration (see
+        :func:`default_config`): ``max_siftings=50`` (cap per IMF),
+        ``max_imfs=None`` (no limit), ``mirror_extrema=2``, ``stop="rilling"``
+        (default; theta1 0.05, theta2 0.5, alpha 0.05) / ``"cauchy"`` (SD 0.2)
+        / ``"s_number"`` (S 4) / ``"fixed"`` (10 siftings), or a dict such as
         ``stop={"rule": "s_number", "s": 3}``.
 
     Returns
     -------
-    imfs : ndarray, shape (n_imfs, N), float64
-        The IMFs, fastest first; n_imfs is 0 when x has fewer than three
-        extrema (a constant, a ramp, fewer than 4 samples).
-    residue : ndarray, shape (N,), float64
+    imfs : ndarray, shape (n_imfs, N)
+        The IMFs, fastest first, in x's dtype (float32 for float32 input,
+        else float64); n_imfs is 0 when x has fewer than three extrema (a
+        constant, a ramp, fewer than 4 samples).
+    residue : ndarray, shape (N,)
         What is left; ``imfs.sum(0) + residue`` equals x to rounding.
 
     Raises
@@ -174,10 +239,11 @@ def decompose(x: ArrayLike, **options: Any) -> tuple[NDArray[np.float64], NDArra
     >>> bool(np.allclose(imfs.sum(axis=0) + residue, x))
     True
     """
-    a = _as_float64(x)
+    a, dtype = _samples(x)
     if a.ndim != 1:
         raise ValueError(f"x must be 1-D, got shape {a.shape}; use decompose_axes for several axes")
-    return _iemd.decompose(a, _config_json(options, "decompose"))
+    imfs, residue = _iemd.decompose(a, _config_json(options, "decompose", ("emd",)))
+    return imfs.astype(dtype, copy=False), residue.astype(dtype, copy=False)
 
 
 def decompose_axes(
@@ -188,7 +254,8 @@ def decompose_axes(
     Parameters
     ----------
     x : array_like, 2-D
-        Several axes of one recording, float64 or float32, any strides.
+        Several axes of one recording (any unit), float64 or float32, any
+        strides, or a pandas DataFrame.
     axis : int, default 0
         The time axis: 0 when samples are rows and axes columns (shape
         (N, n_axes), as a CSV reads), 1 for shape (n_axes, N).
@@ -208,13 +275,12 @@ def decompose_axes(
     >>> [imfs.shape[1] for imfs, _ in iemd.decompose_axes(x)]
     [36000, 36000, 36000]
     """
-    a = _as_float64(x)
+    a, dtype = _samples(x)
     if a.ndim != 2:
         raise ValueError(f"x must be 2-D, got shape {a.shape}")
-    if axis not in (0, 1, -1, -2):
-        raise ValueError(f"axis must be 0 or 1 for a 2-D array, got {axis}")
-    rows = np.ascontiguousarray(np.moveaxis(a, axis, -1))
-    return _iemd.decompose_axes(rows, _config_json(options, "decompose_axes"))
+    rows = _time_rows(a, axis, "decompose_axes")
+    out = _iemd.decompose_axes(rows, _config_json(options, "decompose_axes", ("emd",)))
+    return [(imfs.astype(dtype, copy=False), res.astype(dtype, copy=False)) for imfs, res in out]
 
 
 # ------------------------------------------------------------- denoising
@@ -280,29 +346,24 @@ class IemdResult:
                 f"n_imfs={self.imfs.shape[0]}, j={self.j}, k={self.k}, chosen={self.chosen!r})")
 
 
-def _denoise_rows(x: ArrayLike, fs: float, scheme: str, axis: int, options: dict[str, Any],
-                  func: str) -> tuple[list[IemdResult], NDArray[Any], bool]:
-    a = np.asarray(x)
-    if a.ndim not in (1, 2):
-        raise ValueError(f"x must be 1-D or 2-D, got shape {a.shape}")
-    if not isinstance(fs, (int, float, np.integer, np.floating)) or isinstance(fs, bool):
-        raise TypeError(f"fs must be a number (Hz), got {type(fs).__name__}")
-    if not isinstance(scheme, str):
-        raise TypeError(f"scheme must be a string, got {type(scheme).__name__}")
-    f = _as_float64(a)
-    if f.ndim == 1:
-        rows = f.reshape(1, -1)
+def _denoise_rows(x: ArrayLike, fs: Any, scheme: Any, axis: Any, options: dict[str, Any],
+                  func: str) -> tuple[list[IemdResult], NDArray[np.float64], np.dtype[Any]]:
+    rate = _real(fs, "fs", func)
+    _str(scheme, "scheme", func)
+    a, dtype = _samples(x)
+    if a.ndim == 1:
+        rows = a.reshape(1, -1)
+    elif a.ndim == 2:
+        rows = _time_rows(a, axis, func)
     else:
-        if axis not in (0, 1, -1, -2):
-            raise ValueError(f"axis must be 0 or 1 for a 2-D array, got {axis}")
-        rows = np.ascontiguousarray(np.moveaxis(f, axis, -1))
+        raise ValueError(f"{func}() x must be 1-D or 2-D, got shape {a.shape}")
     opts = dict(options)
     opts["scheme"] = scheme
-    out = _iemd.denoise_axes(rows, float(fs), _config_json(opts, func))
-    dtype = a.dtype if a.dtype in (np.float32, np.float64) else np.dtype(np.float64)
-    results = [IemdResult(d.astype(dtype, copy=False), imfs, res, json.loads(rep))
+    out = _iemd.denoise_axes(rows, rate, _config_json(opts, func))
+    results = [IemdResult(d.astype(dtype, copy=False), imfs.astype(dtype, copy=False),
+                          res.astype(dtype, copy=False), json.loads(rep))
                for d, imfs, res, rep in out]
-    return results, a, f.ndim == 1
+    return results, a, dtype
 
 
 def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0,
@@ -312,10 +373,13 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
     Parameters
     ----------
     x : array_like, 1-D or 2-D
-        Rates (e.g. deg/s), float64 or float32, any strides; 2-D holds
-        several axes of one recording (denoised in parallel).
+        Rates (e.g. deg/s; the result is in the same unit), float64 or
+        float32, any strides, a pandas Series or DataFrame; 2-D holds several
+        axes of one recording (denoised in parallel). At least 64 samples per
+        axis, all finite.
     fs : float, default 100.0
-        Sampling rate in Hz.
+        Sampling rate in Hz (sets the time scales of the AR models and of the
+        still-record test; the EMD itself works in samples).
     scheme : {"iemd", "paper", "emd", "ar"}, default "iemd"
         "iemd": the robust default (per-record choice by cross-validation
         among EMD interval thresholding, a whole-signal AR + RTS smoother,
@@ -328,13 +392,16 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
         columns, as a CSV reads), 1 for (n_axes, N).
     **options
         Configuration fields (see :func:`default_config`), e.g.
-        ``smoother=False`` (causal Kalman filter), ``ar_max_order=10``,
+        ``smoother=False`` (causal Kalman filter; default True, the RTS
+        smoother), ``ar_max_order=10``, ``threshold_c=1.0``,
         ``max_siftings=50``.
 
     Returns
     -------
     ndarray
-        Same shape as ``x``, in its dtype (float32 stays float32).
+        Same shape as ``x`` (a numpy array also for pandas input), in its
+        dtype when float32 or float64 (else float64) and, for 2-D input, in
+        its memory order (C or Fortran).
 
     Example
     -------
@@ -345,19 +412,34 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
     >>> bool(np.sqrt(np.mean((y - truth) ** 2)) < np.sqrt(np.mean((x - truth) ** 2)))
     True
     """
-    results, a, one_d = _denoise_rows(x, fs, scheme, axis, options, "denoise")
-    if one_d:
+    results, a, dtype = _denoise_rows(x, fs, scheme, axis, options, "denoise")
+    if a.ndim == 1:
         return results[0].denoised
-    stacked = np.stack([r.denoised for r in results], axis=0)
-    return np.moveaxis(stacked, -1, axis) if a.ndim == 2 else stacked
+    return _pack_columns([r.denoised for r in results], a, int(axis), dtype)
 
 
 def iemd(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0,
          **options: Any) -> IemdResult | list[IemdResult]:
     """Denoises like :func:`denoise` and returns everything computed.
 
-    Returns an :class:`IemdResult` for 1-D input, a list of them (one per
-    axis) for 2-D input.
+    Parameters
+    ----------
+    x : array_like, 1-D or 2-D
+        Rates (e.g. deg/s), as for :func:`denoise`.
+    fs : float, default 100.0
+        Sampling rate in Hz.
+    scheme : {"iemd", "paper", "emd", "ar"}, default "iemd"
+        As for :func:`denoise`.
+    axis : int, default 0
+        For 2-D input, the time axis.
+    **options
+        Configuration fields, as for :func:`denoise`.
+
+    Returns
+    -------
+    IemdResult or list of IemdResult
+        An :class:`IemdResult` for 1-D input, a list of them (one per axis)
+        for 2-D input; its arrays in the input's dtype (float32 or float64).
 
     Example
     -------
@@ -366,8 +448,8 @@ def iemd(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0,
     >>> r.imfs.shape[1] == x.size and 0 <= r.j <= r.imfs.shape[0]
     True
     """
-    results, _, one_d = _denoise_rows(x, fs, scheme, axis, options, "iemd")
-    return results[0] if one_d else results
+    results, a, _ = _denoise_rows(x, fs, scheme, axis, options, "iemd")
+    return results[0] if a.ndim == 1 else results
 
 
 def ar_fit(x: ArrayLike, order: int, method: str = "least_squares") -> tuple[NDArray[np.float64], float]:
@@ -379,17 +461,20 @@ def ar_fit(x: ArrayLike, order: int, method: str = "least_squares") -> tuple[NDA
     Parameters
     ----------
     x : array_like, 1-D
+        The series (any unit, e.g. deg/s), at least 2 p + 2 finite samples.
     order : int
         The order p >= 1.
-    method : {"least_squares", "yule_walker"}
-        Least squares over t >= p (the paper), or Yule-Walker on the biased
-        autocovariances (Levinson-Durbin).
+    method : {"least_squares", "yule_walker"}, default "least_squares"
+        Least squares over t >= p (the paper; as statsmodels'
+        ``AutoReg(trend="n")``), or Yule-Walker on the biased autocovariances
+        (Levinson-Durbin; as statsmodels' ``yule_walker(method="mle")``).
 
     Returns
     -------
     (phi, sigma2)
-        phi of shape (p,), and the innovation variance (residual sum of
-        squares over the equations, or the Levinson prediction error).
+        phi of shape (p,), dimensionless, and the innovation variance in the
+        square of x's unit (residual sum of squares over the equations, or
+        the Levinson prediction error).
 
     Example
     -------
@@ -397,27 +482,29 @@ def ar_fit(x: ArrayLike, order: int, method: str = "least_squares") -> tuple[NDA
     >>> phi.shape
     (2,)
     """
-    if not isinstance(order, (int, np.integer)) or isinstance(order, bool):
-        raise TypeError(f"order must be an int, got {type(order).__name__}")
+    p = _int(order, "order", "ar_fit")
+    if p < 1:
+        raise ValueError(f"ar_fit() order must be at least 1, got {p}")
+    _str(method, "method", "ar_fit")
     a = _as_float64(x)
     if a.ndim != 1:
         raise ValueError(f"x must be 1-D, got shape {a.shape}")
-    phi, s2 = _iemd.ar_fit(a, int(order), method)
+    phi, s2 = _iemd.ar_fit(a, p, method)
     return np.asarray(phi, dtype=np.float64), float(s2)
 
 
 # ------------------------------------------------------------- instruments
 
 
-def _axes_rows(x: ArrayLike) -> tuple[NDArray[np.float64], bool]:
-    """(n_axes, N) contiguous float64 rows from a 1-D series or a 2-D array with
-    axes in columns, and whether the input was 1-D."""
+def _axes_rows(x: ArrayLike, axis: Any, func: str) -> tuple[NDArray[np.float64], bool]:
+    """(n_axes, N) float64 rows (a view when x is float64) from a 1-D series or
+    a 2-D array with time along ``axis``, and whether the input was 1-D."""
     a = _as_float64(x)
     if a.ndim == 1:
         return a.reshape(1, -1), True
     if a.ndim == 2:
-        return np.ascontiguousarray(a.T), False
-    raise ValueError(f"x must be 1-D or 2-D (samples in rows, axes in columns), got shape {a.shape}")
+        return _time_rows(a, axis, func), False
+    raise ValueError(f"{func}() x must be 1-D or 2-D, got shape {a.shape}")
 
 
 def _tau_arguments(taus: str | int | ArrayLike, fs: float) -> tuple[str, list[int] | None]:
@@ -425,11 +512,16 @@ def _tau_arguments(taus: str | int | ArrayLike, fs: float) -> tuple[str, list[in
     taus in seconds (each must be a whole number of samples at fs)."""
     if isinstance(taus, str):
         return taus, None
-    if isinstance(taus, (int, np.integer)) and not isinstance(taus, bool):
+    if isinstance(taus, (bool, np.bool_)):
+        raise TypeError("taus must be a name, an int or an array of seconds, got bool")
+    if isinstance(taus, (int, np.integer)):
         if taus < 1:
             raise ValueError(f"taus: a number of log-spaced points must be positive, got {taus}")
         return str(int(taus)), None
-    t = np.asarray(taus, dtype=np.float64).ravel()
+    t = np.asarray(taus)
+    if t.dtype.kind not in "fiu":
+        raise TypeError(f"taus must be a name, an int or an array of seconds, got dtype {t.dtype}")
+    t = t.astype(np.float64).ravel()
     m = np.rint(t * fs)
     if t.size == 0 or not np.all(np.isfinite(m)) or np.any(m < 1):
         raise ValueError("taus: explicit averaging times must be finite and at least one sample period")
@@ -439,7 +531,7 @@ def _tau_arguments(taus: str | int | ArrayLike, fs: float) -> tuple[str, list[in
 
 
 def allan(
-    x: ArrayLike, fs: float = 100.0, taus: str | int | ArrayLike = "octave"
+    x: ArrayLike, fs: float = 100.0, taus: str | int | ArrayLike = "octave", axis: int = 0
 ) -> dict[str, NDArray[Any]]:
     """Overlapping Allan deviation, O(N) per tau by cumulative sums.
 
@@ -450,22 +542,27 @@ def allan(
     Parameters
     ----------
     x : array_like
-        Rate samples (deg/s for a gyro), 1-D, or 2-D with samples in rows and
-        axes in columns. float64 or float32, any strides.
-    fs : float
+        Rate samples (deg/s for a gyro), 1-D, or 2-D with time along
+        ``axis``. float64 or float32, any strides, a pandas Series or
+        DataFrame.
+    fs : float, default 100.0
         Sampling rate, Hz.
-    taus : "octave" | "decade" | "all" | int | array_like
+    taus : "octave" | "decade" | "all" | int | array_like, default "octave"
         m = 1, 2, 4, ...; 1-2-5 per decade; every m; that many log-spaced m;
         or explicit taus in seconds (whole multiples of 1/fs). m never exceeds
         (N - 1) / 2.
+    axis : int, default 0
+        For 2-D x, the time axis: 0 for shape (N, n_axes), 1 for (n_axes, N).
 
     Returns
     -------
     dict
         ``tau`` (s), ``m``, ``n_terms``, ``edf`` (white-FM equivalent degrees
         of freedom), each of shape (n_taus,); ``adev``, ``ci_low``,
-        ``ci_high`` (68.3 % chi-squared bounds) of shape (n_taus,) for 1-D x or
-        (n_taus, n_axes) for 2-D x; ``confidence``.
+        ``ci_high`` (68.3 % chi-squared bounds), in x's unit (deg/s), float64,
+        of shape (n_taus,) for 1-D x, and for 2-D x the shape of x with the
+        time axis replaced by the taus ((n_taus, n_axes) for axis 0);
+        ``confidence``.
 
     Example
     -------
@@ -474,16 +571,17 @@ def allan(
     >>> bool(abs(r["adev"][0] - 1.0) < 0.02)
     True
     """
-    rows, one = _axes_rows(x)
-    name, samples = _tau_arguments(taus, fs)
-    out: dict[str, Any] = _iemd.allan(rows, float(fs), name, samples)
+    rate = _real(fs, "fs", "allan")
+    rows, one = _axes_rows(x, axis, "allan")
+    name, samples = _tau_arguments(taus, rate)
+    out: dict[str, Any] = _iemd.allan(rows, rate, name, samples)
     for key in ("adev", "ci_low", "ci_high"):
-        out[key] = out[key][0] if one else np.ascontiguousarray(out[key].T)
+        out[key] = out[key][0] if one else np.ascontiguousarray(np.moveaxis(out[key], -1, int(axis)))
     return out
 
 
 def noise_coefficients(
-    x: ArrayLike, fs: float = 100.0, taus: str | int | ArrayLike = "octave"
+    x: ArrayLike, fs: float = 100.0, taus: str | int | ArrayLike = "octave", axis: int = 0
 ) -> dict[str, Any]:
     """The five IEEE Std 952 coefficients and the slope readings.
 
@@ -492,6 +590,18 @@ def noise_coefficients(
     N = sqrt(C_-1) deg/h^0.5, B = sqrt(C_0)/0.6643 deg/h, K = sqrt(3 C_1)
     deg/h^1.5, R = sqrt(2 C_2) deg/h^2 (rates in deg/s converted to deg/h).
     A term whose C_n comes out negative is not identified: ``None``.
+
+    Parameters
+    ----------
+    x : array_like
+        Rate samples in deg/s, 1-D, or 2-D with time along ``axis``; as for
+        :func:`allan`.
+    fs : float, default 100.0
+        Sampling rate, Hz.
+    taus : "octave" | "decade" | "all" | int | array_like, default "octave"
+        The averaging times fitted, as for :func:`allan`.
+    axis : int, default 0
+        For 2-D x, the time axis.
 
     Returns
     -------
@@ -510,9 +620,10 @@ def noise_coefficients(
     >>> round(c["n_deg_per_sqrt_h"], 1)                 # 1.8 deg/h^0.5 went in
     1.8
     """
-    rows, one = _axes_rows(x)
-    name, samples = _tau_arguments(taus, fs)
-    per_axis = json.loads(_iemd.noise_coefficients_json(rows, float(fs), name, samples))
+    rate = _real(fs, "fs", "noise_coefficients")
+    rows, one = _axes_rows(x, axis, "noise_coefficients")
+    name, samples = _tau_arguments(taus, rate)
+    per_axis = json.loads(_iemd.noise_coefficients_json(rows, rate, name, samples))
     flat = [{**a["coefficients"], "readings": a["readings"]} for a in per_axis]
     if one:
         return flat[0]
@@ -539,21 +650,25 @@ def simulate(
 
     Parameters
     ----------
-    profile : "static" | "rotation" | "swing" | "sweep" | "vehicle"
-        Constant ``amplitude`` deg/s; ``amplitude`` sin(2 pi ``frequency`` t);
+    profile : "static" | "rotation" | "swing" | "sweep" | "vehicle", default "static"
+        Zero rate; constant ``amplitude`` deg/s; ``amplitude`` sin(2 pi ``frequency`` t);
         a logarithmic chirp 0.01-5 Hz of ``amplitude``; a 3-axis drive on flat
         ground (north-east-down frame, body forward-right-down).
-    preset : "3dm-10a" | "imu-200a" | "tactical"
+    preset : "3dm-10a" | "imu-200a" | "tactical", default "3dm-10a"
         Sensor error model (ARW, bias instability, rate random walk,
         quantisation, bias, scale factor).
-    duration : float
+    duration : float, default 60.0
         Seconds; round(duration * fs) samples.
     fs : float, optional
         Hz; default the preset's (100, 300, 200 Hz).
-    seed : int
+    seed : int, default 0
         Noise seed (each axis and term has its own stream).
     axes : int, optional
         Gyro axes, 1-3; default 1, and 3 for the vehicle (which needs 3).
+    amplitude : float, default 10.0
+        deg/s: the constant rate, the swing's or the sweep's amplitude.
+    frequency : float, default 0.4
+        Hz: the swing's frequency.
 
     Returns
     -------
@@ -574,8 +689,14 @@ def simulate(
     >>> sorted(k for k in v if k not in ("fs", "time"))
     ['accel', 'attitude', 'gyro', 'position', 'truth', 'truth_accel', 'velocity']
     """
+    _str(profile, "profile", "simulate")
+    _str(preset, "preset", "simulate")
     if profile not in _PROFILES:
         raise ValueError(f"profile must be one of {', '.join(_PROFILES)}, got {profile!r}")
+    duration = _real(duration, "duration", "simulate")
+    rate = None if fs is None else _real(fs, "fs", "simulate")
+    amplitude = _real(amplitude, "amplitude", "simulate")
+    frequency = _real(frequency, "frequency", "simulate")
     spec: dict[str, Any] = {"profile": profile}
     if profile == "rotation":
         spec["rate_deg_per_s"] = float(amplitude)
@@ -583,12 +704,12 @@ def simulate(
         spec.update(amplitude_deg_per_s=float(amplitude), frequency_hz=float(frequency))
     elif profile == "sweep":
         spec.update(amplitude_deg_per_s=float(amplitude), f0_hz=0.01, f1_hz=5.0)
-    if axes is None:
-        axes = 3 if profile == "vehicle" else 1
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise TypeError(f"seed must be a non-negative int, got {seed!r}")
-    out: dict[str, Any] = _iemd.simulate(
-        json.dumps(spec), preset, float(duration), None if fs is None else float(fs), int(seed), int(axes)
-    )
+    n_axes = (3 if profile == "vehicle" else 1) if axes is None else _int(axes, "axes", "simulate")
+    if n_axes < 1:
+        raise ValueError(f"simulate() axes must be 1, 2 or 3, got {n_axes}")
+    seed = _int(seed, "seed", "simulate")
+    if seed < 0:
+        raise ValueError(f"simulate() seed must be non-negative, got {seed}")
+    out: dict[str, Any] = _iemd.simulate(json.dumps(spec), preset, duration, rate, seed, n_axes)
     return out
 

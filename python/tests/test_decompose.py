@@ -69,7 +69,11 @@ def test_float32_and_lists_are_converted() -> None:
     x32 = x.astype(np.float32)
     a = iemd.decompose(x32)
     b = iemd.decompose(x32.astype(np.float64))
-    np.testing.assert_array_equal(a[0], b[0])
+    # Computed in float64, returned in the input's dtype.
+    assert a[0].dtype == np.float32 and a[1].dtype == np.float32
+    np.testing.assert_array_equal(a[0], b[0].astype(np.float32))
+    np.testing.assert_array_equal(a[1], b[1].astype(np.float32))
+    assert b[0].dtype == np.float64
     c = iemd.decompose(list(x))
     np.testing.assert_array_equal(c[0], iemd.decompose(x)[0])
 

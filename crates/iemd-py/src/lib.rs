@@ -1,13 +1,27 @@
 //! Python bindings of `iemd_core`: type conversion and error mapping only.
 //! Options arrive as the JSON of a `Config` (the Python layer maps keyword
-//! arguments onto it); the GIL is released while Rust works.
+//! arguments onto it).
+//!
+//! Arrays: inputs are float64 numpy arrays of any strides (negative and
+//! Fortran-ordered included). A series whose samples are contiguous in memory
+//! is read in place (zero-copy); any other series is copied into a contiguous
+//! buffer by `ndarray`'s strided iteration (never `as_slice` on a strided
+//! view). Results are handed to numpy without a copy (`from_vec`,
+//! `from_owned_array`).
+//!
+//! Threads: every call that does work in proportion to N runs inside
+//! `py.detach`, the GIL released, including the strided copies and the
+//! packing of IMFs into one array; only the creation of the numpy objects
+//! holds it.
 
 mod error;
 
 use iemd_core::{Config, Decomposition};
-use numpy::ndarray::Array2;
+use std::borrow::Cow;
+
+use numpy::ndarray::{Array2, ArrayView1, ArrayView2, Axis};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyRuntimeError;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -21,23 +35,53 @@ fn parse_config(config_json: &str) -> Result<Config, Error> {
     Ok(cfg)
 }
 
-/// IMFs as one (n_imfs, N) C-ordered array and the residue.
-fn to_numpy(py: Python<'_>, d: Decomposition) -> PyResult<Imfs<'_>> {
-    imfs_to_numpy(py, d.imfs, d.residue)
-}
+/// IMFs packed into one (n_imfs, N) C-ordered array, and the residue; built
+/// without the GIL, handed to numpy by [`packed_to_numpy`].
+type Packed = (Array2<f64>, Vec<f64>);
 
-fn imfs_to_numpy(py: Python<'_>, imfs: Vec<Vec<f64>>, residue: Vec<f64>) -> PyResult<Imfs<'_>> {
+fn pack(imfs: Vec<Vec<f64>>, residue: Vec<f64>) -> Result<Packed, String> {
     let n = residue.len();
     let rows = imfs.len();
     let mut flat = Vec::with_capacity(rows * n);
     imfs.iter().for_each(|imf| flat.extend_from_slice(imf));
-    let imfs = Array2::from_shape_vec((rows, n), flat).map_err(|e| {
-        PyRuntimeError::new_err(format!("internal failure: IMFs of unequal length: {e}"))
-    })?;
-    Ok((
+    let imfs = Array2::from_shape_vec((rows, n), flat)
+        .map_err(|e| format!("internal failure: IMFs of unequal length: {e}"))?;
+    Ok((imfs, residue))
+}
+
+fn pack_decomposition(d: Decomposition) -> Result<Packed, String> {
+    pack(d.imfs, d.residue)
+}
+
+fn packed_to_numpy(py: Python<'_>, (imfs, residue): Packed) -> Imfs<'_> {
+    (
         PyArray2::from_owned_array(py, imfs),
         PyArray1::from_vec(py, residue),
-    ))
+    )
+}
+
+/// A series as a slice: borrowed when its samples are contiguous, else copied.
+fn series<'a>(v: ArrayView1<'a, f64>) -> Cow<'a, [f64]> {
+    match v.to_slice() {
+        Some(s) => Cow::Borrowed(s),
+        None => Cow::Owned(v.iter().copied().collect()),
+    }
+}
+
+/// The rows of a 2-D view, each borrowed when contiguous, else copied.
+fn rows_of<'a>(v: ArrayView2<'a, f64>) -> Vec<Cow<'a, [f64]>> {
+    (0..v.nrows())
+        .map(|i| series(v.index_axis_move(Axis(0), i)))
+        .collect()
+}
+
+fn as_refs<'a>(rows: &'a [Cow<'_, [f64]>]) -> Vec<&'a [f64]> {
+    rows.iter().map(|r| r.as_ref()).collect()
+}
+
+/// An internal failure (a bug, never the caller's input) as a RuntimeError.
+fn internal(msg: String) -> PyErr {
+    PyRuntimeError::new_err(msg)
 }
 
 /// EMD of one series. `x`: 1-D float64 array (any strides); `config_json`: the
@@ -50,16 +94,14 @@ fn decompose<'py>(
     config_json: &str,
 ) -> PyResult<Imfs<'py>> {
     let cfg = parse_config(config_json)?;
-    let d = match x.as_slice() {
-        Ok(s) => py.detach(|| iemd_core::decompose(s, &cfg.emd)),
-        // Not contiguous: read the strided view into a contiguous copy.
-        Err(_) => {
-            let v = x.as_array().to_vec();
-            py.detach(|| iemd_core::decompose(&v, &cfg.emd))
-        }
-    }
-    .map_err(Error::from)?;
-    to_numpy(py, d)
+    let view = x.as_array();
+    let packed = py.detach(|| {
+        let s = series(view);
+        iemd_core::decompose(&s, &cfg.emd)
+            .map_err(Error::from)
+            .map(pack_decomposition)
+    })?;
+    Ok(packed_to_numpy(py, packed.map_err(internal)?))
 }
 
 /// EMD of each row of a 2-D float64 array of shape (n_axes, N) (any strides),
@@ -73,35 +115,27 @@ fn decompose_axes<'py>(
 ) -> PyResult<Vec<Imfs<'py>>> {
     let cfg = parse_config(config_json)?;
     let view = x.as_array();
-    let n = view.ncols();
-    let ds = match x.as_slice() {
-        Ok(s) if n > 0 => {
-            let axes: Vec<&[f64]> = s.chunks(n).collect();
-            py.detach(|| iemd_core::decompose_axes(&axes, &cfg.emd))
-        }
-        _ => {
-            let owned: Vec<Vec<f64>> = view.rows().into_iter().map(|r| r.to_vec()).collect();
-            let axes: Vec<&[f64]> = owned.iter().map(Vec::as_slice).collect();
-            py.detach(|| iemd_core::decompose_axes(&axes, &cfg.emd))
-        }
-    }
-    .map_err(Error::from)?;
-    ds.into_iter().map(|d| to_numpy(py, d)).collect()
+    let packed = py.detach(|| {
+        let rows = rows_of(view);
+        iemd_core::decompose_axes(&as_refs(&rows), &cfg.emd)
+            .map_err(Error::from)
+            .map(|ds| {
+                ds.into_iter()
+                    .map(pack_decomposition)
+                    .collect::<Result<Vec<_>, _>>()
+            })
+    })?;
+    Ok(packed
+        .map_err(internal)?
+        .into_iter()
+        .map(|p| packed_to_numpy(py, p))
+        .collect())
 }
 
 /// The default iemd Config as JSON.
 #[pyfunction]
 fn default_config_json() -> PyResult<String> {
     serde_json::to_string(&Config::default()).map_err(|e| Error::from(e).into())
-}
-
-/// Rows of a 2-D array as contiguous slices (copied only when not C-contiguous).
-fn rows_of(x: &PyReadonlyArray2<'_, f64>) -> Vec<Vec<f64>> {
-    x.as_array()
-        .rows()
-        .into_iter()
-        .map(|r| r.to_vec())
-        .collect()
 }
 
 fn tau_set(taus: &str, samples: Option<Vec<usize>>) -> Result<iemd_core::TauSet, Error> {
@@ -126,13 +160,12 @@ fn allan<'py>(
     samples: Option<Vec<usize>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let set = tau_set(taus, samples)?;
-    let rows = rows_of(&x);
-    let refs: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
-    if refs.is_empty() {
+    let view = x.as_array();
+    if view.nrows() == 0 {
         return Err(Error::from(iemd_core::Error::EmptyInput).into());
     }
     let res = py
-        .detach(|| iemd_core::allan::oadev_axes(&refs, fs, &set))
+        .detach(|| iemd_core::allan::oadev_axes(&as_refs(&rows_of(view)), fs, &set))
         .map_err(Error::from)?;
     let d = PyDict::new(py);
     let first = &res[0];
@@ -173,11 +206,12 @@ fn noise_coefficients_json(
     samples: Option<Vec<usize>>,
 ) -> PyResult<String> {
     let set = tau_set(taus, samples)?;
-    let rows = rows_of(&x);
-    if rows.is_empty() {
+    let view = x.as_array();
+    if view.nrows() == 0 {
         return Err(Error::from(iemd_core::Error::EmptyInput).into());
     }
     let out = py.detach(|| {
+        let rows = rows_of(view);
         let per_axis =
             iemd_core::parallel::map(&rows, |y| iemd_core::noise_coefficients(y, fs, &set));
         per_axis.into_iter().collect::<Result<Vec<_>, _>>()
@@ -263,21 +297,32 @@ fn denoise_axes<'py>(
     config_json: &str,
 ) -> PyResult<Vec<DenoisedAxis<'py>>> {
     let cfg = parse_config(config_json)?;
-    let rows = rows_of(&x);
-    if rows.is_empty() {
+    let view = x.as_array();
+    if view.nrows() == 0 {
         return Err(Error::from(iemd_core::Error::EmptyInput).into());
     }
-    let refs: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
-    let out = py
-        .detach(|| iemd_core::denoise_axes(&refs, fs, &cfg))
-        .map_err(Error::from)?;
-    out.into_iter()
-        .map(|d| {
-            let report = serde_json::to_string(&d.report).map_err(Error::from)?;
-            let (imfs, residue) = imfs_to_numpy(py, d.imfs, d.residue)?;
-            Ok((PyArray1::from_vec(py, d.denoised), imfs, residue, report))
+    let out = py.detach(|| {
+        let rows = rows_of(view);
+        iemd_core::denoise_axes(&as_refs(&rows), fs, &cfg)
+            .map_err(Error::from)
+            .map(|ds| {
+                ds.into_iter()
+                    .map(|d| {
+                        let report = serde_json::to_string(&d.report)
+                            .map_err(|e| format!("internal failure: report: {e}"))?;
+                        Ok((d.denoised, pack(d.imfs, d.residue)?, report))
+                    })
+                    .collect::<Result<Vec<_>, String>>()
+            })
+    })?;
+    Ok(out
+        .map_err(internal)?
+        .into_iter()
+        .map(|(denoised, packed, report)| {
+            let (imfs, residue) = packed_to_numpy(py, packed);
+            (PyArray1::from_vec(py, denoised), imfs, residue, report)
         })
-        .collect()
+        .collect())
 }
 
 /// AR(order) fit of a 1-D float64 series, mean removed: method
@@ -285,33 +330,45 @@ fn denoise_axes<'py>(
 /// autocovariances, Levinson-Durbin). Returns (phi, sigma2) with
 /// x_t = sum phi_i x_{t-i} + a_t. Use `iemd.ar_fit`.
 #[pyfunction]
-fn ar_fit(x: PyReadonlyArray1<'_, f64>, order: usize, method: &str) -> PyResult<(Vec<f64>, f64)> {
-    let v = x.as_array().to_vec();
-    iemd_core::error::check_finite(&v, None).map_err(Error::from)?;
-    if order == 0 || v.len() <= 2 * order + 1 {
-        return Err(Error::from(iemd_core::Error::TooShort {
-            len: v.len(),
-            min: 2 * order.max(1) + 2,
-            what: "an AR fit of this order",
-        })
-        .into());
-    }
-    let m = match method {
-        "least_squares" => iemd_core::model::least_squares(&v, order)
-            .0
-            .into_iter()
-            .find(|(p, _)| *p == order)
-            .map(|(_, m)| m),
-        "yule_walker" => iemd_core::model::yule_walker(&v, order).pop(),
+fn ar_fit(
+    py: Python<'_>,
+    x: PyReadonlyArray1<'_, f64>,
+    order: usize,
+    method: &str,
+) -> PyResult<(Vec<f64>, f64)> {
+    let least_squares = match method {
+        "least_squares" => true,
+        "yule_walker" => false,
         _ => {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            return Err(PyValueError::new_err(format!(
                 "method must be \"least_squares\" or \"yule_walker\", got {method:?}"
             )));
         }
     };
-    let m = m.ok_or_else(|| {
-        pyo3::exceptions::PyValueError::new_err("the normal equations are singular at this order")
-    })?;
+    let view = x.as_array();
+    let m = py.detach(|| {
+        let v = series(view);
+        iemd_core::error::check_finite(&v, None)?;
+        if order == 0 || v.len() <= 2 * order + 1 {
+            return Err(iemd_core::Error::TooShort {
+                len: v.len(),
+                min: 2 * order.max(1) + 2,
+                what: "an AR fit of this order",
+            });
+        }
+        Ok(if least_squares {
+            iemd_core::model::least_squares(&v, order)
+                .0
+                .into_iter()
+                .find(|(p, _)| *p == order)
+                .map(|(_, m)| m)
+        } else {
+            iemd_core::model::yule_walker(&v, order).pop()
+        })
+    });
+    let m = m
+        .map_err(Error::from)?
+        .ok_or_else(|| PyValueError::new_err("the normal equations are singular at this order"))?;
     Ok((m.phi, m.sigma2))
 }
 
