@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import functools
+import json
 import os
+import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -20,13 +24,40 @@ def data_file(rel: str) -> Path:
 
 
 def iemd_cli() -> Path:
-    """The iemd binary: $IEMD_BIN, else target/debug/iemd (which `cargo test
-    --workspace` in scripts/test has just built), else target/release/iemd."""
+    """The iemd binary built from this checkout.
+
+    $IEMD_BIN when set (e.g. an installed ``iemd``); otherwise
+    ``cargo build -p iemd-cli --bin iemd`` (debug profile, as the e2e tests in
+    tests/ use; a no-op after ``cargo test --workspace`` in scripts/test) and
+    the executable path cargo reports, which follows CARGO_TARGET_DIR and is
+    never a stale binary left by an older build. Skips, saying so, when cargo
+    is not on the PATH; a failed build fails the test.
+    """
     env = os.environ.get("IEMD_BIN")
     if env:
-        return Path(env)
-    for profile in ("debug", "release"):
-        p = ROOT / "target" / profile / "iemd"
-        if p.exists():
-            return p
-    pytest.skip("the iemd binary is not built (cargo build -p iemd-cli)")
+        p = Path(env)
+        if not p.exists():
+            pytest.fail(f"IEMD_BIN={env} does not exist")
+        return p
+    return _cargo_built_cli()
+
+
+@functools.cache
+def _cargo_built_cli() -> Path:
+    cargo = shutil.which("cargo")
+    if cargo is None:
+        pytest.skip("cargo is not on the PATH and IEMD_BIN is not set: no iemd binary to compare with")
+    run = subprocess.run(
+        [cargo, "build", "-p", "iemd-cli", "--bin", "iemd", "--message-format=json"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    if run.returncode != 0:
+        pytest.fail(f"cargo build -p iemd-cli failed:\n{run.stderr[-3000:]}")
+    for line in run.stdout.splitlines():
+        msg = json.loads(line)
+        if msg.get("reason") == "compiler-artifact" and msg.get("executable") and \
+                msg["target"]["name"] == "iemd":
+            return Path(msg["executable"])
+    pytest.fail("cargo build -p iemd-cli reported no iemd executable")
