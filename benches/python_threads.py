@@ -3,8 +3,9 @@
 Denoises the same set of 1-D records (one axis each, so iemd itself uses one
 core per call) serially, then from a ThreadPoolExecutor with --threads workers,
 checks that the results are bit-identical and prints the times and the
-speed-up. With 2 threads on 2 idle cores the speed-up should approach 2; it
-is 1 if the GIL were held. Also times decompose and allan the same way.
+speed-up, with the CPU time per wall second (the number of cores busy on
+this process). With 2 threads on 2 idle cores the speed-up should approach
+2; it is 1 if the GIL were held. Also times decompose and allan the same way.
 
     python benches/python_threads.py [--records 4] [--seconds 600] [--threads 2]
 """
@@ -23,10 +24,11 @@ import numpy as np
 import iemd
 
 
-def timed(f: Callable[[], Any]) -> tuple[float, Any]:
-    t0 = time.perf_counter()
+def timed(f: Callable[[], Any]) -> tuple[float, float, Any]:
+    """Wall time, CPU time of this process (all threads), result."""
+    t0, c0 = time.perf_counter(), time.process_time()
     out = f()
-    return time.perf_counter() - t0, out
+    return time.perf_counter() - t0, time.process_time() - c0, out
 
 
 def main() -> None:
@@ -46,12 +48,16 @@ def main() -> None:
     }
     for name, job in jobs.items():
         job(records[0])  # warm-up
-        t_serial, want = timed(lambda: [job(x) for x in records])
+        t_serial, c_serial, want = timed(lambda: [job(x) for x in records])
         with ThreadPoolExecutor(args.threads) as pool:
-            t_par, got = timed(lambda: list(pool.map(job, records)))
+            t_par, c_par, got = timed(lambda: list(pool.map(job, records)))
         for a, b in zip(got, want):
             assert np.array_equal(a, b), f"{name}: threads changed the result"
-        print(f"{name:16s} serial {t_serial:7.2f} s   {args.threads} threads {t_par:7.2f} s   "
+        # CPU / wall above 1 means the threads ran at the same time (it stays
+        # at or below 1 if the GIL serialised them), whatever else loads the
+        # machine; the speed-up also needs idle cores.
+        print(f"{name:16s} serial {t_serial:7.2f} s (CPU/wall {c_serial / t_serial:4.2f})   "
+              f"{args.threads} threads {t_par:7.2f} s (CPU/wall {c_par / t_par:4.2f})   "
               f"speed-up {t_serial / t_par:4.2f}   (results identical)")
 
 

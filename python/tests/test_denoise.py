@@ -138,7 +138,7 @@ def test_yule_walker_matches_statsmodels(order: int) -> None:
 
     x = ar2()
     phi, s2 = iemd.ar_fit(x, order, "yule_walker")
-    rho, sigma = yule_walker(x, order=order, method="mle", demean=True)
+    rho, sigma = yule_walker(x, order=order, method="mle", demean=True, result_object=False)
     np.testing.assert_allclose(phi, rho, rtol=0, atol=1e-8)
     np.testing.assert_allclose(s2, sigma**2, rtol=1e-8)
 
@@ -165,9 +165,25 @@ def test_cli_and_package_agree_on_a_real_recording(tmp_path) -> None:
 
 
 def test_large_three_axis_array_denoises() -> None:
+    """One hour of 3 axes at 100 Hz, float32 in Fortran order (as a DataFrame
+    often gives), through the default scheme."""
     rng = np.random.default_rng(9)
     t = np.arange(360000) / FS
-    x = np.stack([8 * np.sin(2 * np.pi * 0.1 * (k + 1) * t) for k in range(3)], axis=1)
-    x += rng.normal(0.0, 0.3, x.shape)
-    y = iemd.denoise(x, fs=FS, scheme="emd")
-    assert y.shape == (360000, 3) and np.all(np.isfinite(y))
+    truth = np.stack([8 * np.sin(2 * np.pi * 0.1 * (k + 1) * t) for k in range(3)], axis=1)
+    x = np.asfortranarray(truth + rng.normal(0.0, 0.3, truth.shape), dtype=np.float32)
+    y = iemd.denoise(x, fs=FS)
+    assert y.shape == (360000, 3) and y.dtype == np.float32 and y.flags["F_CONTIGUOUS"]
+    assert np.all(np.isfinite(y))
+    for a in range(3):
+        assert rmse(y[:, a], truth[:, a]) < 0.5 * rmse(x[:, a], truth[:, a])
+
+
+def test_acf_variance_matches_statsmodels() -> None:
+    """The screening's ACF variance: the variance (ddof 0) over lags 1..N-1 of
+    each IMF's biased, normalised ACF, as statsmodels' acf computes it."""
+    from statsmodels.tsa.stattools import acf
+
+    x, _ = swing(6000, seed=3)
+    r = iemd.iemd(x, fs=FS, scheme="paper")
+    want = [acf(imf, nlags=imf.size - 1, fft=True)[1:].var() for imf in r.imfs]
+    np.testing.assert_allclose(r.acf_variance, want, rtol=1e-9, atol=1e-15)
