@@ -292,9 +292,11 @@ class IemdResult:
     Attributes
     ----------
     denoised : ndarray (N,)
-        The denoised series, in the input's unit.
+        The denoised series, in the input's unit and dtype (float32 or
+        float64).
     imfs : ndarray (n_imfs, N)
-        The IMFs of the input, IMF 1 first; ``residue`` (N,) the rest.
+        The IMFs of the input, IMF 1 first; ``residue`` (N,) the rest; in
+        the same dtype.
     j, k : int
         Screening boundaries (1-based): IMF_1..IMF_j noise (Bhattacharyya
         distance), IMF_{j+1}..IMF_k mixed, the rest signal (ACF variance).
