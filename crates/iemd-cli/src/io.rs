@@ -537,21 +537,21 @@ pub fn check_outputs(input: &Place, output: &Place, report: Option<&Place>) -> R
     Ok(())
 }
 
-/// Warns on standard error about a jittering or repeating time column.
+/// Warns on standard error about a jittering or repeating time column (unless `--quiet`).
 pub fn warn_about_time(table: &Table) {
     if table.time_jitter > 0.05 {
-        eprintln!(
-            "warning: {}: time steps deviate from the median by up to {:.0}%; using fs = {} Hz",
+        crate::progress::warn(&format!(
+            "{}: time steps deviate from the median by up to {:.0}%; using fs = {} Hz",
             table.source,
             100.0 * table.time_jitter,
             table.fs
-        );
+        ));
     }
     if table.time_repeats > 0 {
-        eprintln!(
-            "warning: {}: {} rows repeat the previous row's time",
+        crate::progress::warn(&format!(
+            "{}: {} rows repeat the previous row's time",
             table.source, table.time_repeats
-        );
+        ));
     }
 }
 

@@ -5,18 +5,39 @@
 mod cmd;
 mod error;
 mod io;
+mod plot;
+mod progress;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// Denoise, decompose and analyse MEMS gyroscope logs by (interval) empirical mode decomposition.
 #[derive(Debug, Parser)]
 #[command(name = "iemd", version, propagate_version = true)]
-#[command(
-    after_help = "Exit codes: 0 success, 2 bad input or usage, 1 internal failure.\n\nExamples:\n  iemd demo\n  iemd denoise gyro.csv --columns gyr_x,gyr_y,gyr_z -o clean.csv --json report.json\n  iemd decompose gyro.csv --column gyr_x -o imfs.csv --json report.json"
-)]
+#[command(after_help = "\
+Units: rates in the input's unit (deg/s for gyro logs), time in seconds, rates of sampling
+in Hz; each subcommand's --help gives its units, defaults and examples.
+
+Threads: --threads N sets the number of worker threads (axes run in parallel); without it
+RAYON_NUM_THREADS, else one per core. IEMD_PARALLELISM=off runs everything on one thread
+whatever --threads says. Results are the same for any number of threads.
+
+Exit codes: 0 success, 2 bad input or usage, 1 internal failure.
+
+Examples:
+  iemd demo
+  iemd denoise gyro.csv --columns gyr_x,gyr_y,gyr_z -o clean.csv --json report.json
+  iemd decompose gyro.csv --column gyr_x -o imfs.csv --plot imfs.svg
+  iemd allan static.csv --columns gyr_x,gyr_y,gyr_z --plot allan.png
+  iemd completions bash > ~/.local/share/bash-completion/completions/iemd")]
 struct Cli {
+    /// No progress bar and no warnings on standard error (errors are still printed).
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    /// Worker threads (at least 1). Default: RAYON_NUM_THREADS, else one per core.
+    #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    threads: Option<u16>,
     #[command(subcommand)]
     command: Command,
 }
@@ -29,9 +50,17 @@ enum Command {
     Config(cmd::config::Args),
     Simulate(cmd::simulate::Args),
     Allan(cmd::allan::Args),
+    Completions(cmd::completions::Args),
 }
 
 fn run(cli: Cli) -> error::Result<()> {
+    progress::set_quiet(cli.quiet);
+    if let Some(n) = cli.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n as usize)
+            .build_global()
+            .map_err(|e| error::CliError::internal(format!("--threads {n}: {e}")))?;
+    }
     match cli.command {
         Command::Denoise(a) => cmd::denoise::run(a),
         Command::Decompose(a) => cmd::decompose::run(a),
@@ -39,6 +68,7 @@ fn run(cli: Cli) -> error::Result<()> {
         Command::Config(a) => cmd::config::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Allan(a) => cmd::allan::run(a),
+        Command::Completions(a) => cmd::completions::run(a, Cli::command()),
     }
 }
 

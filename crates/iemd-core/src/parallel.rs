@@ -36,3 +36,46 @@ where
         items.iter().map(f).collect()
     }
 }
+
+/// [`map`] that also reports progress: `progress(done, total)` is called once
+/// as each item finishes (from the thread that computed it, so `done` counts
+/// completions in whatever order they happen), with `total = items.len()`.
+/// The results are those of [`map`], in input order.
+pub fn map_with_progress<T, R, F>(
+    items: &[T],
+    f: F,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Vec<R>
+where
+    T: Sync,
+    R: Send,
+    F: Fn(&T) -> R + Sync + Send,
+{
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let done = AtomicUsize::new(0);
+    let total = items.len();
+    map(items, |x| {
+        let r = f(x);
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+        r
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Mutex;
+
+    #[test]
+    fn progress_counts_every_item_once_and_keeps_the_order() {
+        let items: Vec<u64> = (0..7).collect();
+        let seen = Mutex::new(Vec::new());
+        let out = map_with_progress(&items, |x| x * x, &|done, total| {
+            seen.lock().unwrap().push((done, total));
+        });
+        assert_eq!(out, items.iter().map(|x| x * x).collect::<Vec<_>>());
+        let mut seen = seen.into_inner().unwrap();
+        seen.sort();
+        assert_eq!(seen, (1..=7).map(|d| (d, 7)).collect::<Vec<_>>());
+    }
+}

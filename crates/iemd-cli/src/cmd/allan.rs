@@ -7,8 +7,12 @@ use clap::Args as ClapArgs;
 use iemd_core::allan::{self, NoiseReport, TauSet};
 use serde_json::json;
 
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
 use crate::error::{CliError, Result};
 use crate::io::{self, Place, Table};
+use crate::plot::{self, COLOURS, DrawResult, Figure};
 
 /// Allan deviation of gyro rate columns (deg/s) with the IEEE Std 952 noise coefficients.
 #[derive(Debug, ClapArgs)]
@@ -43,7 +47,7 @@ pub fn run(args: Args) -> Result<()> {
         io::check_not_input(r, &input, "--json")?;
     }
     if let Some(p) = &args.plot {
-        io::check_not_input(&Place::File(p.clone()), &input, "--plot")?;
+        plot::check(p, &input)?;
     }
     let taus = TauSet::parse(&args.taus).map_err(|e| CliError::input(format!("--taus: {e}")))?;
     let req = args.src.request();
@@ -71,10 +75,11 @@ pub fn run(args: Args) -> Result<()> {
         })?;
     }
     if let Some(p) = &args.plot {
-        let names: Vec<&str> = table.columns.iter().map(|c| c.name.as_str()).collect();
-        let svg =
-            plot::svg(&names, &reports).map_err(|e| CliError::internal(format!("plot: {e}")))?;
-        io::write_atomic(&Place::File(p.clone()), |w| w.write_all(svg.as_bytes()))?;
+        let fig = AllanFigure {
+            names: table.columns.iter().map(|c| c.name.as_str()).collect(),
+            reports: &reports,
+        };
+        plot::write(p, &fig)?;
     }
     Ok(())
 }
@@ -167,40 +172,23 @@ fn json_report(table: &Table, taus: &str, reports: &[NoiseReport]) -> serde_json
     })
 }
 
-/// The log-log plot. plotters is built with its SVG backend only and without a
-/// font feature: text is written as SVG `<text>` and laid out by the viewer, so
-/// no system font is needed (plotters then estimates text extents itself).
-mod plot {
-    use iemd_core::allan::NoiseReport;
-    use plotters::prelude::*;
+/// The log-log plot of every axis, with slope guide lines and the readings of
+/// the first axis marked.
+struct AllanFigure<'a> {
+    names: Vec<&'a str>,
+    reports: &'a [NoiseReport],
+}
 
-    const COLOURS: [RGBColor; 6] = [
-        RGBColor(31, 119, 180),
-        RGBColor(214, 39, 40),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-        RGBColor(23, 190, 207),
-    ];
-
-    pub fn svg(names: &[&str], reports: &[NoiseReport]) -> Result<String, String> {
-        let mut out = String::new();
-        {
-            let root = SVGBackend::with_string(&mut out, (900, 650)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
-            draw(&root, names, reports).map_err(|e| e.to_string())?;
-            root.present().map_err(|e| e.to_string())?;
-        }
-        Ok(out)
+impl Figure for AllanFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (900, 650)
     }
 
-    type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
-
-    fn draw(
-        root: &Area<'_>,
-        names: &[&str],
-        reports: &[NoiseReport],
-    ) -> Result<(), Box<dyn std::error::Error + 'static>> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let (names, reports) = (&self.names, self.reports);
         let positive = |v: &f64| *v > 0.0 && v.is_finite();
         let taus = reports.iter().flat_map(|r| r.allan.tau.iter().copied());
         let (t_lo, t_hi) = taus.fold((f64::MAX, f64::MIN), |(a, b), t| (a.min(t), b.max(t)));

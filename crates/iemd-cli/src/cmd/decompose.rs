@@ -9,6 +9,8 @@ use serde_json::json;
 
 use crate::error::{CliError, Result};
 use crate::io::{self, ColumnSpec, Place, Request, Table};
+use crate::plot::{self, COLOURS, Panel, Stack};
+use crate::progress::Progress;
 
 /// Decompose one column into intrinsic mode functions (IMF_1 the fastest) and a residue.
 #[derive(Debug, ClapArgs)]
@@ -16,10 +18,15 @@ use crate::io::{self, ColumnSpec, Place, Request, Table};
 The output CSV has the input's time column (when it has one), then imf_1 .. imf_n and
 residue; the columns add up to the input column. Input: CSV, TSV or whitespace-separated
 text, with or without a header, optionally .gz; a single line of numbers is one column.
+Units: IMFs and residue are in the input's unit (deg/s for gyro rates); time in seconds; fs in
+Hz (it only sets the report's mean frequencies). Defaults: Rilling's stop rule (0.05, 0.5,
+0.05), at most 50 siftings per IMF, IMFs until the residue is monotonic (see `iemd config
+--print-default`). The JSON schema is in the README.
 
 Examples:
   iemd decompose walk.csv --column 'Gyroscope X (deg/s)' -o imfs.csv --json report.json
-  iemd decompose gyro2_x.txt -o imfs.csv --json - --config emd.toml")]
+  iemd decompose gyro2_x.txt -o imfs.csv --json - --config emd.toml
+  iemd decompose walk.csv --column 2 -o imfs.csv --plot imfs.png")]
 pub struct Args {
     /// Input table (`-` for standard input).
     #[arg(value_name = "INPUT")]
@@ -45,6 +52,9 @@ pub struct Args {
     /// Configuration file, JSON or TOML (see `iemd config --print-default`).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
+    /// Plot the input, the IMF stack and the residue; SVG or PNG by the extension.
+    #[arg(long, value_name = "FILE.svg|FILE.png")]
+    plot: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -52,6 +62,15 @@ pub fn run(args: Args) -> Result<()> {
     let output = Place::parse(&args.output);
     let report = args.json.as_deref().map(Place::parse);
     io::check_outputs(&input, &output, report.as_ref())?;
+    if let Some(p) = &args.plot {
+        plot::check(p, &input)?;
+        let p = Place::File(p.clone());
+        if p == output || Some(&p) == report.as_ref() {
+            return Err(CliError::input(
+                "--plot names the same file as -o or --json",
+            ));
+        }
+    }
     let cfg = super::load_config(args.config.as_deref())?;
     let req = Request {
         columns: args
@@ -63,13 +82,16 @@ pub fn run(args: Args) -> Result<()> {
         fs: args.fs,
         time: args.time_column.as_deref().map(ColumnSpec::parse),
     };
+    let progress = Progress::new(0, "reading");
     let table = io::read_table(&input, &req)?;
     io::warn_about_time(&table);
     let x = &table.columns[0].values;
+    progress.stage("decomposing");
     let t0 = Instant::now();
     let d =
         decompose(x, &cfg.emd).map_err(|e| CliError::input(format!("{}: {e}", table.source)))?;
     let elapsed = t0.elapsed().as_secs_f64();
+    progress.stage("writing");
 
     let names: Vec<String> = (1..=d.n_imfs()).map(|i| format!("imf_{i}")).collect();
     let mut header: Vec<&str> = Vec::new();
@@ -93,7 +115,53 @@ pub fn run(args: Args) -> Result<()> {
             writeln!(w)
         })?;
     }
+    if let Some(p) = &args.plot {
+        progress.stage("plotting");
+        plot::write(p, &figure(&table, &d))?;
+    }
+    progress.finish();
     Ok(())
+}
+
+/// The input, IMF_1 (fastest) .. IMF_n and the residue, one strip each.
+fn figure(table: &Table, d: &Decomposition) -> Stack {
+    let x = &table.columns[0].values;
+    let t = plot::times(
+        table.time.as_ref().map(|c| c.values.as_slice()),
+        x.len(),
+        table.fs,
+    );
+    let reduce = |y: &[f64]| plot::reduce(&t, y, plot::BUCKETS);
+    let grey = plotters::style::RGBColor(90, 90, 90);
+    let mut panels = vec![Panel {
+        label: "input".to_string(),
+        series: vec![(reduce(x), grey)],
+        tall: true,
+    }];
+    for (i, imf) in d.imfs.iter().enumerate() {
+        panels.push(Panel {
+            label: format!("IMF {}", i + 1),
+            series: vec![(reduce(imf), COLOURS[0])],
+            tall: false,
+        });
+    }
+    panels.push(Panel {
+        label: "residue".to_string(),
+        series: vec![(reduce(&d.residue), grey)],
+        tall: false,
+    });
+    Stack {
+        title: format!("iemd decompose: {}", table.source),
+        legend: format!(
+            "{} IMFs (IMF 1 the fastest) and the residue; they add up to the input",
+            d.n_imfs()
+        ),
+        columns: vec![(table.columns[0].name.clone(), panels)],
+        t_range: (
+            t.first().copied().unwrap_or(0.0),
+            t.last().copied().unwrap_or(1.0),
+        ),
+    }
 }
 
 /// The report: input, rate, stop reason and one entry per IMF. Units are in

@@ -5,11 +5,15 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args as ClapArgs;
-use iemd_core::{Scheme, denoise_axes};
+use iemd_core::screen::Class;
+use iemd_core::{Denoised, Scheme, denoise};
+use plotters::style::RGBColor;
 use serde_json::json;
 
 use crate::error::{CliError, Result};
-use crate::io::{self, Place};
+use crate::io::{self, Place, Table};
+use crate::plot::{self, Panel, Stack};
+use crate::progress::Progress;
 
 /// Denoise gyro rate columns (deg/s or any unit) by interval empirical mode decomposition.
 #[derive(Debug, ClapArgs)]
@@ -26,9 +30,15 @@ acf_variance, classes, per-IMF diagnostics, the fitted models (AR phi in the con
 x_t = sum phi_i x_(t-i) + a_t, innovation variance sigma2 and measurement noise r in the
 input's unit squared), noise_sigma (input unit), the iemd candidates and the one chosen.
 
+Units: the output is in the input's unit (deg/s for gyro rates); time in seconds; --fs in Hz.
+Defaults: scheme iemd, RTS smoother, the first column that is not the time column, fs from
+the time column (1 / median step), else 100 Hz. The JSON schema is in the README.
+
 Examples:
   iemd denoise walk.csv --columns 2,3,4 -o clean.csv --json report.json
-  iemd denoise log.csv --columns gyro_x,gyro_y,gyro_z --scheme paper -o paper.csv")]
+  iemd denoise log.csv --columns gyro_x,gyro_y,gyro_z --scheme paper -o paper.csv
+  iemd denoise walk.csv --columns 2 -o clean.csv --plot denoise.svg
+  zcat log.csv.gz | iemd denoise - --columns gyro_z -o - > clean.csv")]
 pub struct Args {
     #[command(flatten)]
     src: super::InputColumns,
@@ -47,6 +57,10 @@ pub struct Args {
     /// Configuration file, JSON or TOML (see `iemd config --print-default`).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
+    /// Plot per axis the input and the denoised series, and the IMFs coloured by
+    /// class (noise red, mixed orange, signal blue); SVG or PNG by the extension.
+    #[arg(long, value_name = "FILE.svg|FILE.png")]
+    plot: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -54,6 +68,15 @@ pub fn run(args: Args) -> Result<()> {
     let output = Place::parse(&args.output);
     let report = args.json.as_deref().map(Place::parse);
     io::check_outputs(&input, &output, report.as_ref())?;
+    if let Some(p) = &args.plot {
+        plot::check(p, &input)?;
+        let p = Place::File(p.clone());
+        if p == output || Some(&p) == report.as_ref() {
+            return Err(CliError::input(
+                "--plot names the same file as -o or --json",
+            ));
+        }
+    }
     let mut cfg = super::load_config(args.config.as_deref())?;
     if let Some(s) = &args.scheme {
         cfg.denoise.scheme = s
@@ -64,13 +87,24 @@ pub fn run(args: Args) -> Result<()> {
         cfg.denoise.smoother = false;
     }
     let req = args.src.request();
+    let progress = Progress::new(req.columns.len().max(1), "reading");
     let table = io::read_table(&input, &req)?;
     io::warn_about_time(&table);
     let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();
+    progress.stage("denoising");
     let t0 = Instant::now();
-    let results = denoise_axes(&axes, table.fs, &cfg)
-        .map_err(|e| CliError::input(format!("{}: {e}", table.source)))?;
+    // `denoise` per axis through `parallel::map_with_progress` is what
+    // `denoise_axes` does, with each axis counted on the bar as it finishes.
+    let results = iemd_core::parallel::map_with_progress(
+        &axes,
+        |x| denoise(x, table.fs, &cfg),
+        &progress.callback(),
+    )
+    .into_iter()
+    .collect::<std::result::Result<Vec<Denoised>, _>>()
+    .map_err(|e| CliError::input(format!("{}: {e}", table.source)))?;
     let elapsed = t0.elapsed().as_secs_f64();
+    progress.stage("writing");
 
     let mut header: Vec<&str> = Vec::new();
     let mut cols: Vec<&[f64]> = Vec::new();
@@ -92,7 +126,9 @@ pub fn run(args: Args) -> Result<()> {
             .map(|(c, d)| json!({"column": c.name, "report": d.report}))
             .collect();
         let value = json!({
+            "schema": "iemd.denoise/1",
             "input": table.source,
+            "time_column": table.time.as_ref().map(|t| &t.name),
             "samples": table.columns[0].values.len(),
             "fs_hz": table.fs,
             "fs_source": table.fs_source.as_str(),
@@ -106,5 +142,79 @@ pub fn run(args: Args) -> Result<()> {
             writeln!(w)
         })?;
     }
+    if let Some(p) = &args.plot {
+        progress.stage("plotting");
+        plot::write(p, &figure(&table, &results))?;
+    }
+    progress.finish();
     Ok(())
+}
+
+const RAW: RGBColor = RGBColor(160, 160, 160);
+const DENOISED: RGBColor = RGBColor(0, 0, 0);
+const RESIDUE: RGBColor = RGBColor(90, 90, 90);
+
+/// The colour of an IMF of each class.
+fn class_colour(c: Class) -> RGBColor {
+    match c {
+        Class::Noise => RGBColor(214, 39, 40),
+        Class::Mixed => RGBColor(255, 127, 14),
+        Class::Signal => RGBColor(31, 119, 180),
+    }
+}
+
+/// Per axis: the input and the denoised series, then each IMF in the colour of
+/// its class, then the residue.
+fn figure(table: &Table, results: &[Denoised]) -> Stack {
+    let n = table.columns[0].values.len();
+    let t = plot::times(
+        table.time.as_ref().map(|c| c.values.as_slice()),
+        n,
+        table.fs,
+    );
+    let reduce = |x: &[f64]| plot::reduce(&t, x, plot::BUCKETS);
+    let columns = table
+        .columns
+        .iter()
+        .zip(results)
+        .map(|(c, d)| {
+            let mut panels = vec![Panel {
+                label: "input, denoised".to_string(),
+                series: vec![(reduce(&c.values), RAW), (reduce(&d.denoised), DENOISED)],
+                tall: true,
+            }];
+            for (i, imf) in d.imfs.iter().enumerate() {
+                let class = d.report.classes.get(i).copied().unwrap_or(Class::Signal);
+                panels.push(Panel {
+                    label: format!("IMF {}", i + 1),
+                    series: vec![(reduce(imf), class_colour(class))],
+                    tall: false,
+                });
+            }
+            panels.push(Panel {
+                label: "residue".to_string(),
+                series: vec![(reduce(&d.residue), RESIDUE)],
+                tall: false,
+            });
+            (c.name.clone(), panels)
+        })
+        .collect();
+    Stack {
+        title: format!(
+            "iemd denoise ({}): {}",
+            results
+                .first()
+                .map_or("-".to_string(), |d| format!("{:?}", d.report.scheme)
+                    .to_lowercase()),
+            table.source
+        ),
+        legend: "top: input (grey) and denoised (black); IMFs by class: noise red, mixed orange, \
+                 signal blue; residue dark grey"
+            .to_string(),
+        columns,
+        t_range: (
+            t.first().copied().unwrap_or(0.0),
+            t.last().copied().unwrap_or(1.0),
+        ),
+    }
 }

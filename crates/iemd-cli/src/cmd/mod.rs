@@ -1,6 +1,7 @@
 //! One module per subcommand; each has an `Args` (clap) and a `run`.
 
 pub mod allan;
+pub mod completions;
 pub mod config;
 pub mod decompose;
 pub mod demo;
