@@ -20,13 +20,18 @@
 //! - A headerless file with a single line of several numbers (one axis written
 //!   as one row) is read as one column, one sample per field.
 //!
+//! - The input is read as a stream, one record at a time: only the chosen
+//!   columns and the time column are kept, as f64 (8 bytes per sample and
+//!   column), never the whole text. Cost O(N) time; memory 8 N per column kept
+//!   (up to twice that while a column's vector grows).
+//!
 //! Outputs go to a temporary file in the target's directory that is renamed
 //! over the target when complete, so a failure never leaves half a file;
 //! `-` is standard output. Floats are written with Rust's `{}` formatting of
 //! `f64`, the shortest text that reads back to the same value.
 
 use std::fs::File;
-use std::io::{self, BufWriter, Read, Write};
+use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 use csv::StringRecord;
@@ -140,37 +145,55 @@ enum Delim {
     Whitespace,
 }
 
-/// Reads the whole input as text (decompressing `.gz`).
-fn read_text(place: &Place) -> Result<String> {
+/// Opens the input (decompressing `.gz`) as a buffered byte stream.
+fn open(place: &Place) -> Result<Box<dyn BufRead>> {
     let name = place.name();
-    let mut raw: Box<dyn Read> = match place {
-        Place::Std => Box::new(io::stdin().lock()),
+    Ok(match place {
+        Place::Std => Box::new(BufReader::new(io::stdin())),
         Place::File(p) => {
             let f =
                 File::open(p).map_err(|e| CliError::input(format!("{name}: cannot open: {e}")))?;
+            if f.metadata().is_ok_and(|m| m.is_dir()) {
+                return Err(CliError::input(format!(
+                    "{name}: is a directory, not a table"
+                )));
+            }
             if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz")) {
-                Box::new(MultiGzDecoder::new(f))
+                Box::new(BufReader::new(MultiGzDecoder::new(f)))
             } else {
-                Box::new(f)
+                Box::new(BufReader::new(f))
             }
         }
-    };
-    let mut bytes = Vec::new();
-    raw.read_to_end(&mut bytes)
-        .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
-    // Spreadsheet exports often start with a byte-order mark; it is not part of the first name.
-    if bytes.starts_with(b"\xEF\xBB\xBF") {
-        bytes.drain(..3);
-    }
-    String::from_utf8(bytes).map_err(|e| {
-        let at = e.utf8_error().valid_up_to();
-        let line = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
-        CliError::input(format!("{name}: line {line}: not UTF-8 text"))
     })
 }
 
+/// The lines up to and including the first one that holds data (not blank,
+/// not a `#` comment), without a leading byte-order mark; and that line.
+fn read_prefix(input: &mut dyn BufRead, name: &str) -> Result<(Vec<u8>, String)> {
+    let mut prefix = Vec::new();
+    loop {
+        let start = prefix.len();
+        let got = input
+            .read_until(b'\n', &mut prefix)
+            .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
+        // Spreadsheet exports often start with a byte-order mark; it is not part of the first name.
+        if start == 0 && prefix.starts_with(b"\xEF\xBB\xBF") {
+            prefix.drain(..3);
+        }
+        if got == 0 {
+            return Ok((prefix, String::new()));
+        }
+        let line = String::from_utf8_lossy(&prefix[start..]);
+        let t = line.trim();
+        if !t.is_empty() && !t.starts_with('#') {
+            let t = t.to_string();
+            return Ok((prefix, t));
+        }
+    }
+}
+
 /// The delimiter: from the file name, else from the first data line.
-fn delimiter(place: &Place, text: &str) -> Delim {
+fn delimiter(place: &Place, first: &str) -> Delim {
     if let Place::File(p) = place {
         let lower = p.to_string_lossy().to_ascii_lowercase();
         let stem = lower.strip_suffix(".gz").unwrap_or(&lower);
@@ -181,11 +204,6 @@ fn delimiter(place: &Place, text: &str) -> Delim {
             return Delim::Byte(b'\t');
         }
     }
-    let first = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with('#'))
-        .unwrap_or("");
     if first.contains(',') {
         Delim::Byte(b',')
     } else if first.contains('\t') {
@@ -195,14 +213,19 @@ fn delimiter(place: &Place, text: &str) -> Delim {
     }
 }
 
-/// Records of a table, each with its 1-based line number.
-enum Records<'a> {
-    Csv(csv::Reader<&'a [u8]>),
-    Whitespace(std::iter::Enumerate<std::str::Lines<'a>>),
+/// Records of a table, each with its 1-based line number, read as a stream:
+/// only the current record is held, never the whole text.
+enum Records {
+    Csv(csv::Reader<Box<dyn Read>>),
+    Whitespace {
+        input: Box<dyn BufRead>,
+        line: u64,
+        buf: String,
+    },
 }
 
-impl<'a> Records<'a> {
-    fn new(text: &'a str, delim: Delim) -> Self {
+impl Records {
+    fn new(input: Box<dyn Read>, delim: Delim) -> Self {
         match delim {
             Delim::Byte(b) => Records::Csv(
                 csv::ReaderBuilder::new()
@@ -211,9 +234,13 @@ impl<'a> Records<'a> {
                     .flexible(true)
                     .comment(Some(b'#'))
                     .trim(csv::Trim::All)
-                    .from_reader(text.as_bytes()),
+                    .from_reader(input),
             ),
-            Delim::Whitespace => Records::Whitespace(text.lines().enumerate()),
+            Delim::Whitespace => Records::Whitespace {
+                input: Box::new(BufReader::new(input)),
+                line: 0,
+                buf: String::new(),
+            },
         }
     }
 
@@ -227,21 +254,36 @@ impl<'a> Records<'a> {
                     let line = e
                         .position()
                         .map_or(String::new(), |p| format!(" line {}:", p.line()));
-                    Err(CliError::input(format!("{name}:{line} {e}")))
+                    let what = match e.kind() {
+                        csv::ErrorKind::Utf8 { .. } => "not UTF-8 text".to_string(),
+                        _ => e.to_string(),
+                    };
+                    Err(CliError::input(format!("{name}:{line} {what}")))
                 }
             },
-            Records::Whitespace(lines) => {
-                for (i, line) in lines.by_ref() {
-                    let t = line.trim();
-                    if t.is_empty() || t.starts_with('#') {
-                        continue;
+            Records::Whitespace { input, line, buf } => loop {
+                buf.clear();
+                *line += 1;
+                match input.read_line(buf) {
+                    Ok(0) => return Ok(None),
+                    Ok(_) => {}
+                    Err(e) if e.kind() == io::ErrorKind::InvalidData => {
+                        return Err(CliError::input(format!(
+                            "{name}: line {line}: not UTF-8 text"
+                        )));
                     }
-                    rec.clear();
-                    t.split_whitespace().for_each(|f| rec.push_field(f));
-                    return Ok(Some(i as u64 + 1));
+                    Err(e) => {
+                        return Err(CliError::input(format!("{name}: cannot read: {e}")));
+                    }
                 }
-                Ok(None)
-            }
+                let t = buf.trim();
+                if t.is_empty() || t.starts_with('#') {
+                    continue;
+                }
+                rec.clear();
+                t.split_whitespace().for_each(|f| rec.push_field(f));
+                return Ok(Some(*line));
+            },
         }
     }
 }
@@ -298,9 +340,10 @@ fn resolve(spec: &ColumnSpec, names: &[String], source: &str) -> Result<usize> {
 /// Reads the requested columns of a table (see the module doc for the rules).
 pub fn read_table(place: &Place, req: &Request) -> Result<Table> {
     let source = place.name();
-    let text = read_text(place)?;
-    let delim = delimiter(place, &text);
-    let mut records = Records::new(&text, delim);
+    let mut input = open(place)?;
+    let (prefix, first_data) = read_prefix(&mut input, &source)?;
+    let delim = delimiter(place, &first_data);
+    let mut records = Records::new(Box::new(io::Cursor::new(prefix).chain(input)), delim);
     let mut rec = StringRecord::new();
 
     let Some(first_line) = records.next(&mut rec, &source)? else {
@@ -386,7 +429,7 @@ fn single_row(source: &str, row: &StringRecord, line: u64, req: &Request) -> Res
 fn read_rows(
     source: &str,
     names: Vec<String>,
-    records: &mut Records<'_>,
+    records: &mut Records,
     rec: &mut StringRecord,
     pending: &[(u64, StringRecord)],
     req: &Request,

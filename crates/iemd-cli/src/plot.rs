@@ -2,7 +2,7 @@
 //!
 //! Both come from one drawing per figure ([`Figure`]) through plotters: SVG by
 //! its SVG backend (text as `<text>`, laid out by the viewer, so no font is
-//! needed), PNG by its RGB bitmap backend with text rasterised by ab_glyph from
+//! needed; the embedded font below only measures it), PNG by its RGB bitmap backend with text rasterised by ab_glyph from
 //! the DejaVu Sans font embedded in the binary, then encoded by `png`. So the
 //! two formats show the same thing and neither needs a system font.
 //!
@@ -70,6 +70,10 @@ pub fn write(path: &Path, fig: &impl Figure) -> Result<()> {
 }
 
 fn render(format: Format, fig: &impl Figure) -> std::result::Result<Vec<u8>, Box<dyn Error>> {
+    // With ab_glyph enabled, plotters measures text with the registered font
+    // for SVG too (the SVG itself still names the family and leaves drawing to
+    // the viewer).
+    register_font();
     let (w, h) = fig.size();
     match format {
         Format::Svg => {
@@ -83,7 +87,6 @@ fn render(format: Format, fig: &impl Figure) -> std::result::Result<Vec<u8>, Box
             Ok(out.into_bytes())
         }
         Format::Png => {
-            register_font();
             let mut rgb = vec![0u8; w as usize * h as usize * 3];
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
