@@ -33,10 +33,23 @@ Examples:
   iemd completions bash > ~/.local/share/bash-completion/completions/iemd")]
 struct Cli {
     /// No progress bar and no warnings on standard error (errors are still printed).
-    #[arg(short, long, global = true)]
+    #[arg(
+        short,
+        long,
+        global = true,
+        help_heading = "Global options",
+        display_order = 100
+    )]
     quiet: bool,
     /// Worker threads (at least 1). Default: RAYON_NUM_THREADS, else one per core.
-    #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    #[arg(
+        long,
+        global = true,
+        value_name = "N",
+        value_parser = clap::value_parser!(u16).range(1..),
+        help_heading = "Global options",
+        display_order = 101
+    )]
     threads: Option<u16>,
     #[command(subcommand)]
     command: Command,

@@ -50,19 +50,21 @@ pub struct Progress {
 }
 
 impl Progress {
-    /// A bar for `total` items (0: a spinner) whose first stage is `stage`.
-    pub fn new(total: usize, stage: &str) -> Progress {
+    /// A bar for `total` items called `unit` (0: a spinner) whose first stage is `stage`.
+    pub fn new(total: usize, unit: &str, stage: &str) -> Progress {
         let done = Arc::new(Mutex::new(false));
         if quiet() || !std::io::stderr().is_terminal() {
             return Progress { bar: None, done };
         }
         let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::hidden());
         let style = if total > 0 {
-            "{spinner} {msg:12} [{elapsed_precise}] {bar:30} {pos}/{len} axes"
+            format!(
+                "{{spinner}} {{msg:12}} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}} {unit}"
+            )
         } else {
-            "{spinner} {msg:12} [{elapsed_precise}]"
+            "{spinner} {msg:12} [{elapsed_precise}]".to_string()
         };
-        if let Ok(s) = ProgressStyle::with_template(style) {
+        if let Ok(s) = ProgressStyle::with_template(&style) {
             bar.set_style(s.progress_chars("=> "));
         }
         bar.set_message(stage.to_string());

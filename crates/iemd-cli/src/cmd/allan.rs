@@ -22,9 +22,12 @@ Prints tau (s), the number of samples m and the overlapping Allan deviation per 
 Q (deg), N (deg/h^0.5), B (deg/h), K (deg/h^1.5), R (deg/h^2) -- 'n/i' where a term is not
 identified (its fitted C_n is negative) -- and the slope readings (N on the -1/2 line at
 tau = 1 s, B = minimum / 0.6643, K on the +1/2 line at tau = 3 s).
+Defaults: octave taus, the first column that is not the time column, fs from the time
+column (1 / median step), else 100 Hz. The JSON schema is in the README.
 
 Examples:
   iemd allan static.csv --columns gyro_x,gyro_y,gyro_z --plot allan.svg
+  iemd allan static.csv --columns 2,3,4 --plot allan.png -q
   iemd allan gyro2_x.txt --fs 1 --taus decade --json -")]
 pub struct Args {
     #[command(flatten)]
@@ -35,8 +38,8 @@ pub struct Args {
     /// Write the full report (Allan deviation with confidence bounds, coefficients, readings) as JSON to FILE (`-`: standard output, replacing the table).
     #[arg(long, value_name = "REPORT.json")]
     json: Option<String>,
-    /// Write a log-log plot with slope guide lines and the readings marked (SVG).
-    #[arg(long, value_name = "ALLAN.svg")]
+    /// Write a log-log plot with slope guide lines and the readings marked; SVG or PNG by the extension.
+    #[arg(long, value_name = "FILE.svg|FILE.png")]
     plot: Option<PathBuf>,
 }
 
@@ -51,11 +54,17 @@ pub fn run(args: Args) -> Result<()> {
     }
     let taus = TauSet::parse(&args.taus).map_err(|e| CliError::input(format!("--taus: {e}")))?;
     let req = args.src.request();
+    let progress = crate::progress::Progress::new(req.columns.len().max(1), "axes", "reading");
     let table = io::read_table(&input, &req)?;
+    io::warn_about_time(&table);
+    progress.stage("allan");
     let reports: Vec<NoiseReport> = {
         let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();
-        let per_axis =
-            iemd_core::parallel::map(&axes, |y| allan::noise_coefficients(y, table.fs, &taus));
+        let per_axis = iemd_core::parallel::map_with_progress(
+            &axes,
+            |y| allan::noise_coefficients(y, table.fs, &taus),
+            &progress.callback(),
+        );
         per_axis
             .into_iter()
             .zip(&table.columns)
@@ -64,6 +73,7 @@ pub fn run(args: Args) -> Result<()> {
             })
             .collect::<Result<_>>()?
     };
+    progress.finish();
     if report != Some(Place::Std) {
         print!("{}", text_report(&table, &reports));
     }

@@ -82,7 +82,7 @@ pub fn run(args: Args) -> Result<()> {
         fs: args.fs,
         time: args.time_column.as_deref().map(ColumnSpec::parse),
     };
-    let progress = Progress::new(0, "reading");
+    let progress = Progress::new(0, "", "reading");
     let table = io::read_table(&input, &req)?;
     io::warn_about_time(&table);
     let x = &table.columns[0].values;
@@ -205,6 +205,7 @@ fn report_json(
         "stop": d.stop,
         "elapsed_s": elapsed,
         "config": cfg,
+        "units": { "rms": "input unit", "mean": "input unit", "mean_frequency_hz": "Hz" },
         "imfs": imfs,
         "residue": { "rms": rms(&d.residue), "mean": mean(&d.residue) },
     })

@@ -20,9 +20,8 @@ use crate::progress::Progress;
 #[command(after_help = "\
 Schemes: iemd (default; per-record choice by even/odd cross-validation among EMD interval
 thresholding, a whole-signal AR + RTS smoother, EMD partial reconstruction, the paper scheme,
-the mean and the raw input), paper (the
-paper's scheme 3 followed literally), emd (scheme 2: drop the leading noise IMFs), ar (scheme 1:
-AR model + Kalman smoother on the whole signal).
+the mean and the raw input), paper (the paper's scheme 3 followed literally), emd (scheme 2:
+drop the leading noise IMFs), ar (scheme 1: AR model + Kalman smoother on the whole signal).
 
 The output CSV has the input's time column (when it has one) and the denoised columns under
 their input names. The JSON report gives per axis: scheme, n_imfs, j, k, bhattacharyya,
@@ -87,7 +86,7 @@ pub fn run(args: Args) -> Result<()> {
         cfg.denoise.smoother = false;
     }
     let req = args.src.request();
-    let progress = Progress::new(req.columns.len().max(1), "reading");
+    let progress = Progress::new(req.columns.len().max(1), "axes", "reading");
     let table = io::read_table(&input, &req)?;
     io::warn_about_time(&table);
     let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();
@@ -135,6 +134,14 @@ pub fn run(args: Args) -> Result<()> {
             "scheme": cfg.denoise.scheme,
             "smoother": cfg.denoise.smoother,
             "elapsed_s": elapsed,
+            "units": {
+                "series": "input unit (deg/s for gyro rates)",
+                "noise_sigma": "input unit",
+                "cv_risk": "input unit^2",
+                "sigma2": "input unit^2 (AR innovation variance)",
+                "r": "input unit^2 (measurement noise variance)",
+                "phi": "1 (x_t = sum phi_i x_(t-i) + a_t)",
+            },
             "axes": axes,
         });
         io::write_atomic(r, |w| {
