@@ -566,8 +566,10 @@ fn jitter(t: &[f64]) -> f64 {
 /// neither may be the input, and they may not be the same place.
 pub fn check_outputs(input: &Place, output: &Place, report: Option<&Place>) -> Result<()> {
     check_not_input(output, input, "-o")?;
+    check_dir(output, "-o")?;
     if let Some(r) = report {
         check_not_input(r, input, "--json")?;
+        check_dir(r, "--json")?;
         if *r == Place::Std && *output == Place::Std {
             return Err(CliError::input(
                 "-o - and --json - cannot both use standard output",
@@ -575,6 +577,24 @@ pub fn check_outputs(input: &Place, output: &Place, report: Option<&Place>) -> R
         }
         if r == output {
             return Err(CliError::input("-o and --json name the same file"));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses, before any work, an output whose directory does not exist.
+pub fn check_dir(output: &Place, what: &str) -> Result<()> {
+    if let Place::File(p) = output {
+        let dir = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        if !dir.is_dir() {
+            return Err(CliError::input(format!(
+                "{what} {}: no directory {}",
+                p.display(),
+                dir.display()
+            )));
         }
     }
     Ok(())
@@ -641,6 +661,9 @@ pub fn write_atomic(
                 .prefix(".iemd-")
                 .tempfile_in(dir)
                 .map_err(|e| {
+                    // tempfile adds the temporary name, which the user never gave.
+                    let e = e.to_string();
+                    let e = e.split(" at path ").next().unwrap_or_default();
                     CliError::input(format!(
                         "{name}: cannot create a file in {}: {e}",
                         dir.display()

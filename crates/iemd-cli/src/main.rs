@@ -85,6 +85,23 @@ fn run(cli: Cli) -> error::Result<()> {
     }
 }
 
+/// clap's usage error on one line: its message (with the offending value and,
+/// for a choice, the possible values), without the usage and the hint that
+/// follow the first blank line.
+fn one_line_usage_error(rendered: &str) -> String {
+    let parts: Vec<&str> = rendered
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let msg = parts.join(" ");
+    if msg.starts_with("error:") {
+        format!("{msg} (see --help)")
+    } else {
+        format!("error: {msg} (see --help)")
+    }
+}
+
 fn main() -> ExitCode {
     // A panic is a bug: report it on one line and exit 1, without a backtrace.
     std::panic::set_hook(Box::new(|info| {
@@ -100,7 +117,23 @@ fn main() -> ExitCode {
             .unwrap_or_default();
         eprintln!("error: internal failure{at}: {msg}");
     }));
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version: clap's own output, exit 0.
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            // `iemd` alone: the help, as a usage error.
+            let _ = e.print();
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            eprintln!("{}", one_line_usage_error(&e.render().to_string()));
+            return ExitCode::from(2);
+        }
+    };
     match std::panic::catch_unwind(|| run(cli)) {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(e)) => {

@@ -59,7 +59,9 @@ pub fn format_of(path: &Path) -> Result<Format> {
 /// Checks a `--plot` argument before any work: a known format, not the input.
 pub fn check(path: &Path, input: &Place) -> Result<()> {
     format_of(path)?;
-    io::check_not_input(&Place::File(path.to_path_buf()), input, "--plot")
+    let place = Place::File(path.to_path_buf());
+    io::check_dir(&place, "--plot")?;
+    io::check_not_input(&place, input, "--plot")
 }
 
 /// Draws `fig` and writes it to `path` atomically, as SVG or PNG.

@@ -48,6 +48,7 @@ pub fn run(args: Args) -> Result<()> {
     let report = args.json.as_deref().map(Place::parse);
     if let Some(r) = &report {
         io::check_not_input(r, &input, "--json")?;
+        io::check_dir(r, "--json")?;
     }
     if let Some(p) = &args.plot {
         plot::check(p, &input)?;

@@ -60,6 +60,9 @@ pub fn run(args: Args) -> Result<()> {
             args.duration
         )));
     }
+    if let Some(r) = &args.json {
+        io::check_dir(&Place::parse(r), "--json")?;
+    }
     let base = super::load_config(args.config.as_deref())?;
     let profile = Profile::named("swing").map_err(|e| CliError::internal(e.to_string()))?;
     let sim = Simulation::from_preset(profile, "3dm-10a", FS, args.duration, 3, args.seed)

@@ -91,6 +91,10 @@ pub fn run(args: Args) -> Result<()> {
             "-o and --json name the same place; give them different files",
         ));
     }
+    io::check_dir(&output, "-o")?;
+    if let Some(r) = &report {
+        io::check_dir(r, "--json")?;
+    }
     let preset = simulate::preset(&args.preset)?;
     let is_vehicle = args.profile == ProfileName::Vehicle;
     let sim = Simulation {
