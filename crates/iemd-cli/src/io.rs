@@ -33,6 +33,7 @@
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use csv::StringRecord;
 use flate2::read::MultiGzDecoder;
@@ -641,45 +642,124 @@ pub fn write_atomic(
     target: &Place,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<()> {
-    match target {
-        Place::Std => {
+    Pending::reserve(target)?.commit(write)
+}
+
+/// Temporary files not yet renamed over their targets: removed by the signal
+/// handler, since a process ended by a signal runs no destructors.
+static TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// On SIGINT, SIGTERM or SIGHUP: remove the temporary files, then exit with
+/// 128 + the signal number, as a shell reports a process killed by it. Targets
+/// are only ever replaced by a rename, so they are either as before or complete.
+#[cfg(unix)]
+pub fn clean_up_on_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            if let Ok(list) = TEMPORARIES.lock() {
+                for p in list.iter() {
+                    let _ = std::fs::remove_file(p);
+                }
+            }
+            std::process::exit(128 + sig);
+        }
+    });
+}
+
+#[cfg(not(unix))]
+pub fn clean_up_on_signals() {}
+
+/// An output whose temporary file exists already (taken before the work, so
+/// an unwritable directory is found at once); [`Pending::commit`] writes it and
+/// renames it over the target. Dropped without a commit, it leaves nothing.
+pub struct Pending {
+    target: Place,
+    tmp: Option<tempfile::NamedTempFile>,
+}
+
+impl Pending {
+    pub fn reserve(target: &Place) -> Result<Pending> {
+        let Place::File(path) = target else {
+            return Ok(Pending {
+                target: Place::Std,
+                tmp: None,
+            });
+        };
+        let name = path.display();
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        // Registered while the lock is held, so a signal never misses the file.
+        let mut list = TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner());
+        let tmp = tempfile::Builder::new()
+            .prefix(".iemd-")
+            .tempfile_in(dir)
+            .map_err(|e| {
+                // tempfile adds the temporary name, which the user never gave.
+                let e = e.to_string();
+                let e = e.split(" at path ").next().unwrap_or_default();
+                CliError::input(format!(
+                    "{name}: cannot create a file in {}: {e}",
+                    dir.display()
+                ))
+            })?;
+        list.push(tmp.path().to_path_buf());
+        Ok(Pending {
+            target: target.clone(),
+            tmp: Some(tmp),
+        })
+    }
+
+    pub fn commit(mut self, write: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<()> {
+        let (Place::File(path), Some(mut tmp)) = (self.target.clone(), self.tmp.take()) else {
             let mut out = BufWriter::new(io::stdout().lock());
-            match write(&mut out).and_then(|()| out.flush()) {
+            return match write(&mut out).and_then(|()| out.flush()) {
                 Ok(()) => Ok(()),
                 // A closed pipe (`| head`) is the reader's choice, not a failure.
                 Err(e) if e.kind() == io::ErrorKind::BrokenPipe => Ok(()),
                 Err(e) => Err(CliError::internal(format!("standard output: {e}"))),
-            }
-        }
-        Place::File(path) => {
-            let name = path.display();
-            let dir = match path.parent() {
-                Some(d) if !d.as_os_str().is_empty() => d,
-                _ => Path::new("."),
             };
-            let mut tmp = tempfile::Builder::new()
-                .prefix(".iemd-")
-                .tempfile_in(dir)
-                .map_err(|e| {
-                    // tempfile adds the temporary name, which the user never gave.
-                    let e = e.to_string();
-                    let e = e.split(" at path ").next().unwrap_or_default();
-                    CliError::input(format!(
-                        "{name}: cannot create a file in {}: {e}",
-                        dir.display()
-                    ))
-                })?;
+        };
+        let name = path.display();
+        let tmp_path = tmp.path().to_path_buf();
+        let result = (|| {
             {
                 let mut out = BufWriter::new(tmp.as_file_mut());
                 write(&mut out)
                     .and_then(|()| out.flush())
                     .map_err(|e| CliError::internal(format!("{name}: write failed: {e}")))?;
             }
-            set_mode(tmp.as_file(), path);
-            tmp.persist(path)
+            set_mode(tmp.as_file(), &path);
+            let mut list = TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner());
+            list.retain(|p| *p != tmp_path);
+            tmp.persist(&path)
                 .map_err(|e| CliError::input(format!("{name}: cannot write: {}", e.error)))?;
             Ok(())
+        })();
+        forget(&tmp_path);
+        result
+    }
+}
+
+impl Drop for Pending {
+    fn drop(&mut self) {
+        // The NamedTempFile removes its file; the list forgets it.
+        if let Some(tmp) = self.tmp.take() {
+            let p = tmp.path().to_path_buf();
+            drop(tmp);
+            forget(&p);
         }
+    }
+}
+
+fn forget(p: &Path) {
+    if let Ok(mut list) = TEMPORARIES.lock() {
+        list.retain(|q| q != p);
     }
 }
 

@@ -68,6 +68,7 @@ enum Command {
 
 fn run(cli: Cli) -> error::Result<()> {
     progress::set_quiet(cli.quiet);
+    io::clean_up_on_signals();
     if let Some(n) = cli.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n as usize)

@@ -71,6 +71,9 @@ pub fn run(args: Args) -> Result<()> {
             ));
         }
     }
+    // The outputs' temporary files are made now: an unwritable place fails before the work.
+    let out_file = io::Pending::reserve(&output)?;
+    let report_file = report.as_ref().map(io::Pending::reserve).transpose()?;
     let cfg = super::load_config(args.config.as_deref())?;
     let req = Request {
         columns: args
@@ -106,11 +109,11 @@ pub fn run(args: Args) -> Result<()> {
     }
     header.push("residue");
     cols.push(&d.residue);
-    io::write_atomic(&output, |w| io::write_csv(w, &header, &cols))?;
+    out_file.commit(|w| io::write_csv(w, &header, &cols))?;
 
-    if let Some(r) = &report {
+    if let Some(r) = report_file {
         let value = report_json(&table, &d, &cfg, elapsed);
-        io::write_atomic(r, |w| {
+        r.commit(|w| {
             serde_json::to_writer_pretty(&mut *w, &value)?;
             writeln!(w)
         })?;

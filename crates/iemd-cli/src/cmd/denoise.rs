@@ -76,6 +76,9 @@ pub fn run(args: Args) -> Result<()> {
             ));
         }
     }
+    // The outputs' temporary files are made now: an unwritable place fails before the work.
+    let out_file = io::Pending::reserve(&output)?;
+    let report_file = report.as_ref().map(io::Pending::reserve).transpose()?;
     let mut cfg = super::load_config(args.config.as_deref())?;
     if let Some(s) = &args.scheme {
         cfg.denoise.scheme = s
@@ -115,9 +118,9 @@ pub fn run(args: Args) -> Result<()> {
         header.push(&c.name);
         cols.push(&r.denoised);
     }
-    io::write_atomic(&output, |w| io::write_csv(w, &header, &cols))?;
+    out_file.commit(|w| io::write_csv(w, &header, &cols))?;
 
-    if let Some(r) = &report {
+    if let Some(r) = report_file {
         let axes: Vec<serde_json::Value> = table
             .columns
             .iter()
@@ -144,7 +147,7 @@ pub fn run(args: Args) -> Result<()> {
             },
             "axes": axes,
         });
-        io::write_atomic(r, |w| {
+        r.commit(|w| {
             serde_json::to_writer_pretty(&mut *w, &value)?;
             writeln!(w)
         })?;
