@@ -22,8 +22,8 @@
 //!
 //! - The input is read as a stream, one record at a time: only the chosen
 //!   columns and the time column are kept, as f64 (8 bytes per sample and
-//!   column), never the whole text. Cost O(N) time; memory 8 N per column kept
-//!   (up to twice that while a column's vector grows).
+//!   column), never the whole text. Cost O(N) time; memory 8 N bytes per column
+//!   kept (up to twice that while a column's vector grows during the read).
 //!
 //! Outputs go to a temporary file in the target's directory that is renamed
 //! over the target when complete, so a failure never leaves half a file;
@@ -493,6 +493,10 @@ fn read_rows(
         take(line, rec)?;
     }
 
+    // A vector grown by doubling holds up to twice its length; the columns
+    // live through the whole computation, so give the slack back.
+    cols.iter_mut().for_each(Vec::shrink_to_fit);
+    time.shrink_to_fit();
     let time_repeats = repeats;
     let time = time_idx.map(|c| Column {
         name: names[c].clone(),

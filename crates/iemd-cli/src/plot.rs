@@ -56,12 +56,20 @@ pub fn format_of(path: &Path) -> Result<Format> {
     }
 }
 
-/// Checks a `--plot` argument before any work: a known format, not the input.
-pub fn check(path: &Path, input: &Place) -> Result<()> {
+/// Checks a `--plot` argument before any work: a known format, an existing
+/// directory, not the input and none of the other outputs.
+pub fn check(path: &Path, input: &Place, others: &[Option<&Place>]) -> Result<()> {
     format_of(path)?;
     let place = Place::File(path.to_path_buf());
     io::check_dir(&place, "--plot")?;
-    io::check_not_input(&place, input, "--plot")
+    io::check_not_input(&place, input, "--plot")?;
+    if others.iter().flatten().any(|o| **o == place) {
+        return Err(CliError::input(format!(
+            "--plot {} names the same file as another output",
+            path.display()
+        )));
+    }
+    Ok(())
 }
 
 /// Draws `fig` and writes it to `path` atomically, as SVG or PNG.

@@ -51,7 +51,7 @@ pub fn run(args: Args) -> Result<()> {
         io::check_dir(r, "--json")?;
     }
     if let Some(p) = &args.plot {
-        plot::check(p, &input)?;
+        plot::check(p, &input, &[report.as_ref()])?;
     }
     let taus = TauSet::parse(&args.taus).map_err(|e| CliError::input(format!("--taus: {e}")))?;
     let req = args.src.request();

@@ -68,13 +68,7 @@ pub fn run(args: Args) -> Result<()> {
     let report = args.json.as_deref().map(Place::parse);
     io::check_outputs(&input, &output, report.as_ref())?;
     if let Some(p) = &args.plot {
-        plot::check(p, &input)?;
-        let p = Place::File(p.clone());
-        if p == output || Some(&p) == report.as_ref() {
-            return Err(CliError::input(
-                "--plot names the same file as -o or --json",
-            ));
-        }
+        plot::check(p, &input, &[Some(&output), report.as_ref()])?;
     }
     // The outputs' temporary files are made now: an unwritable place fails before the work.
     let out_file = io::Pending::reserve(&output)?;
