@@ -274,8 +274,11 @@ impl Figure for AllanFigure<'_> {
                 4,
                 grey.stroke_width(1),
             ))?;
-            // Label near the end of the visible part of the line.
-            let (lx, ly) = pts[pts.len() * 4 / 5];
+            // Label near the end of the visible part of the line, but no further
+            // right than 80% of the axis, so the text stays inside the plot.
+            let right = x0 * (x1 / x0).powf(0.8);
+            let last_fit = pts.iter().rposition(|p| p.0 <= right).unwrap_or(0);
+            let (lx, ly) = pts[(pts.len() * 4 / 5).min(last_fit)];
             chart.draw_series(std::iter::once(Text::new(
                 format!("slope {label}"),
                 (lx, ly),
