@@ -20,14 +20,20 @@
 //! - A headerless file with a single line of several numbers (one axis written
 //!   as one row) is read as one column, one sample per field.
 //!
+//! - The input is read as a stream, one record at a time: only the chosen
+//!   columns and the time column are kept, as f64 (8 bytes per sample and
+//!   column), never the whole text. Cost O(N) time; memory 8 N bytes per column
+//!   kept (up to twice that while a column's vector grows during the read).
+//!
 //! Outputs go to a temporary file in the target's directory that is renamed
 //! over the target when complete, so a failure never leaves half a file;
 //! `-` is standard output. Floats are written with Rust's `{}` formatting of
 //! `f64`, the shortest text that reads back to the same value.
 
 use std::fs::File;
-use std::io::{self, BufWriter, Read, Write};
+use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use csv::StringRecord;
 use flate2::read::MultiGzDecoder;
@@ -140,37 +146,55 @@ enum Delim {
     Whitespace,
 }
 
-/// Reads the whole input as text (decompressing `.gz`).
-fn read_text(place: &Place) -> Result<String> {
+/// Opens the input (decompressing `.gz`) as a buffered byte stream.
+fn open(place: &Place) -> Result<Box<dyn BufRead>> {
     let name = place.name();
-    let mut raw: Box<dyn Read> = match place {
-        Place::Std => Box::new(io::stdin().lock()),
+    Ok(match place {
+        Place::Std => Box::new(BufReader::new(io::stdin())),
         Place::File(p) => {
             let f =
                 File::open(p).map_err(|e| CliError::input(format!("{name}: cannot open: {e}")))?;
+            if f.metadata().is_ok_and(|m| m.is_dir()) {
+                return Err(CliError::input(format!(
+                    "{name}: is a directory, not a table"
+                )));
+            }
             if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz")) {
-                Box::new(MultiGzDecoder::new(f))
+                Box::new(BufReader::new(MultiGzDecoder::new(f)))
             } else {
-                Box::new(f)
+                Box::new(BufReader::new(f))
             }
         }
-    };
-    let mut bytes = Vec::new();
-    raw.read_to_end(&mut bytes)
-        .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
-    // Spreadsheet exports often start with a byte-order mark; it is not part of the first name.
-    if bytes.starts_with(b"\xEF\xBB\xBF") {
-        bytes.drain(..3);
-    }
-    String::from_utf8(bytes).map_err(|e| {
-        let at = e.utf8_error().valid_up_to();
-        let line = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
-        CliError::input(format!("{name}: line {line}: not UTF-8 text"))
     })
 }
 
+/// The lines up to and including the first one that holds data (not blank,
+/// not a `#` comment), without a leading byte-order mark; and that line.
+fn read_prefix(input: &mut dyn BufRead, name: &str) -> Result<(Vec<u8>, String)> {
+    let mut prefix = Vec::new();
+    loop {
+        let start = prefix.len();
+        let got = input
+            .read_until(b'\n', &mut prefix)
+            .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
+        // Spreadsheet exports often start with a byte-order mark; it is not part of the first name.
+        if start == 0 && prefix.starts_with(b"\xEF\xBB\xBF") {
+            prefix.drain(..3);
+        }
+        if got == 0 {
+            return Ok((prefix, String::new()));
+        }
+        let line = String::from_utf8_lossy(&prefix[start..]);
+        let t = line.trim();
+        if !t.is_empty() && !t.starts_with('#') {
+            let t = t.to_string();
+            return Ok((prefix, t));
+        }
+    }
+}
+
 /// The delimiter: from the file name, else from the first data line.
-fn delimiter(place: &Place, text: &str) -> Delim {
+fn delimiter(place: &Place, first: &str) -> Delim {
     if let Place::File(p) = place {
         let lower = p.to_string_lossy().to_ascii_lowercase();
         let stem = lower.strip_suffix(".gz").unwrap_or(&lower);
@@ -181,11 +205,6 @@ fn delimiter(place: &Place, text: &str) -> Delim {
             return Delim::Byte(b'\t');
         }
     }
-    let first = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with('#'))
-        .unwrap_or("");
     if first.contains(',') {
         Delim::Byte(b',')
     } else if first.contains('\t') {
@@ -195,14 +214,19 @@ fn delimiter(place: &Place, text: &str) -> Delim {
     }
 }
 
-/// Records of a table, each with its 1-based line number.
-enum Records<'a> {
-    Csv(csv::Reader<&'a [u8]>),
-    Whitespace(std::iter::Enumerate<std::str::Lines<'a>>),
+/// Records of a table, each with its 1-based line number, read as a stream:
+/// only the current record is held, never the whole text.
+enum Records {
+    Csv(csv::Reader<Box<dyn Read>>),
+    Whitespace {
+        input: Box<dyn BufRead>,
+        line: u64,
+        buf: String,
+    },
 }
 
-impl<'a> Records<'a> {
-    fn new(text: &'a str, delim: Delim) -> Self {
+impl Records {
+    fn new(input: Box<dyn Read>, delim: Delim) -> Self {
         match delim {
             Delim::Byte(b) => Records::Csv(
                 csv::ReaderBuilder::new()
@@ -211,9 +235,13 @@ impl<'a> Records<'a> {
                     .flexible(true)
                     .comment(Some(b'#'))
                     .trim(csv::Trim::All)
-                    .from_reader(text.as_bytes()),
+                    .from_reader(input),
             ),
-            Delim::Whitespace => Records::Whitespace(text.lines().enumerate()),
+            Delim::Whitespace => Records::Whitespace {
+                input: Box::new(BufReader::new(input)),
+                line: 0,
+                buf: String::new(),
+            },
         }
     }
 
@@ -227,21 +255,36 @@ impl<'a> Records<'a> {
                     let line = e
                         .position()
                         .map_or(String::new(), |p| format!(" line {}:", p.line()));
-                    Err(CliError::input(format!("{name}:{line} {e}")))
+                    let what = match e.kind() {
+                        csv::ErrorKind::Utf8 { .. } => "not UTF-8 text".to_string(),
+                        _ => e.to_string(),
+                    };
+                    Err(CliError::input(format!("{name}:{line} {what}")))
                 }
             },
-            Records::Whitespace(lines) => {
-                for (i, line) in lines.by_ref() {
-                    let t = line.trim();
-                    if t.is_empty() || t.starts_with('#') {
-                        continue;
+            Records::Whitespace { input, line, buf } => loop {
+                buf.clear();
+                *line += 1;
+                match input.read_line(buf) {
+                    Ok(0) => return Ok(None),
+                    Ok(_) => {}
+                    Err(e) if e.kind() == io::ErrorKind::InvalidData => {
+                        return Err(CliError::input(format!(
+                            "{name}: line {line}: not UTF-8 text"
+                        )));
                     }
-                    rec.clear();
-                    t.split_whitespace().for_each(|f| rec.push_field(f));
-                    return Ok(Some(i as u64 + 1));
+                    Err(e) => {
+                        return Err(CliError::input(format!("{name}: cannot read: {e}")));
+                    }
                 }
-                Ok(None)
-            }
+                let t = buf.trim();
+                if t.is_empty() || t.starts_with('#') {
+                    continue;
+                }
+                rec.clear();
+                t.split_whitespace().for_each(|f| rec.push_field(f));
+                return Ok(Some(*line));
+            },
         }
     }
 }
@@ -298,9 +341,10 @@ fn resolve(spec: &ColumnSpec, names: &[String], source: &str) -> Result<usize> {
 /// Reads the requested columns of a table (see the module doc for the rules).
 pub fn read_table(place: &Place, req: &Request) -> Result<Table> {
     let source = place.name();
-    let text = read_text(place)?;
-    let delim = delimiter(place, &text);
-    let mut records = Records::new(&text, delim);
+    let mut input = open(place)?;
+    let (prefix, first_data) = read_prefix(&mut input, &source)?;
+    let delim = delimiter(place, &first_data);
+    let mut records = Records::new(Box::new(io::Cursor::new(prefix).chain(input)), delim);
     let mut rec = StringRecord::new();
 
     let Some(first_line) = records.next(&mut rec, &source)? else {
@@ -386,7 +430,7 @@ fn single_row(source: &str, row: &StringRecord, line: u64, req: &Request) -> Res
 fn read_rows(
     source: &str,
     names: Vec<String>,
-    records: &mut Records<'_>,
+    records: &mut Records,
     rec: &mut StringRecord,
     pending: &[(u64, StringRecord)],
     req: &Request,
@@ -449,6 +493,10 @@ fn read_rows(
         take(line, rec)?;
     }
 
+    // A vector grown by doubling holds up to twice its length; the columns
+    // live through the whole computation, so give the slack back.
+    cols.iter_mut().for_each(Vec::shrink_to_fit);
+    time.shrink_to_fit();
     let time_repeats = repeats;
     let time = time_idx.map(|c| Column {
         name: names[c].clone(),
@@ -523,8 +571,10 @@ fn jitter(t: &[f64]) -> f64 {
 /// neither may be the input, and they may not be the same place.
 pub fn check_outputs(input: &Place, output: &Place, report: Option<&Place>) -> Result<()> {
     check_not_input(output, input, "-o")?;
+    check_dir(output, "-o")?;
     if let Some(r) = report {
         check_not_input(r, input, "--json")?;
+        check_dir(r, "--json")?;
         if *r == Place::Std && *output == Place::Std {
             return Err(CliError::input(
                 "-o - and --json - cannot both use standard output",
@@ -537,21 +587,39 @@ pub fn check_outputs(input: &Place, output: &Place, report: Option<&Place>) -> R
     Ok(())
 }
 
-/// Warns on standard error about a jittering or repeating time column.
+/// Refuses, before any work, an output whose directory does not exist.
+pub fn check_dir(output: &Place, what: &str) -> Result<()> {
+    if let Place::File(p) = output {
+        let dir = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        if !dir.is_dir() {
+            return Err(CliError::input(format!(
+                "{what} {}: no directory {}",
+                p.display(),
+                dir.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Warns on standard error about a jittering or repeating time column (unless `--quiet`).
 pub fn warn_about_time(table: &Table) {
     if table.time_jitter > 0.05 {
-        eprintln!(
-            "warning: {}: time steps deviate from the median by up to {:.0}%; using fs = {} Hz",
+        crate::progress::warn(&format!(
+            "{}: time steps deviate from the median by up to {:.0}%; using fs = {} Hz",
             table.source,
             100.0 * table.time_jitter,
             table.fs
-        );
+        ));
     }
     if table.time_repeats > 0 {
-        eprintln!(
-            "warning: {}: {} rows repeat the previous row's time",
+        crate::progress::warn(&format!(
+            "{}: {} rows repeat the previous row's time",
             table.source, table.time_repeats
-        );
+        ));
     }
 }
 
@@ -578,42 +646,124 @@ pub fn write_atomic(
     target: &Place,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<()> {
-    match target {
-        Place::Std => {
+    Pending::reserve(target)?.commit(write)
+}
+
+/// Temporary files not yet renamed over their targets: removed by the signal
+/// handler, since a process ended by a signal runs no destructors.
+static TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// On SIGINT, SIGTERM or SIGHUP: remove the temporary files, then exit with
+/// 128 + the signal number, as a shell reports a process killed by it. Targets
+/// are only ever replaced by a rename, so they are either as before or complete.
+#[cfg(unix)]
+pub fn clean_up_on_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            if let Ok(list) = TEMPORARIES.lock() {
+                for p in list.iter() {
+                    let _ = std::fs::remove_file(p);
+                }
+            }
+            std::process::exit(128 + sig);
+        }
+    });
+}
+
+#[cfg(not(unix))]
+pub fn clean_up_on_signals() {}
+
+/// An output whose temporary file exists already (taken before the work, so
+/// an unwritable directory is found at once); [`Pending::commit`] writes it and
+/// renames it over the target. Dropped without a commit, it leaves nothing.
+pub struct Pending {
+    target: Place,
+    tmp: Option<tempfile::NamedTempFile>,
+}
+
+impl Pending {
+    pub fn reserve(target: &Place) -> Result<Pending> {
+        let Place::File(path) = target else {
+            return Ok(Pending {
+                target: Place::Std,
+                tmp: None,
+            });
+        };
+        let name = path.display();
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        // Registered while the lock is held, so a signal never misses the file.
+        let mut list = TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner());
+        let tmp = tempfile::Builder::new()
+            .prefix(".iemd-")
+            .tempfile_in(dir)
+            .map_err(|e| {
+                // tempfile adds the temporary name, which the user never gave.
+                let e = e.to_string();
+                let e = e.split(" at path ").next().unwrap_or_default();
+                CliError::input(format!(
+                    "{name}: cannot create a file in {}: {e}",
+                    dir.display()
+                ))
+            })?;
+        list.push(tmp.path().to_path_buf());
+        Ok(Pending {
+            target: target.clone(),
+            tmp: Some(tmp),
+        })
+    }
+
+    pub fn commit(mut self, write: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<()> {
+        let (Place::File(path), Some(mut tmp)) = (self.target.clone(), self.tmp.take()) else {
             let mut out = BufWriter::new(io::stdout().lock());
-            match write(&mut out).and_then(|()| out.flush()) {
+            return match write(&mut out).and_then(|()| out.flush()) {
                 Ok(()) => Ok(()),
                 // A closed pipe (`| head`) is the reader's choice, not a failure.
                 Err(e) if e.kind() == io::ErrorKind::BrokenPipe => Ok(()),
                 Err(e) => Err(CliError::internal(format!("standard output: {e}"))),
-            }
-        }
-        Place::File(path) => {
-            let name = path.display();
-            let dir = match path.parent() {
-                Some(d) if !d.as_os_str().is_empty() => d,
-                _ => Path::new("."),
             };
-            let mut tmp = tempfile::Builder::new()
-                .prefix(".iemd-")
-                .tempfile_in(dir)
-                .map_err(|e| {
-                    CliError::input(format!(
-                        "{name}: cannot create a file in {}: {e}",
-                        dir.display()
-                    ))
-                })?;
+        };
+        let name = path.display();
+        let tmp_path = tmp.path().to_path_buf();
+        let result = (|| {
             {
                 let mut out = BufWriter::new(tmp.as_file_mut());
                 write(&mut out)
                     .and_then(|()| out.flush())
                     .map_err(|e| CliError::internal(format!("{name}: write failed: {e}")))?;
             }
-            set_mode(tmp.as_file(), path);
-            tmp.persist(path)
+            set_mode(tmp.as_file(), &path);
+            let mut list = TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner());
+            list.retain(|p| *p != tmp_path);
+            tmp.persist(&path)
                 .map_err(|e| CliError::input(format!("{name}: cannot write: {}", e.error)))?;
             Ok(())
+        })();
+        forget(&tmp_path);
+        result
+    }
+}
+
+impl Drop for Pending {
+    fn drop(&mut self) {
+        // The NamedTempFile removes its file; the list forgets it.
+        if let Some(tmp) = self.tmp.take() {
+            let p = tmp.path().to_path_buf();
+            drop(tmp);
+            forget(&p);
         }
+    }
+}
+
+fn forget(p: &Path) {
+    if let Ok(mut list) = TEMPORARIES.lock() {
+        list.retain(|q| q != p);
     }
 }
 

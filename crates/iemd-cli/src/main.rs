@@ -5,18 +5,52 @@
 mod cmd;
 mod error;
 mod io;
+mod plot;
+mod progress;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// Denoise, decompose and analyse MEMS gyroscope logs by (interval) empirical mode decomposition.
 #[derive(Debug, Parser)]
 #[command(name = "iemd", version, propagate_version = true)]
-#[command(
-    after_help = "Exit codes: 0 success, 2 bad input or usage, 1 internal failure.\n\nExamples:\n  iemd demo\n  iemd denoise gyro.csv --columns gyr_x,gyr_y,gyr_z -o clean.csv --json report.json\n  iemd decompose gyro.csv --column gyr_x -o imfs.csv --json report.json"
-)]
+#[command(after_help = "\
+Units: rates in the input's unit (deg/s for gyro logs), time in seconds, rates of sampling
+in Hz; each subcommand's --help gives its units, defaults and examples.
+
+Threads: --threads N sets the number of worker threads (axes run in parallel); without it
+RAYON_NUM_THREADS, else one per core. IEMD_PARALLELISM=off runs everything on one thread
+whatever --threads says. Results are the same for any number of threads.
+
+Exit codes: 0 success, 2 bad input or usage, 1 internal failure.
+
+Examples:
+  iemd demo
+  iemd denoise gyro.csv --columns gyr_x,gyr_y,gyr_z -o clean.csv --json report.json
+  iemd decompose gyro.csv --column gyr_x -o imfs.csv --plot imfs.svg
+  iemd allan static.csv --columns gyr_x,gyr_y,gyr_z --plot allan.png
+  iemd completions bash > ~/.local/share/bash-completion/completions/iemd")]
 struct Cli {
+    /// No progress bar and no warnings on standard error (errors are still printed).
+    #[arg(
+        short,
+        long,
+        global = true,
+        help_heading = "Global options",
+        display_order = 100
+    )]
+    quiet: bool,
+    /// Worker threads (at least 1). Default: RAYON_NUM_THREADS, else one per core.
+    #[arg(
+        long,
+        global = true,
+        value_name = "N",
+        value_parser = clap::value_parser!(u16).range(1..),
+        help_heading = "Global options",
+        display_order = 101
+    )]
+    threads: Option<u16>,
     #[command(subcommand)]
     command: Command,
 }
@@ -30,9 +64,18 @@ enum Command {
     Config(cmd::config::Args),
     Simulate(cmd::simulate::Args),
     Allan(cmd::allan::Args),
+    Completions(cmd::completions::Args),
 }
 
 fn run(cli: Cli) -> error::Result<()> {
+    progress::set_quiet(cli.quiet);
+    io::clean_up_on_signals();
+    if let Some(n) = cli.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n as usize)
+            .build_global()
+            .map_err(|e| error::CliError::internal(format!("--threads {n}: {e}")))?;
+    }
     match cli.command {
         Command::Denoise(a) => cmd::denoise::run(a),
         Command::Decompose(a) => cmd::decompose::run(a),
@@ -41,6 +84,24 @@ fn run(cli: Cli) -> error::Result<()> {
         Command::Config(a) => cmd::config::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Allan(a) => cmd::allan::run(a),
+        Command::Completions(a) => cmd::completions::run(a, Cli::command()),
+    }
+}
+
+/// clap's usage error on one line: its message (with the offending value and,
+/// for a choice, the possible values), without the usage and the hint that
+/// follow the first blank line.
+fn one_line_usage_error(rendered: &str) -> String {
+    let parts: Vec<&str> = rendered
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let msg = parts.join(" ");
+    if msg.starts_with("error:") {
+        format!("{msg} (see --help)")
+    } else {
+        format!("error: {msg} (see --help)")
     }
 }
 
@@ -59,7 +120,23 @@ fn main() -> ExitCode {
             .unwrap_or_default();
         eprintln!("error: internal failure{at}: {msg}");
     }));
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version: clap's own output, exit 0.
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            // `iemd` alone: the help, as a usage error.
+            let _ = e.print();
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            eprintln!("{}", one_line_usage_error(&e.render().to_string()));
+            return ExitCode::from(2);
+        }
+    };
     match std::panic::catch_unwind(|| run(cli)) {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(e)) => {

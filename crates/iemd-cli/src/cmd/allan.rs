@@ -7,8 +7,12 @@ use clap::Args as ClapArgs;
 use iemd_core::allan::{self, NoiseReport, TauSet};
 use serde_json::json;
 
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
 use crate::error::{CliError, Result};
 use crate::io::{self, Place, Table};
+use crate::plot::{self, COLOURS, DrawResult, Figure};
 
 /// Allan deviation of gyro rate columns (deg/s) with the IEEE Std 952 noise coefficients.
 #[derive(Debug, ClapArgs)]
@@ -18,9 +22,12 @@ Prints tau (s), the number of samples m and the overlapping Allan deviation per 
 Q (deg), N (deg/h^0.5), B (deg/h), K (deg/h^1.5), R (deg/h^2) -- 'n/i' where a term is not
 identified (its fitted C_n is negative) -- and the slope readings (N on the -1/2 line at
 tau = 1 s, B = minimum / 0.6643, K on the +1/2 line at tau = 3 s).
+Defaults: octave taus, the first column that is not the time column, fs from the time
+column (1 / median step), else 100 Hz. The JSON schema is in the README.
 
 Examples:
   iemd allan static.csv --columns gyro_x,gyro_y,gyro_z --plot allan.svg
+  iemd allan static.csv --columns 2,3,4 --plot allan.png -q
   iemd allan gyro2_x.txt --fs 1 --taus decade --json -")]
 pub struct Args {
     #[command(flatten)]
@@ -31,8 +38,8 @@ pub struct Args {
     /// Write the full report (Allan deviation with confidence bounds, coefficients, readings) as JSON to FILE (`-`: standard output, replacing the table).
     #[arg(long, value_name = "REPORT.json")]
     json: Option<String>,
-    /// Write a log-log plot with slope guide lines and the readings marked (SVG).
-    #[arg(long, value_name = "ALLAN.svg")]
+    /// Write a log-log plot with slope guide lines and the readings marked; SVG or PNG by the extension.
+    #[arg(long, value_name = "FILE.svg|FILE.png")]
     plot: Option<PathBuf>,
 }
 
@@ -41,17 +48,24 @@ pub fn run(args: Args) -> Result<()> {
     let report = args.json.as_deref().map(Place::parse);
     if let Some(r) = &report {
         io::check_not_input(r, &input, "--json")?;
+        io::check_dir(r, "--json")?;
     }
     if let Some(p) = &args.plot {
-        io::check_not_input(&Place::File(p.clone()), &input, "--plot")?;
+        plot::check(p, &input, &[report.as_ref()])?;
     }
     let taus = TauSet::parse(&args.taus).map_err(|e| CliError::input(format!("--taus: {e}")))?;
     let req = args.src.request();
+    let progress = crate::progress::Progress::new(req.columns.len().max(1), "axes", "reading");
     let table = io::read_table(&input, &req)?;
+    io::warn_about_time(&table);
+    progress.stage("allan");
     let reports: Vec<NoiseReport> = {
         let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();
-        let per_axis =
-            iemd_core::parallel::map(&axes, |y| allan::noise_coefficients(y, table.fs, &taus));
+        let per_axis = iemd_core::parallel::map_with_progress(
+            &axes,
+            |y| allan::noise_coefficients(y, table.fs, &taus),
+            &progress.callback(),
+        );
         per_axis
             .into_iter()
             .zip(&table.columns)
@@ -60,6 +74,7 @@ pub fn run(args: Args) -> Result<()> {
             })
             .collect::<Result<_>>()?
     };
+    progress.finish();
     if report != Some(Place::Std) {
         print!("{}", text_report(&table, &reports));
     }
@@ -71,10 +86,11 @@ pub fn run(args: Args) -> Result<()> {
         })?;
     }
     if let Some(p) = &args.plot {
-        let names: Vec<&str> = table.columns.iter().map(|c| c.name.as_str()).collect();
-        let svg =
-            plot::svg(&names, &reports).map_err(|e| CliError::internal(format!("plot: {e}")))?;
-        io::write_atomic(&Place::File(p.clone()), |w| w.write_all(svg.as_bytes()))?;
+        let fig = AllanFigure {
+            names: table.columns.iter().map(|c| c.name.as_str()).collect(),
+            reports: &reports,
+        };
+        plot::write(p, &fig)?;
     }
     Ok(())
 }
@@ -167,40 +183,23 @@ fn json_report(table: &Table, taus: &str, reports: &[NoiseReport]) -> serde_json
     })
 }
 
-/// The log-log plot. plotters is built with its SVG backend only and without a
-/// font feature: text is written as SVG `<text>` and laid out by the viewer, so
-/// no system font is needed (plotters then estimates text extents itself).
-mod plot {
-    use iemd_core::allan::NoiseReport;
-    use plotters::prelude::*;
+/// The log-log plot of every axis, with slope guide lines and the readings of
+/// the first axis marked.
+struct AllanFigure<'a> {
+    names: Vec<&'a str>,
+    reports: &'a [NoiseReport],
+}
 
-    const COLOURS: [RGBColor; 6] = [
-        RGBColor(31, 119, 180),
-        RGBColor(214, 39, 40),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-        RGBColor(23, 190, 207),
-    ];
-
-    pub fn svg(names: &[&str], reports: &[NoiseReport]) -> Result<String, String> {
-        let mut out = String::new();
-        {
-            let root = SVGBackend::with_string(&mut out, (900, 650)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
-            draw(&root, names, reports).map_err(|e| e.to_string())?;
-            root.present().map_err(|e| e.to_string())?;
-        }
-        Ok(out)
+impl Figure for AllanFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (900, 650)
     }
 
-    type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
-
-    fn draw(
-        root: &Area<'_>,
-        names: &[&str],
-        reports: &[NoiseReport],
-    ) -> Result<(), Box<dyn std::error::Error + 'static>> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let (names, reports) = (&self.names, self.reports);
         let positive = |v: &f64| *v > 0.0 && v.is_finite();
         let taus = reports.iter().flat_map(|r| r.allan.tau.iter().copied());
         let (t_lo, t_hi) = taus.fold((f64::MAX, f64::MIN), |(a, b), t| (a.min(t), b.max(t)));
@@ -275,8 +274,11 @@ mod plot {
                 4,
                 grey.stroke_width(1),
             ))?;
-            // Label near the end of the visible part of the line.
-            let (lx, ly) = pts[pts.len() * 4 / 5];
+            // Label near the end of the visible part of the line, but no further
+            // right than 80% of the axis, so the text stays inside the plot.
+            let right = x0 * (x1 / x0).powf(0.8);
+            let last_fit = pts.iter().rposition(|p| p.0 <= right).unwrap_or(0);
+            let (lx, ly) = pts[(pts.len() * 4 / 5).min(last_fit)];
             chart.draw_series(std::iter::once(Text::new(
                 format!("slope {label}"),
                 (lx, ly),
