@@ -102,7 +102,11 @@ pub fn largest_jump(l: &[f64]) -> usize {
 pub fn bandwidth(x: &[f64], rule: Bandwidth) -> f64 {
     let n = x.len() as f64;
     let m = x.iter().sum::<f64>() / n;
-    let sd = (x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
+    // Scaled by the largest deviation so that the squares neither overflow
+    // (|x| > 1e154) nor underflow (|x| < 1e-154).
+    let s = x.iter().fold(0.0f64, |a, v| a.max((v - m).abs()));
+    let s = if s > 0.0 && s.is_finite() { s } else { 1.0 };
+    let sd = s * (x.iter().map(|v| ((v - m) / s).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
     match rule {
         Bandwidth::Scott => 1.06 * sd * n.powf(-0.2),
         Bandwidth::Silverman => {
@@ -119,7 +123,8 @@ pub fn bandwidth(x: &[f64], rule: Bandwidth) -> f64 {
     }
 }
 
-/// Binned Gaussian KDE of `x` on the grid `lo + g dx`, g = 0..G, normalised.
+/// Binned Gaussian KDE of `x` on the grid `lo + g dx`, g = 0..G, as masses
+/// p(lo + g dx) dx summing to 1.
 fn kde_on_grid(
     x: &[f64],
     h: f64,
@@ -169,7 +174,10 @@ fn kde_on_grid(
     }
     inv.process(&mut a);
     let mut p: Vec<f64> = a[..g].iter().map(|c| c.re.max(0.0)).collect();
-    let total: f64 = p.iter().sum::<f64>() * dx;
+    // Normalised to unit sum (probability mass per grid point, p(x) dx), not
+    // unit integral: the density 1/dx of a series of tiny values (1e-300,
+    // subnormals) would overflow.
+    let total: f64 = p.iter().sum::<f64>();
     if total > 0.0 {
         p.iter_mut().for_each(|v| *v /= total);
     }
@@ -208,7 +216,8 @@ pub fn bhattacharyya_distances(xc: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig
         .zip(&hs[1..])
         .map(|(s, &h)| {
             let pi = kde_on_grid(s, h, lo, dx, g, &mut planner);
-            let bc: f64 = px.iter().zip(&pi).map(|(a, b)| (a * b).sqrt()).sum::<f64>() * dx;
+            // Masses per grid point: sum sqrt(p_x p_i) dx with the dx inside.
+            let bc: f64 = px.iter().zip(&pi).map(|(a, b)| (a * b).sqrt()).sum::<f64>();
             -bc.max(f64::MIN_POSITIVE).ln()
         })
         .collect()
@@ -219,7 +228,11 @@ pub fn acf(x: &[f64], maxlag: usize, planner: &mut FftPlanner<f64>) -> Vec<f64> 
     let n = x.len();
     let m = x.iter().sum::<f64>() / n.max(1) as f64;
     let nfft = (2 * n).max(2).next_power_of_two();
-    let mut a: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v - m, 0.0)).collect();
+    // The ACF does not depend on the scale: dividing by the largest deviation
+    // keeps the squared spectrum from overflowing or underflowing.
+    let s = x.iter().fold(0.0f64, |a, v| a.max((v - m).abs()));
+    let s = if s > 0.0 && s.is_finite() { s } else { 1.0 };
+    let mut a: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new((v - m) / s, 0.0)).collect();
     a.resize(nfft, Complex::new(0.0, 0.0));
     planner.plan_fft_forward(nfft).process(&mut a);
     a.iter_mut()
