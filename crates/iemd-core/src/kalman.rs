@@ -723,3 +723,6 @@ mod tests {
         assert!(rs < rf && rf < raw, "raw {raw} filter {rf} smoother {rs}");
     }
 }
+
+#[cfg(test)]
+mod properties;
