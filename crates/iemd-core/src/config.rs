@@ -80,6 +80,11 @@ pub struct DenoiseConfig {
     pub calibration_len: usize,
     /// White-noise realisations of the calibration. Default 2.
     pub calibration_runs: usize,
+    /// Longest run of non-finite samples (NaN, inf: dropped samples) filled by
+    /// linear interpolation before denoising ([`crate::gaps`]); the filled
+    /// gaps are listed in the report. A longer run is an error naming it.
+    /// Default `None`: any non-finite sample is an error.
+    pub fill_gaps: Option<usize>,
 }
 
 impl Default for DenoiseConfig {
@@ -92,6 +97,7 @@ impl Default for DenoiseConfig {
             threshold_c: 1.0,
             calibration_len: 32_768,
             calibration_runs: 2,
+            fill_gaps: None,
         }
     }
 }

@@ -65,8 +65,9 @@ use rustfft::{FftPlanner, num_complex::Complex};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Config, DenoiseConfig, Scheme};
-use crate::emd::{Decomposition, ImfDiagnostics, check_axes, decompose};
-use crate::error::{Error, check_finite};
+use crate::emd::{Decomposition, ImfDiagnostics, decompose};
+use crate::error::Error;
+use crate::gaps::Gap;
 use crate::kalman::{NoiseFit, fit_ar_plus_noise, run};
 use crate::model::{self, ArModel, Checks, Family, Whiteness};
 use crate::noise::{Calibration, calibration, sigma_from_imf1};
@@ -150,6 +151,9 @@ pub struct Report {
     pub still_p_value: Option<f64>,
     pub candidates: Vec<Candidate>,
     pub chosen: Option<String>,
+    /// Runs of non-finite input samples filled by interpolation before
+    /// denoising (`denoise.fill_gaps`; empty when there were none).
+    pub gaps_filled: Vec<Gap>,
 }
 
 /// Denoises one axis sampled at `fs` Hz.
@@ -161,7 +165,7 @@ pub fn denoise(x: &[f64], fs: f64, cfg: &Config) -> Result<Denoised, Error> {
     if x.is_empty() {
         return Err(Error::EmptyInput);
     }
-    check_finite(x, None)?;
+    let (x, gaps) = crate::gaps::fill(x, cfg.denoise.fill_gaps, None)?;
     if x.len() < MIN_SAMPLES {
         return Err(Error::TooShort {
             len: x.len(),
@@ -169,7 +173,9 @@ pub fn denoise(x: &[f64], fs: f64, cfg: &Config) -> Result<Denoised, Error> {
             what: "denoising",
         });
     }
-    Ok(denoise_checked(x, cfg))
+    let mut d = denoise_checked(&x, cfg);
+    d.report.gaps_filled = gaps;
+    Ok(d)
 }
 
 /// Denoises each axis, in parallel across axes; the result equals calling
@@ -179,7 +185,7 @@ pub fn denoise_axes(axes: &[&[f64]], fs: f64, cfg: &Config) -> Result<Vec<Denois
     if !(fs.is_finite() && fs > 0.0) {
         return Err(Error::SampleRate(fs));
     }
-    check_axes(axes)?;
+    let filled = crate::gaps::fill_axes(axes, cfg.denoise.fill_gaps)?;
     if axes[0].len() < MIN_SAMPLES {
         return Err(Error::TooShort {
             len: axes[0].len(),
@@ -187,7 +193,12 @@ pub fn denoise_axes(axes: &[&[f64]], fs: f64, cfg: &Config) -> Result<Vec<Denois
             what: "denoising",
         });
     }
-    Ok(crate::parallel::map(axes, |x| denoise_checked(x, cfg)))
+    let refs: Vec<&[f64]> = filled.iter().map(|(x, _)| x.as_ref()).collect();
+    let mut out = crate::parallel::map(&refs, |x| denoise_checked(x, cfg));
+    for (d, (_, gaps)) in out.iter_mut().zip(filled) {
+        d.report.gaps_filled = gaps;
+    }
+    Ok(out)
 }
 
 fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
@@ -210,6 +221,7 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
         still_p_value: None,
         candidates: Vec::new(),
         chosen: None,
+        gaps_filled: Vec::new(),
     };
     let denoised = match dc.scheme {
         Scheme::Paper => {

@@ -24,6 +24,15 @@ pub enum Error {
         axis: Option<usize>,
         value: f64,
     },
+    /// A run of non-finite samples longer than `denoise.fill_gaps` allows (or
+    /// the whole record).
+    #[error("a gap of {len} non-finite samples at index {start}{} is longer than denoise.fill_gaps = {max}", axis.map(|a| format!(" of axis {a}")).unwrap_or_default())]
+    Gap {
+        start: usize,
+        len: usize,
+        axis: Option<usize>,
+        max: usize,
+    },
     /// The sampling rate is not a finite positive number.
     #[error("invalid sampling rate {0} Hz: it must be finite and greater than 0")]
     SampleRate(f64),

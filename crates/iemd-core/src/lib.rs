@@ -16,6 +16,7 @@ pub mod config;
 pub mod denoise;
 pub mod emd;
 pub mod error;
+pub mod gaps;
 pub mod kalman;
 pub mod model;
 pub mod noise;

@@ -318,3 +318,65 @@ fn bad_sampling_rates() {
     let y = denoise(&x, 1e300, &Config::default()).unwrap().denoised;
     assert!(y.iter().all(|v| v.is_finite()));
 }
+
+#[test]
+fn short_gaps_are_filled_when_allowed_and_reported() {
+    let clean: Vec<f64> = (0..3000)
+        .map(|i| 5.0 * (2.0 * std::f64::consts::PI * 0.5 * i as f64 / 100.0).sin())
+        .zip(noise(3000, 31, 0.2))
+        .map(|(a, b)| a + b)
+        .collect();
+    let mut x = clean.clone();
+    x[0] = f64::NAN;
+    x[1000..1003].iter_mut().for_each(|v| *v = f64::NAN);
+    x[2999] = f64::INFINITY;
+    // Default: refused, naming the first bad sample.
+    let e = denoise(&x, 100.0, &Config::default()).unwrap_err();
+    assert!(matches!(e, Error::NonFinite { index: 0, axis: None, value } if value.is_nan()));
+    let mut c = Config::default();
+    c.denoise.fill_gaps = Some(3);
+    assert!(
+        denoise(&clean, 100.0, &c)
+            .unwrap()
+            .report
+            .gaps_filled
+            .is_empty()
+    );
+    for s in SCHEMES {
+        c.denoise.scheme = s;
+        let r = denoise(&x, 100.0, &c).unwrap();
+        assert!(r.denoised.iter().all(|v| v.is_finite()), "{s:?}");
+        let g: Vec<(usize, usize)> = r
+            .report
+            .gaps_filled
+            .iter()
+            .map(|g| (g.start, g.len))
+            .collect();
+        assert_eq!(g, vec![(0, 1), (1000, 3), (2999, 1)]);
+    }
+    // One gap too long: the error names it, and the axis in the multi-axis form.
+    c.denoise.fill_gaps = Some(2);
+    c.denoise.scheme = Scheme::Iemd;
+    let e = denoise(&x, 100.0, &c).unwrap_err();
+    assert_eq!(
+        e,
+        Error::Gap {
+            start: 1000,
+            len: 3,
+            axis: None,
+            max: 2
+        }
+    );
+    let e = iemd_core::denoise_axes(&[&clean, &x], 100.0, &c).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "a gap of 3 non-finite samples at index 1000 of axis 1 is longer than denoise.fill_gaps = 2"
+    );
+    c.denoise.fill_gaps = Some(3);
+    let r = iemd_core::denoise_axes(&[&clean, &x], 100.0, &c).unwrap();
+    assert!(r[0].report.gaps_filled.is_empty());
+    assert_eq!(r[1].report.gaps_filled.len(), 3);
+    // A record of nothing but gaps has nothing to interpolate from.
+    let e = denoise(&[f64::NAN; 100], 100.0, &c).unwrap_err();
+    assert!(matches!(e, Error::NonFinite { index: 0, .. }), "{e}");
+}

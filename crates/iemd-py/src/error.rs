@@ -23,6 +23,7 @@ impl From<iemd_core::Error> for Error {
             E::EmptyInput
             | E::TooShort { .. }
             | E::NonFinite { .. }
+            | E::Gap { .. }
             | E::SampleRate(_)
             | E::AxisLength { .. }
             | E::Config { .. } => PyValueError::new_err(msg),
