@@ -126,6 +126,10 @@ pub struct Request {
     pub fs: Option<f64>,
     /// The time column, when its name is not one that is recognised.
     pub time: Option<ColumnSpec>,
+    /// Read an empty field, `nan` or `inf` in a requested column as a missing
+    /// (non-finite) sample instead of refusing it; for `denoise --fill-gaps`.
+    /// The time column must still be complete.
+    pub allow_missing: bool,
 }
 
 /// True for header names that mark a time column, in seconds.
@@ -158,6 +162,12 @@ fn read_text(place: &Place) -> Result<String> {
     let mut bytes = Vec::new();
     raw.read_to_end(&mut bytes)
         .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
+    decode_text(&name, bytes)
+}
+
+/// The bytes of an input as text, without a leading byte-order mark; an
+/// error names the first line that is not UTF-8.
+pub fn decode_text(name: &str, mut bytes: Vec<u8>) -> Result<String> {
     // Spreadsheet exports often start with a byte-order mark; it is not part of the first name.
     if bytes.starts_with(b"\xEF\xBB\xBF") {
         bytes.drain(..3);
@@ -263,6 +273,19 @@ fn parse_field(s: &str, source: &str, line: u64, col: usize, col_name: &str) -> 
     }
 }
 
+/// Parses one sample that may be missing: an empty field is NaN, and `nan` or
+/// `inf` are kept as they are, for the denoiser's gap filling to handle.
+fn parse_sample(s: &str, source: &str, line: u64, col: usize, col_name: &str) -> Result<f64> {
+    let t = s.trim();
+    if t.is_empty() {
+        return Ok(f64::NAN);
+    }
+    match t.parse::<f64>() {
+        Ok(v) => Ok(v),
+        Err(_) => parse_field(s, source, line, col, col_name),
+    }
+}
+
 /// Finds the 0-based index of a requested column.
 fn resolve(spec: &ColumnSpec, names: &[String], source: &str) -> Result<usize> {
     let listing = || {
@@ -297,10 +320,17 @@ fn resolve(spec: &ColumnSpec, names: &[String], source: &str) -> Result<usize> {
 
 /// Reads the requested columns of a table (see the module doc for the rules).
 pub fn read_table(place: &Place, req: &Request) -> Result<Table> {
-    let source = place.name();
     let text = read_text(place)?;
-    let delim = delimiter(place, &text);
-    let mut records = Records::new(&text, delim);
+    parse_table(place, &text, req)
+}
+
+/// Parses a table already read as text: what [`read_table`] does after
+/// reading. `place` names the input in messages and, by its extension, sets
+/// the delimiter.
+pub fn parse_table(place: &Place, text: &str, req: &Request) -> Result<Table> {
+    let source = place.name();
+    let delim = delimiter(place, text);
+    let mut records = Records::new(text, delim);
     let mut rec = StringRecord::new();
 
     let Some(first_line) = records.next(&mut rec, &source)? else {
@@ -308,7 +338,9 @@ pub fn read_table(place: &Place, req: &Request) -> Result<Table> {
             "{source}: no data: the file is empty"
         )));
     };
-    let has_header = rec.iter().any(|f| !is_number(f));
+    let has_header = rec
+        .iter()
+        .any(|f| !(is_number(f) || req.allow_missing && f.trim().is_empty()));
     let width = rec.len();
     let names: Vec<String> = if has_header {
         rec.iter().map(|f| f.trim().to_string()).collect()
@@ -365,7 +397,13 @@ fn single_row(source: &str, row: &StringRecord, line: u64, req: &Request) -> Res
     let values = row
         .iter()
         .enumerate()
-        .map(|(i, f)| parse_field(f, source, line, i, name))
+        .map(|(i, f)| {
+            if req.allow_missing {
+                parse_sample(f, source, line, i, name)
+            } else {
+                parse_field(f, source, line, i, name)
+            }
+        })
         .collect::<Result<Vec<f64>>>()?;
     let (fs, fs_source) = rate(req.fs, None, source)?;
     Ok(Table {
@@ -423,7 +461,12 @@ fn read_rows(
             )));
         }
         for (k, &c) in picked.iter().enumerate() {
-            cols[k].push(parse_field(&r[c], source, line, c, &names[c])?);
+            let v = if req.allow_missing {
+                parse_sample(&r[c], source, line, c, &names[c])?
+            } else {
+                parse_field(&r[c], source, line, c, &names[c])?
+            };
+            cols[k].push(v);
         }
         if let Some(c) = time_idx {
             let t = parse_field(&r[c], source, line, c, &names[c])?;

@@ -3,8 +3,8 @@
 //! input or usage, 1 internal failure.
 
 mod cmd;
-mod error;
-mod io;
+
+use iemd_cli::{error, io};
 
 use std::process::ExitCode;
 

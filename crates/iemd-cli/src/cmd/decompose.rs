@@ -62,6 +62,7 @@ pub fn run(args: Args) -> Result<()> {
             .collect(),
         fs: args.fs,
         time: args.time_column.as_deref().map(ColumnSpec::parse),
+        allow_missing: false,
     };
     let table = io::read_table(&input, &req)?;
     io::warn_about_time(&table);

@@ -47,6 +47,11 @@ pub struct Args {
     /// Configuration file, JSON or TOML (see `iemd config --print-default`).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
+    /// Fill runs of up to N missing samples (empty fields, nan, inf) by linear
+    /// interpolation; longer runs are an error. Default: the configuration's
+    /// `denoise.fill_gaps` (none: any missing sample is an error).
+    #[arg(long, value_name = "N")]
+    fill_gaps: Option<usize>,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -63,13 +68,31 @@ pub fn run(args: Args) -> Result<()> {
     if args.causal {
         cfg.denoise.smoother = false;
     }
-    let req = args.src.request();
+    if let Some(n) = args.fill_gaps {
+        cfg.denoise.fill_gaps = Some(n);
+    }
+    let mut req = args.src.request();
+    req.allow_missing = cfg.denoise.fill_gaps.is_some();
     let table = io::read_table(&input, &req)?;
     io::warn_about_time(&table);
     let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();
     let t0 = Instant::now();
-    let results = denoise_axes(&axes, table.fs, &cfg)
-        .map_err(|e| CliError::input(format!("{}: {e}", table.source)))?;
+    let results = denoise_axes(&axes, table.fs, &cfg).map_err(|e| {
+        // Name the column of a gap, not only its axis number.
+        let column = match &e {
+            iemd_core::Error::Gap { axis: Some(a), .. }
+            | iemd_core::Error::NonFinite { axis: Some(a), .. } => table
+                .columns
+                .get(*a)
+                .map(|c| format!(" (column {:?})", c.name)),
+            _ => None,
+        };
+        CliError::input(format!(
+            "{}: {e}{}",
+            table.source,
+            column.unwrap_or_default()
+        ))
+    })?;
     let elapsed = t0.elapsed().as_secs_f64();
 
     let mut header: Vec<&str> = Vec::new();
@@ -99,6 +122,7 @@ pub fn run(args: Args) -> Result<()> {
             "scheme": cfg.denoise.scheme,
             "smoother": cfg.denoise.smoother,
             "elapsed_s": elapsed,
+            "fill_gaps": cfg.denoise.fill_gaps,
             "axes": axes,
         });
         io::write_atomic(r, |w| {

@@ -44,6 +44,7 @@ impl InputColumns {
             columns: self.columns.iter().map(|c| ColumnSpec::parse(c)).collect(),
             fs: self.fs,
             time: self.time_column.as_deref().map(ColumnSpec::parse),
+            allow_missing: false,
         }
     }
 }

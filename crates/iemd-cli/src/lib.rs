@@ -1,0 +1,6 @@
+//! The table reading and error types of the `iemd` command line, as a library
+//! so that they can be tested and fuzzed on their own (`fuzz/`); the binary
+//! (`src/main.rs`) is the command line itself.
+
+pub mod error;
+pub mod io;
