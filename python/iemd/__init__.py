@@ -122,12 +122,35 @@ def _config_json(options: dict[str, Any], func: str) -> str:
     return json.dumps(cfg, default=_plain)
 
 
+def _rate(fs: Any, name: str = "fs") -> float:
+    """A sampling rate as a float: a real number (not a bool), else TypeError;
+    one too large for a float, ValueError. Its range is checked in Rust."""
+    if isinstance(fs, bool) or not isinstance(fs, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a real number, got {type(fs).__name__}")
+    try:
+        return float(fs)
+    except OverflowError:
+        raise ValueError(f"{name} = {fs} is too large for a float") from None
+
+
+def _count(v: Any, name: str, low: int, high: int = 2**63 - 1) -> int:
+    """An integer argument in [low, high]: TypeError for a non-integer,
+    ValueError out of range (rather than OverflowError on the way to Rust)."""
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise TypeError(f"{name} must be an int, got {type(v).__name__}")
+    if not low <= int(v) <= high:
+        raise ValueError(f"{name} must lie in {low}..={high}, got {v}")
+    return int(v)
+
+
 def _as_float64(x: ArrayLike, name: str = "x") -> NDArray[np.float64]:
     a = np.asarray(x)
     if a.dtype.kind not in "fiu":
         raise TypeError(f"{name} must hold real numbers (float64 or float32), got dtype {a.dtype}")
     # Contiguous float64 for Rust; a copy only when the input is not already.
-    return np.ascontiguousarray(a, dtype=np.float64)
+    # (np.asarray keeps a 0-D scalar 0-D, which the callers then refuse;
+    # np.ascontiguousarray would make it a series of one sample.)
+    return np.asarray(a, dtype=np.float64, order="C")
 
 
 def decompose(x: ArrayLike, **options: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -241,6 +264,9 @@ class IemdResult:
         least-squares and Yule-Walker AR(p) with phi in the convention
         x_t = sum phi_i x_{t-i} + a_t, BIC per order, whiteness, the
         state-space model with R).
+    gaps_filled : list of dict
+        With the option ``fill_gaps=n``: each run of NaN/inf input samples
+        filled by linear interpolation, as ``{"start": index, "len": samples}``.
     chosen : str or None
         Scheme "iemd": the candidate chosen ("mean" outright when the
         still-record test on the Allan deviation passes, ``still_p_value``
@@ -274,6 +300,7 @@ class IemdResult:
         self.chosen: str | None = report["chosen"]
         self.still_p_value: float | None = report["still_p_value"]
         self.noise_sigma: float | None = report["noise_sigma"]
+        self.gaps_filled: list[dict[str, int]] = list(report.get("gaps_filled", []))
 
     def __repr__(self) -> str:
         return (f"IemdResult(scheme={self.scheme!r}, n={self.denoised.size}, "
@@ -285,8 +312,7 @@ def _denoise_rows(x: ArrayLike, fs: float, scheme: str, axis: int, options: dict
     a = np.asarray(x)
     if a.ndim not in (1, 2):
         raise ValueError(f"x must be 1-D or 2-D, got shape {a.shape}")
-    if not isinstance(fs, (int, float, np.integer, np.floating)) or isinstance(fs, bool):
-        raise TypeError(f"fs must be a number (Hz), got {type(fs).__name__}")
+    rate = _rate(fs)
     if not isinstance(scheme, str):
         raise TypeError(f"scheme must be a string, got {type(scheme).__name__}")
     f = _as_float64(a)
@@ -298,7 +324,7 @@ def _denoise_rows(x: ArrayLike, fs: float, scheme: str, axis: int, options: dict
         rows = np.ascontiguousarray(np.moveaxis(f, axis, -1))
     opts = dict(options)
     opts["scheme"] = scheme
-    out = _iemd.denoise_axes(rows, float(fs), _config_json(opts, func))
+    out = _iemd.denoise_axes(rows, rate, _config_json(opts, func))
     dtype = a.dtype if a.dtype in (np.float32, np.float64) else np.dtype(np.float64)
     results = [IemdResult(d.astype(dtype, copy=False), imfs, res, json.loads(rep))
                for d, imfs, res, rep in out]
@@ -329,7 +355,11 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
     **options
         Configuration fields (see :func:`default_config`), e.g.
         ``smoother=False`` (causal Kalman filter), ``ar_max_order=10``,
-        ``max_siftings=50``.
+        ``max_siftings=50``, ``fill_gaps=None`` (NaN or inf in ``x`` raise
+        ``ValueError`` naming the first one; ``fill_gaps=n`` fills runs of
+        up to n of them by linear interpolation, reported in
+        :class:`IemdResult` ``gaps_filled``; a longer run raises
+        ``ValueError`` naming it).
 
     Returns
     -------
@@ -397,12 +427,13 @@ def ar_fit(x: ArrayLike, order: int, method: str = "least_squares") -> tuple[NDA
     >>> phi.shape
     (2,)
     """
-    if not isinstance(order, (int, np.integer)) or isinstance(order, bool):
-        raise TypeError(f"order must be an int, got {type(order).__name__}")
+    p = _count(order, "order", 1, 10_000)
+    if not isinstance(method, str):
+        raise TypeError(f"method must be a string, got {type(method).__name__}")
     a = _as_float64(x)
     if a.ndim != 1:
         raise ValueError(f"x must be 1-D, got shape {a.shape}")
-    phi, s2 = _iemd.ar_fit(a, int(order), method)
+    phi, s2 = _iemd.ar_fit(a, p, method)
     return np.asarray(phi, dtype=np.float64), float(s2)
 
 
@@ -474,9 +505,10 @@ def allan(
     >>> bool(abs(r["adev"][0] - 1.0) < 0.02)
     True
     """
+    rate = _rate(fs)
     rows, one = _axes_rows(x)
-    name, samples = _tau_arguments(taus, fs)
-    out: dict[str, Any] = _iemd.allan(rows, float(fs), name, samples)
+    name, samples = _tau_arguments(taus, rate)
+    out: dict[str, Any] = _iemd.allan(rows, rate, name, samples)
     for key in ("adev", "ci_low", "ci_high"):
         out[key] = out[key][0] if one else np.ascontiguousarray(out[key].T)
     return out
@@ -510,9 +542,10 @@ def noise_coefficients(
     >>> round(c["n_deg_per_sqrt_h"], 1)                 # 1.8 deg/h^0.5 went in
     1.8
     """
+    rate = _rate(fs)
     rows, one = _axes_rows(x)
-    name, samples = _tau_arguments(taus, fs)
-    per_axis = json.loads(_iemd.noise_coefficients_json(rows, float(fs), name, samples))
+    name, samples = _tau_arguments(taus, rate)
+    per_axis = json.loads(_iemd.noise_coefficients_json(rows, rate, name, samples))
     flat = [{**a["coefficients"], "readings": a["readings"]} for a in per_axis]
     if one:
         return flat[0]
@@ -578,17 +611,21 @@ def simulate(
         raise ValueError(f"profile must be one of {', '.join(_PROFILES)}, got {profile!r}")
     spec: dict[str, Any] = {"profile": profile}
     if profile == "rotation":
-        spec["rate_deg_per_s"] = float(amplitude)
+        spec["rate_deg_per_s"] = _rate(amplitude, "amplitude")
     elif profile == "swing":
-        spec.update(amplitude_deg_per_s=float(amplitude), frequency_hz=float(frequency))
+        spec.update(amplitude_deg_per_s=_rate(amplitude, "amplitude"), frequency_hz=_rate(frequency, "frequency"))
     elif profile == "sweep":
-        spec.update(amplitude_deg_per_s=float(amplitude), f0_hz=0.01, f1_hz=5.0)
+        spec.update(amplitude_deg_per_s=_rate(amplitude, "amplitude"), f0_hz=0.01, f1_hz=5.0)
     if axes is None:
         axes = 3 if profile == "vehicle" else 1
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise TypeError(f"seed must be a non-negative int, got {seed!r}")
+    seed = _count(seed, "seed", 0, 2**64 - 1)
+    axes = _count(axes, "axes", 1, 2**32)
+    if not isinstance(preset, str):
+        raise TypeError(f"preset must be a string, got {type(preset).__name__}")
     out: dict[str, Any] = _iemd.simulate(
-        json.dumps(spec), preset, float(duration), None if fs is None else float(fs), int(seed), int(axes)
+        json.dumps(spec), preset, _rate(duration, "duration"), None if fs is None else _rate(fs), seed, axes
     )
     return out
 

@@ -4,7 +4,7 @@
 //!
 //! A gap is a maximal run x_a..x_{b-1} of non-finite samples. With the finite
 //! neighbours x_{a-1} and x_b, its samples are filled by linear interpolation,
-//! x_i = x_{a-1} + (x_b - x_{a-1}) (i - a + 1) / (b - a + 1); a gap at either end
+//! x_i = x_{a-1} (1 - w) + x_b w with w = (i - a + 1) / (b - a + 1); a gap at either end
 //! of the record takes the nearest finite sample. A gap longer than the limit
 //! is an error naming it; a record with no finite sample is an error too. Without a limit
 //! (`None`, the default) the first non-finite sample is an error. Cost O(N);
@@ -81,7 +81,10 @@ pub fn fill(
             (Some(l), Some(r)) => {
                 let steps = (g.len + 1) as f64;
                 for (k, v) in y[a..b].iter_mut().enumerate() {
-                    *v = l + (r - l) * (k + 1) as f64 / steps;
+                    // l (1 - w) + r w, not l + (r - l) w: r - l overflows
+                    // for neighbours of opposite sign near f64::MAX.
+                    let w = (k + 1) as f64 / steps;
+                    *v = l * (1.0 - w) + r * w;
                 }
             }
             (Some(v), None) | (None, Some(v)) => y[a..b].iter_mut().for_each(|s| *s = v),
@@ -127,6 +130,15 @@ mod tests {
         assert_eq!(&*y, &[1.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 6.0]);
         let g = |start, len| Gap { start, len };
         assert_eq!(gaps, vec![g(0, 1), g(2, 2), g(5, 1), g(7, 1)]);
+    }
+
+    #[test]
+    fn interpolation_between_extremes_stays_finite() {
+        // Found by fuzzing: x_b - x_{a-1} overflowed to inf.
+        let x = [-1.7e308, f64::NAN, f64::NAN, 1.7e308];
+        let (y, _) = fill(&x, Some(2), None).unwrap();
+        assert!(y.iter().all(|v| v.is_finite()), "{y:?}");
+        assert!((y[1] + 0.5667e308).abs() < 1e305 && (y[2] - 0.5667e308).abs() < 1e305);
     }
 
     #[test]
