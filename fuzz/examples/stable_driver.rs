@@ -38,9 +38,36 @@ fn raw_bytes(rng: &mut ChaCha8Rng, max: u64) -> Vec<u8> {
 /// fields from a small alphabet.
 fn table_bytes(rng: &mut ChaCha8Rng) -> Vec<u8> {
     const FIELDS: &[&str] = &[
-        "0", "1", "-2.5", "1e3", "3.25", "nan", "NaN", "inf", "-inf", "", " ", "x", "gx", "b",
-        "time", "t", "Time (s)", "timestamp", "\"1,5\"", "\"", "1e400", "-0", "0.01", "#c",
-        "\u{feff}", "\u{e9}", "1_0", "+4", ".5", "5.",
+        "0",
+        "1",
+        "-2.5",
+        "1e3",
+        "3.25",
+        "nan",
+        "NaN",
+        "inf",
+        "-inf",
+        "",
+        " ",
+        "x",
+        "gx",
+        "b",
+        "time",
+        "t",
+        "Time (s)",
+        "timestamp",
+        "\"1,5\"",
+        "\"",
+        "1e400",
+        "-0",
+        "0.01",
+        "#c",
+        "\u{feff}",
+        "\u{e9}",
+        "1_0",
+        "+4",
+        ".5",
+        "5.",
     ];
     const SEPS: &[&str] = &[",", "\t", " ", "  ", ";", ", "];
     let mut out = vec![rng.next_u64() as u8];
@@ -51,7 +78,11 @@ fn table_bytes(rng: &mut ChaCha8Rng) -> Vec<u8> {
     let width = 1 + below(rng, 5);
     let sep = SEPS[below(rng, SEPS.len() as u64) as usize];
     for r in 0..rows {
-        let w = if below(rng, 10) == 0 { 1 + below(rng, 6) } else { width };
+        let w = if below(rng, 10) == 0 {
+            1 + below(rng, 6)
+        } else {
+            width
+        };
         for c in 0..w {
             if c > 0 {
                 out.extend_from_slice(sep.as_bytes());
@@ -59,7 +90,9 @@ fn table_bytes(rng: &mut ChaCha8Rng) -> Vec<u8> {
             // Mostly numbers, so that some tables get past the header.
             if r > 0 && below(rng, 4) != 0 {
                 let v = (unit(rng) - 0.5) * 10f64.powi(below(rng, 8) as i32 - 3);
-                out.extend_from_slice(format!("{}", if c == 0 { r as f64 / 100.0 } else { v }).as_bytes());
+                out.extend_from_slice(
+                    format!("{}", if c == 0 { r as f64 / 100.0 } else { v }).as_bytes(),
+                );
             } else {
                 out.extend_from_slice(FIELDS[below(rng, FIELDS.len() as u64) as usize].as_bytes());
             }
@@ -74,7 +107,11 @@ fn table_bytes(rng: &mut ChaCha8Rng) -> Vec<u8> {
 
 /// A series aimed at the numerical edge cases.
 fn series(rng: &mut ChaCha8Rng) -> Vec<f64> {
-    let n = if below(rng, 4) == 0 { below(rng, 80) } else { 64 + below(rng, MAX_SAMPLES as u64 - 64) } as usize;
+    let n = if below(rng, 4) == 0 {
+        below(rng, 80)
+    } else {
+        64 + below(rng, MAX_SAMPLES as u64 - 64)
+    } as usize;
     let scale = [1.0, 1e-12, 1e-300, 1e-310, 1e6, 1e150, 5e-324][below(rng, 7) as usize];
     let offset = [0.0, 0.0, 1e6, -3.0, 1e-3][below(rng, 5) as usize];
     let kind = below(rng, 6);
@@ -87,10 +124,22 @@ fn series(rng: &mut ChaCha8Rng) -> Vec<f64> {
                     * match kind {
                         0 => e,
                         1 => 1.0,
-                        2 => if i >= n / 2 { 1.0 } else { 0.0 },
+                        2 => {
+                            if i >= n / 2 {
+                                1.0
+                            } else {
+                                0.0
+                            }
+                        }
                         3 => (f * i as f64).sin() + 0.1 * e,
                         4 => (e * 4.0).round(),
-                        _ => if i % 2 == 0 { 1.0 } else { -1.0 },
+                        _ => {
+                            if i % 2 == 0 {
+                                1.0
+                            } else {
+                                -1.0
+                            }
+                        }
                     }
         })
         .collect();
@@ -161,7 +210,10 @@ fn main() {
             Input::Bytes(b) => (catch_unwind(|| run(&b)).is_ok(), b),
             Input::Decoded(d) => {
                 let text = format!("{d:?}").into_bytes();
-                (catch_unwind(AssertUnwindSafe(|| iemd_fuzz::denoise_input(d))).is_ok(), text)
+                (
+                    catch_unwind(AssertUnwindSafe(|| iemd_fuzz::denoise_input(d))).is_ok(),
+                    text,
+                )
             }
         };
         runs += 1;

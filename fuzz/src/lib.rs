@@ -25,7 +25,7 @@ pub fn csv_reader(data: &[u8]) {
     let req = Request {
         columns,
         fs: (sel & 0x40 != 0).then_some(100.0),
-        time: (sel & 0x80 != 0).then(|| ColumnSpec::Index(1)),
+        time: (sel & 0x80 != 0).then_some(ColumnSpec::Index(1)),
         allow_missing: sel & 0x20 != 0,
     };
     let place = Place::parse(name);
@@ -38,7 +38,12 @@ pub fn csv_reader(data: &[u8]) {
         let n = t.columns[0].values.len();
         assert!(t.columns.iter().all(|c| c.values.len() == n));
         if !req.allow_missing {
-            assert!(t.columns.iter().flat_map(|c| &c.values).all(|v| v.is_finite()));
+            assert!(
+                t.columns
+                    .iter()
+                    .flat_map(|c| &c.values)
+                    .all(|v| v.is_finite())
+            );
         }
     }
 }
@@ -72,19 +77,30 @@ pub fn denoise_input(inp: DenoiseInput) {
     let mut x = inp.samples;
     x.truncate(MAX_SAMPLES);
     let mut cfg = Config::default();
-    cfg.denoise.scheme = [Scheme::Iemd, Scheme::Paper, Scheme::Emd, Scheme::Ar][inp.scheme as usize % 4];
+    cfg.denoise.scheme =
+        [Scheme::Iemd, Scheme::Paper, Scheme::Emd, Scheme::Ar][inp.scheme as usize % 4];
     cfg.denoise.smoother = inp.smoother;
     cfg.denoise.ar_max_order = 1 + inp.ar_max_order as usize % 12;
     cfg.denoise.fill_gaps = inp.fill_gaps.map(usize::from);
     cfg.emd.max_siftings = 1 + inp.max_siftings as usize % 60;
-    let fs = if inp.fs.is_finite() && inp.fs > 0.0 { inp.fs } else { 100.0 };
+    let fs = if inp.fs.is_finite() && inp.fs > 0.0 {
+        inp.fs
+    } else {
+        100.0
+    };
     match iemd_core::denoise(&x, fs, &cfg) {
         Ok(d) => {
             assert_eq!(d.denoised.len(), x.len());
             // Finite output is promised up to |x| ~ 1e154, where squares still fit.
-            let max = x.iter().filter(|v| v.is_finite()).fold(0.0f64, |m, v| m.max(v.abs()));
+            let max = x
+                .iter()
+                .filter(|v| v.is_finite())
+                .fold(0.0f64, |m, v| m.max(v.abs()));
             if max < 1e150 {
-                assert!(d.denoised.iter().all(|v| v.is_finite()), "non-finite output");
+                assert!(
+                    d.denoised.iter().all(|v| v.is_finite()),
+                    "non-finite output"
+                );
             }
         }
         Err(e) => {
