@@ -55,7 +55,13 @@ def test_denoise_rejects_malformed_x(func: str, x: object) -> None:
 @pytest.mark.parametrize("func", ["decompose", "decompose_axes", "allan", "noise_coefficients"])
 def test_other_functions_reject_malformed_x(func: str, x: object) -> None:
     if func in ("decompose", "decompose_axes") and isinstance(x, np.ndarray) and x.shape == (10,):
-        pytest.skip("10 samples are a valid input to decompose")
+        # Too short to denoise, but a valid series to decompose (decompose_axes
+        # reads a 1-D array as one axis of 10 samples only when 2-D).
+        if func == "decompose":
+            imfs, res = iemd.decompose(x)
+            assert res.shape == (10,)
+            return
+        x = x.reshape(10)
     if func in ("allan", "noise_coefficients") and isinstance(x, np.ndarray) and x.shape == (10,):
         x = np.ones(2)  # Allan needs 3 samples
     with pytest.raises(BAD) as e:
