@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args as ClapArgs;
-use iemd_core::{Scheme, denoise_axes};
+use iemd_core::{Error, Scheme, denoise};
 use serde_json::json;
 
 use crate::error::{CliError, Result};
@@ -77,11 +77,25 @@ pub fn run(args: Args) -> Result<()> {
     io::warn_about_time(&table);
     let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();
     let t0 = Instant::now();
-    let results = denoise_axes(&axes, table.fs, &cfg).map_err(|e| {
+    // Axes in parallel as `denoise_axes` runs them, but each axis's IMFs
+    // (n_imfs x N samples, 1.8 GB for 1e7 samples) are dropped as soon as it
+    // is done: only the series and the report are written.
+    let indexed: Vec<(usize, &[f64])> = axes.iter().copied().enumerate().collect();
+    let results = iemd_core::parallel::map(&indexed, |&(a, x)| {
+        denoise(x, table.fs, &cfg)
+            .map(|mut d| {
+                d.imfs = Vec::new();
+                d.residue = Vec::new();
+                d
+            })
+            .map_err(|e| on_axis(e, a))
+    })
+    .into_iter()
+    .collect::<std::result::Result<Vec<_>, _>>()
+    .map_err(|e| {
         // Name the column of a gap, not only its axis number.
         let column = match &e {
-            iemd_core::Error::Gap { axis: Some(a), .. }
-            | iemd_core::Error::NonFinite { axis: Some(a), .. } => table
+            Error::Gap { axis: Some(a), .. } | Error::NonFinite { axis: Some(a), .. } => table
                 .columns
                 .get(*a)
                 .map(|c| format!(" (column {:?})", c.name)),
@@ -131,4 +145,24 @@ pub fn run(args: Args) -> Result<()> {
         })?;
     }
     Ok(())
+}
+
+/// The error of one axis's `denoise`, naming the axis as `denoise_axes` does.
+fn on_axis(e: Error, a: usize) -> Error {
+    match e {
+        Error::Gap {
+            start, len, max, ..
+        } => Error::Gap {
+            start,
+            len,
+            axis: Some(a),
+            max,
+        },
+        Error::NonFinite { index, value, .. } => Error::NonFinite {
+            index,
+            axis: Some(a),
+            value,
+        },
+        e => e,
+    }
 }
