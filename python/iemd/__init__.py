@@ -153,17 +153,27 @@ def _as_float64(x: ArrayLike, name: str = "x") -> NDArray[np.float64]:
 
 
 def _real(value: Any, name: str, func: str) -> float:
-    """A real-number argument (Python or numpy scalar), else TypeError."""
+    """A real-number argument (Python or numpy scalar), else TypeError; one too
+    large for a float, ValueError. Its range is checked in Rust."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{func}() {name} must be a real number, got {type(value).__name__}")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:
+        raise ValueError(f"{func}() {name} = {value} is too large for a float") from None
 
 
-def _int(value: Any, name: str, func: str) -> int:
-    """An integer argument (Python or numpy), else TypeError."""
+def _int(value: Any, name: str, func: str, low: int | None = None, high: int | None = None) -> int:
+    """An integer argument (Python or numpy), else TypeError; outside
+    [low, high], ValueError (rather than OverflowError on the way to Rust)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"{func}() {name} must be an int, got {type(value).__name__}")
-    return int(value)
+    v = int(value)
+    if (low is not None and v < low) or (high is not None and v > high):
+        lo = "" if low is None else f"{low}"
+        hi = "" if high is None else f"{high}"
+        raise ValueError(f"{func}() {name} must lie in {lo}..={hi}, got {v}")
+    return v
 
 
 def _str(value: Any, name: str, func: str) -> str:
@@ -309,6 +319,9 @@ class IemdResult:
         least-squares and Yule-Walker AR(p) with phi in the convention
         x_t = sum phi_i x_{t-i} + a_t, BIC per order, whiteness, the
         state-space model with R).
+    gaps_filled : list of dict
+        With the option ``fill_gaps=n``: each run of NaN/inf input samples
+        filled by linear interpolation, as ``{"start": index, "len": samples}``.
     chosen : str or None
         Scheme "iemd": the candidate chosen ("mean" outright when the
         still-record test on the Allan deviation passes, ``still_p_value``
@@ -342,6 +355,7 @@ class IemdResult:
         self.chosen: str | None = report["chosen"]
         self.still_p_value: float | None = report["still_p_value"]
         self.noise_sigma: float | None = report["noise_sigma"]
+        self.gaps_filled: list[dict[str, int]] = list(report.get("gaps_filled", []))
 
     def __repr__(self) -> str:
         return (f"IemdResult(scheme={self.scheme!r}, n={self.denoised.size}, "
@@ -362,8 +376,13 @@ def _denoise_rows(x: ArrayLike, fs: Any, scheme: Any, axis: Any, options: dict[s
     opts = dict(options)
     opts["scheme"] = scheme
     out = _iemd.denoise_axes(rows, rate, _config_json(opts, func))
-    results = [IemdResult(d.astype(dtype, copy=False), imfs.astype(dtype, copy=False),
-                          res.astype(dtype, copy=False), json.loads(rep))
+        ``smoother=False`` (causal Kalman filter; default True, the RTS
+        smoother), ``ar_max_order=10``, ``threshold_c=1.0``,
+        ``max_siftings=50``, ``fill_gaps=None`` (NaN or inf in ``x`` raise
+        ``ValueError`` naming the first one; ``fill_gaps=n`` fills runs of
+        up to n of them by linear interpolation, reported in
+        :class:`IemdResult` ``gaps_filled``; a longer run raises
+        ``ValueError`` naming it).
                for d, imfs, res, rep in out]
     return results, a, dtype
 
@@ -484,9 +503,7 @@ def ar_fit(x: ArrayLike, order: int, method: str = "least_squares") -> tuple[NDA
     >>> phi.shape
     (2,)
     """
-    p = _int(order, "order", "ar_fit")
-    if p < 1:
-        raise ValueError(f"ar_fit() order must be at least 1, got {p}")
+    p = _int(order, "order", "ar_fit", 1, 10_000)
     _str(method, "method", "ar_fit")
     a = _as_float64(x)
     if a.ndim != 1:
@@ -701,17 +718,13 @@ def simulate(
     frequency = _real(frequency, "frequency", "simulate")
     spec: dict[str, Any] = {"profile": profile}
     if profile == "rotation":
-        spec["rate_deg_per_s"] = float(amplitude)
+        spec["rate_deg_per_s"] = amplitude
     elif profile == "swing":
-        spec.update(amplitude_deg_per_s=float(amplitude), frequency_hz=float(frequency))
+        spec.update(amplitude_deg_per_s=amplitude, frequency_hz=frequency)
     elif profile == "sweep":
-        spec.update(amplitude_deg_per_s=float(amplitude), f0_hz=0.01, f1_hz=5.0)
-    n_axes = (3 if profile == "vehicle" else 1) if axes is None else _int(axes, "axes", "simulate")
-    if n_axes < 1:
-        raise ValueError(f"simulate() axes must be 1, 2 or 3, got {n_axes}")
-    seed = _int(seed, "seed", "simulate")
-    if seed < 0:
-        raise ValueError(f"simulate() seed must be non-negative, got {seed}")
+        spec.update(amplitude_deg_per_s=amplitude, f0_hz=0.01, f1_hz=5.0)
+    n_axes = (3 if profile == "vehicle" else 1) if axes is None else _int(axes, "axes", "simulate", 1, 3)
+    seed = _int(seed, "seed", "simulate", 0, 2**64 - 1)
     out: dict[str, Any] = _iemd.simulate(json.dumps(spec), preset, duration, rate, seed, n_axes)
     return out
 

@@ -3,10 +3,9 @@
 //! input or usage, 1 internal failure.
 
 mod cmd;
-mod error;
-mod io;
 mod plot;
-mod progress;
+
+use iemd_cli::{error, io, progress};
 
 use std::process::ExitCode;
 

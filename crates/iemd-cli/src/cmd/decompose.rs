@@ -78,6 +78,7 @@ pub fn run(args: Args) -> Result<()> {
             .collect(),
         fs: args.fs,
         time: args.time_column.as_deref().map(ColumnSpec::parse),
+        allow_missing: false,
     };
     let progress = Progress::new(0, "", "reading");
     let table = io::read_table(&input, &req)?;

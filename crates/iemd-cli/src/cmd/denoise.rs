@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use clap::Args as ClapArgs;
 use iemd_core::screen::Class;
-use iemd_core::{Denoised, Scheme, denoise};
+use iemd_core::{Denoised, Error, Scheme, denoise};
 use plotters::style::RGBColor;
 use serde_json::json;
 
@@ -60,6 +60,11 @@ pub struct Args {
     /// class (noise red, mixed orange, signal blue); SVG or PNG by the extension.
     #[arg(long, value_name = "FILE.svg|FILE.png")]
     plot: Option<PathBuf>,
+    /// Fill runs of up to N missing samples (empty fields, nan, inf) by linear
+    /// interpolation; longer runs are an error. Default: the configuration's
+    /// `denoise.fill_gaps` (none: any missing sample is an error).
+    #[arg(long, value_name = "N")]
+    fill_gaps: Option<usize>,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -82,7 +87,11 @@ pub fn run(args: Args) -> Result<()> {
     if args.causal {
         cfg.denoise.smoother = false;
     }
-    let req = args.src.request();
+    if let Some(n) = args.fill_gaps {
+        cfg.denoise.fill_gaps = Some(n);
+    }
+    let mut req = args.src.request();
+    req.allow_missing = cfg.denoise.fill_gaps.is_some();
     let progress = Progress::new(req.columns.len().max(1), "axes", "reading");
     let table = io::read_table(&input, &req)?;
     io::warn_about_time(&table);
@@ -91,14 +100,43 @@ pub fn run(args: Args) -> Result<()> {
     let t0 = Instant::now();
     // `denoise` per axis through `parallel::map_with_progress` is what
     // `denoise_axes` does, with each axis counted on the bar as it finishes.
+    // Unless they are plotted, each axis's IMFs (n_imfs x N samples, 1.8 GB for
+    // 1e7 samples) are dropped as soon as it is done: only the series and the
+    // report are written.
+    let keep_imfs = args.plot.is_some();
+    let indexed: Vec<(usize, &[f64])> = axes.iter().copied().enumerate().collect();
     let results = iemd_core::parallel::map_with_progress(
-        &axes,
-        |x| denoise(x, table.fs, &cfg),
+        &indexed,
+        |&(a, x)| {
+            denoise(x, table.fs, &cfg)
+                .map(|mut d| {
+                    if !keep_imfs {
+                        d.imfs = Vec::new();
+                        d.residue = Vec::new();
+                    }
+                    d
+                })
+                .map_err(|e| on_axis(e, a))
+        },
         &progress.callback(),
     )
     .into_iter()
     .collect::<std::result::Result<Vec<Denoised>, _>>()
-    .map_err(|e| CliError::input(format!("{}: {e}", table.source)))?;
+    .map_err(|e| {
+        // Name the column of a gap, not only its axis number.
+        let column = match &e {
+            Error::Gap { axis: Some(a), .. } | Error::NonFinite { axis: Some(a), .. } => table
+                .columns
+                .get(*a)
+                .map(|c| format!(" (column {:?})", c.name)),
+            _ => None,
+        };
+        CliError::input(format!(
+            "{}: {e}{}",
+            table.source,
+            column.unwrap_or_default()
+        ))
+    })?;
     let elapsed = t0.elapsed().as_secs_f64();
     progress.stage("writing");
 
@@ -139,6 +177,7 @@ pub fn run(args: Args) -> Result<()> {
                 "r": "input unit^2 (measurement noise variance)",
                 "phi": "1 (x_t = sum phi_i x_(t-i) + a_t)",
             },
+            "fill_gaps": cfg.denoise.fill_gaps,
             "axes": axes,
         });
         r.commit(|w| {
@@ -220,5 +259,25 @@ fn figure(table: &Table, results: &[Denoised]) -> Stack {
             t.first().copied().unwrap_or(0.0),
             t.last().copied().unwrap_or(1.0),
         ),
+    }
+}
+
+/// The error of one axis's `denoise`, naming the axis as `denoise_axes` does.
+fn on_axis(e: Error, a: usize) -> Error {
+    match e {
+        Error::Gap {
+            start, len, max, ..
+        } => Error::Gap {
+            start,
+            len,
+            axis: Some(a),
+            max,
+        },
+        Error::NonFinite { index, value, .. } => Error::NonFinite {
+            index,
+            axis: Some(a),
+            value,
+        },
+        e => e,
     }
 }
