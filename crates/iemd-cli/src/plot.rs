@@ -119,7 +119,7 @@ fn render(format: Format, fig: &impl Figure) -> std::result::Result<Vec<u8>, Box
 }
 
 /// Every font family the figures name maps to the embedded DejaVu Sans.
-fn register_font() {
+pub fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         for family in ["sans-serif", "serif", "monospace"] {

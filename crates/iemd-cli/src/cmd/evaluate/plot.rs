@@ -1,5 +1,5 @@
-//! SVG plots of `iemd evaluate` (plotters, SVG backend, no font feature: text is SVG
-//! `<text>` laid out by the viewer). Log axes are drawn as log10 of the values on a
+//! SVG plots of `iemd evaluate` (plotters, SVG backend: text is SVG `<text>` laid
+//! out by the viewer, measured with the font that `crate::plot` embeds). Log axes are drawn as log10 of the values on a
 //! linear axis with 10^v tick labels, so one chart routine serves every plot.
 
 use iemd_core::screen::Class;
@@ -156,6 +156,7 @@ fn render(
     size: (u32, u32),
     f: impl FnOnce(&DrawingArea<SVGBackend<'_>, plotters::coord::Shift>) -> Res<()>,
 ) -> Res<String> {
+    crate::plot::register_font();
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
