@@ -376,13 +376,8 @@ def _denoise_rows(x: ArrayLike, fs: Any, scheme: Any, axis: Any, options: dict[s
     opts = dict(options)
     opts["scheme"] = scheme
     out = _iemd.denoise_axes(rows, rate, _config_json(opts, func))
-        ``smoother=False`` (causal Kalman filter; default True, the RTS
-        smoother), ``ar_max_order=10``, ``threshold_c=1.0``,
-        ``max_siftings=50``, ``fill_gaps=None`` (NaN or inf in ``x`` raise
-        ``ValueError`` naming the first one; ``fill_gaps=n`` fills runs of
-        up to n of them by linear interpolation, reported in
-        :class:`IemdResult` ``gaps_filled``; a longer run raises
-        ``ValueError`` naming it).
+    results = [IemdResult(d.astype(dtype, copy=False), imfs.astype(dtype, copy=False),
+                          res.astype(dtype, copy=False), json.loads(rep))
                for d, imfs, res, rep in out]
     return results, a, dtype
 
@@ -415,7 +410,11 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
         Configuration fields (see :func:`default_config`), e.g.
         ``smoother=False`` (causal Kalman filter; default True, the RTS
         smoother), ``ar_max_order=10``, ``threshold_c=1.0``,
-        ``max_siftings=50``.
+        ``max_siftings=50``, ``fill_gaps=None`` (NaN or inf in ``x`` raise
+        ``ValueError`` naming the first one; ``fill_gaps=n`` fills runs of
+        up to n of them by linear interpolation, reported in
+        :class:`IemdResult` ``gaps_filled``; a longer run raises
+        ``ValueError`` naming it).
 
     Returns
     -------
