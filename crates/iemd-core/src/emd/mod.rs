@@ -163,9 +163,6 @@ struct Sifter<'a> {
     lower: Envelope,
     /// Extrema of `h` (or of the residue between IMFs).
     ext: Extrema,
-    /// Whether the two envelopes are built on two threads (long records, with
-    /// parallelism enabled); each is the same sequential code either way.
-    parallel: bool,
 }
 
 /// One envelope: its knots, spline scratch and values (with `spline::PAD`
@@ -196,10 +193,6 @@ impl Envelope {
     }
 }
 
-/// Records at least this long build their two envelopes on two threads: a
-/// sifting pass then costs about a millisecond, far above the cost of a join.
-const PARALLEL_ENVELOPES_FROM: usize = 16_384;
-
 /// What one pass over the envelopes measures, for every stop rule at once.
 #[derive(Default)]
 struct EnvelopeStats {
@@ -219,7 +212,6 @@ impl<'a> Sifter<'a> {
             upper: Envelope::new(n),
             lower: Envelope::new(n),
             ext: Extrema::default(),
-            parallel: n >= PARALLEL_ENVELOPES_FROM && crate::parallel::enabled(),
         }
     }
 
@@ -329,15 +321,12 @@ impl<'a> Sifter<'a> {
         let (lsym, lmax, lmin) = mirror_plan(&self.h, maxima, minima, k, End::Left);
         let (rsym, rmax, rmin) = mirror_plan(&self.h, maxima, minima, k, End::Right);
         let n = self.h.len();
-        let (h, upper, lower) = (&self.h[..], &mut self.upper, &mut self.lower);
-        let mut build_upper = move || upper.build(h, maxima, (lsym, &lmax), (rsym, &rmax));
-        let mut build_lower = move || lower.build(h, minima, (lsym, &lmin), (rsym, &rmin));
-        if self.parallel {
-            rayon::join(build_upper, build_lower);
-        } else {
-            build_upper();
-            build_lower();
-        }
+        // The two envelopes are built one after the other: built on two threads
+        // they measured slower on a 2-core machine (1.9 s against 2.2 s for the
+        // benchmark EMD of 360,000 samples; each pass is bound by memory traffic).
+        let h = &self.h[..];
+        self.upper.build(h, maxima, (lsym, &lmax), (rsym, &rmax));
+        self.lower.build(h, minima, (lsym, &lmin), (rsym, &rmin));
         let mut st = EnvelopeStats::default();
         let (u, l) = (&mut self.upper.values[..n], &self.lower.values[..n]);
         if let StopRule::Cauchy { .. } = self.cfg.stop {
