@@ -59,7 +59,12 @@
 //!
 //! Cost: one EMD of the record plus, for `iemd`, one EMD of each half and the
 //! white-noise calibration (cached); the AR fits are O(N_fit p_max^2 grid) with
-//! N_fit <= `ml_max_samples`; everything else is O(N log N).
+//! N_fit <= `ml_max_samples`; everything else is O(N log N). What does not need
+//! the record's decomposition (the cross-validation, the whole-signal AR fit)
+//! runs beside it, and the two cross-validation halves run side by side
+//! ([`crate::parallel::join`]); each is sequential code, so the result does not
+//! depend on the number of threads. Memory: the record's IMFs (n_imfs N) and,
+//! while the cross-validation runs, those of both halves.
 
 use rustfft::{FftPlanner, num_complex::Complex};
 use serde::{Deserialize, Serialize};
