@@ -35,15 +35,6 @@ struct Chart<'a> {
     hlines: Vec<(f64, String)>,
 }
 
-/// At most `max` points, evenly strided.
-fn thin(pts: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
-    if pts.len() <= max {
-        return pts;
-    }
-    let step = pts.len().div_ceil(max);
-    pts.into_iter().step_by(step).collect()
-}
-
 fn draw_chart(
     area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
     c: &Chart,
@@ -251,18 +242,9 @@ pub fn all(p: &PlotData) -> Res<Vec<(String, String)>> {
                 } else {
                     (&d.residue, BLACK, "residue".to_string())
                 };
-                let pts = thin(
-                    v.iter().enumerate().map(|(k, &y)| (k as f64, y)).collect(),
-                    2000,
-                );
-                let (lo, hi) = pts
-                    .iter()
-                    .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
-                let (lo, hi) = if hi > lo {
-                    (lo, hi)
-                } else {
-                    (lo - 1.0, lo + 1.0)
-                };
+                let k: Vec<f64> = (0..v.len()).map(|k| k as f64).collect();
+                let pts = crate::plot::reduce(&k, v, 1000);
+                let (lo, hi) = crate::plot::y_range([&pts[..]]);
                 let mut ch = ChartBuilder::on(area)
                     .margin(2)
                     .y_label_area_size(70)
@@ -360,13 +342,7 @@ pub fn all(p: &PlotData) -> Res<Vec<(String, String)>> {
                 .enumerate()
                 .map(|(i, (s, (n, e)))| Series {
                     name: s.to_string(),
-                    pts: thin(
-                        t.iter()
-                            .copied()
-                            .zip(if h == 0 { n } else { e }.iter().copied())
-                            .collect(),
-                        1500,
-                    ),
+                    pts: crate::plot::reduce(t, if h == 0 { n } else { e }, 750),
                     colour: COLOURS[i % COLOURS.len()],
                     marks: false,
                 })
