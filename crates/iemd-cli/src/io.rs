@@ -838,6 +838,12 @@ fn set_mode(f: &File, target: &Path) {
 #[cfg(not(unix))]
 fn set_mode(_: &File, _: &Path) {}
 
+/// Writes a JSON report, pretty-printed, with a final newline.
+pub fn write_json(out: &mut dyn Write, value: &impl serde::Serialize) -> io::Result<()> {
+    serde_json::to_writer_pretty(&mut *out, value)?;
+    writeln!(out)
+}
+
 /// Writes a CSV table: a header line, then one line per sample.
 pub fn write_csv(out: &mut dyn Write, header: &[&str], columns: &[&[f64]]) -> io::Result<()> {
     {

@@ -80,10 +80,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     if let Some(r) = &report {
         let value = json_report(&table, &args.taus, &reports);
-        io::write_atomic(r, |w| {
-            serde_json::to_writer_pretty(&mut *w, &value)?;
-            writeln!(w)
-        })?;
+        io::write_atomic(r, |w| io::write_json(w, &value))?;
     }
     if let Some(p) = &args.plot {
         let fig = AllanFigure {

@@ -108,10 +108,7 @@ pub fn run(args: Args) -> Result<()> {
 
     if let Some(r) = report_file {
         let value = report_json(&table, &d, &cfg, elapsed);
-        r.commit(|w| {
-            serde_json::to_writer_pretty(&mut *w, &value)?;
-            writeln!(w)
-        })?;
+        r.commit(|w| io::write_json(w, &value))?;
     }
     if let Some(p) = &args.plot {
         progress.stage("plotting");

@@ -151,10 +151,7 @@ pub fn run(args: Args) -> Result<()> {
             "raw": { "rmse_deg_per_s": raw, "snr_db": raw_snr },
             "schemes": rows,
         });
-        io::write_atomic(r, |w| {
-            serde_json::to_writer_pretty(&mut *w, &value)?;
-            writeln!(w)
-        })?;
+        io::write_atomic(r, |w| io::write_json(w, &value))?;
     }
     Ok(())
 }

@@ -180,10 +180,7 @@ pub fn run(args: Args) -> Result<()> {
             "fill_gaps": cfg.denoise.fill_gaps,
             "axes": axes,
         });
-        r.commit(|w| {
-            serde_json::to_writer_pretty(&mut *w, &value)?;
-            writeln!(w)
-        })?;
+        r.commit(|w| io::write_json(w, &value))?;
     }
     if let Some(p) = &args.plot {
         progress.stage("plotting");

@@ -639,10 +639,7 @@ pub fn run(args: Args) -> Result<()> {
         println!("(all experiments in {:.1} s)", t0.elapsed().as_secs_f64());
     }
     if let Some(r) = &report {
-        io::write_atomic(r, |w| {
-            serde_json::to_writer_pretty(&mut *w, &eval)?;
-            writeln!(w)
-        })?;
+        io::write_atomic(r, |w| io::write_json(w, &eval))?;
     }
     if let Some(dir) = &args.plots {
         write_plots(dir, &plots)?;
@@ -672,6 +669,21 @@ fn pct(v: Option<f64>, base: Option<f64>) -> String {
         (Some(a), Some(b)) if b > 0.0 => format!("{:+.0}%", 100.0 * (a - b) / b),
         _ => "-".into(),
     }
+}
+
+/// Table cells of one scheme's values: the value alone for `raw`, else the
+/// value and its change against raw's (`base`).
+fn change_cells(scheme: &str, v: &[Option<f64>], base: Option<&[Option<f64>]>) -> Vec<String> {
+    v.iter()
+        .enumerate()
+        .map(|(i, &x)| {
+            if scheme == "raw" {
+                f(x, 4)
+            } else {
+                format!("{} ({})", f(x, 4), pct(x, base.and_then(|b| b[i])))
+            }
+        })
+        .collect()
 }
 
 /// The printed tables, laid out like the paper's (one row per scheme).
@@ -745,16 +757,7 @@ fn tables(e: &Evaluation) -> String {
     let raw_allan = e.still.rows[0].allan.as_ref().map(|a| a.values());
     for r in &e.still.rows {
         let v = r.allan.as_ref().map(|a| a.values()).unwrap_or([None; 5]);
-        let cells: Vec<String> = (0..5)
-            .map(|i| {
-                let base = raw_allan.and_then(|b| b[i]);
-                if r.scheme == "raw" {
-                    f(v[i], 4)
-                } else {
-                    format!("{} ({})", f(v[i], 4), pct(v[i], base))
-                }
-            })
-            .collect();
+        let cells = change_cells(r.scheme, &v, raw_allan.as_ref().map(|b| &b[..]));
         let _ = writeln!(
             s,
             "  {:<6} {:>16} {:>16} {:>16} {:>16} {:>16}",
@@ -778,16 +781,7 @@ fn tables(e: &Evaluation) -> String {
     let raw_read = e.still.rows[0].allan.as_ref().map(|a| a.readings());
     for r in &e.still.rows {
         let v = r.allan.as_ref().map(|a| a.readings()).unwrap_or([None; 3]);
-        let cells: Vec<String> = (0..3)
-            .map(|i| {
-                let base = raw_read.and_then(|b| b[i]);
-                if r.scheme == "raw" {
-                    f(v[i], 4)
-                } else {
-                    format!("{} ({})", f(v[i], 4), pct(v[i], base))
-                }
-            })
-            .collect();
+        let cells = change_cells(r.scheme, &v, raw_read.as_ref().map(|b| &b[..]));
         let _ = writeln!(
             s,
             "  {:<6} {:>16} {:>16} {:>16}",

@@ -119,10 +119,7 @@ pub fn run(args: Args) -> Result<()> {
             "columns": header,
             "simulation": sim,
         });
-        io::write_atomic(r, |w| {
-            serde_json::to_writer_pretty(&mut *w, &value)?;
-            writeln!(w)
-        })?;
+        io::write_atomic(r, |w| io::write_json(w, &value))?;
     }
     Ok(())
 }
