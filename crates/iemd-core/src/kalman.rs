@@ -14,8 +14,10 @@
 //! * Filter: s_{t|t} = s_{t|t-1} + K (y_t - s_{t|t-1,0}), s_{t+1|t} = F s_{t|t}
 //!   (O(p) per sample). Smoother, backwards: s_{t|N} = s_{t|t} + J (s_{t+1|N} -
 //!   F s_{t|t}) (O(p^2) per sample: one matrix-vector product, no matrix-matrix
-//!   product and no covariance stored per sample; the filtered states, p per
-//!   sample, are kept).
+//!   product and no covariance stored per sample). The filtered states are
+//!   not kept: the filter stores its predicted state every 4096 samples and the
+//!   smoother recomputes each block of states from it, so memory is
+//!   O(p (N / 4096 + 4096)) for one more O(N p) filter pass.
 //! * Steady-state gains are used from the first sample on, with the state
 //!   started at its mean 0; the exact filter differs only over the first few
 //!   correlation times.
@@ -314,18 +316,45 @@ pub struct Filtered {
 /// Longest exact (time-varying) start of [`run`], in samples.
 pub const TRANSIENT_CAP: usize = 50_000;
 
+/// Samples between the smoother's checkpoints of the steady-state part of
+/// [`run`]: memory p (N / BLOCK + BLOCK) values instead of p N.
+const BLOCK: usize = 4096;
+
+/// One steady-state filter step from the prediction `xp` = s_{t|t-1}: the
+/// innovation e, s_{t|t} into `xf`, and s_{t+1|t} back into `xp`. The forward
+/// pass and the smoother's recomputation share it, so both give the same bits.
+#[inline(always)]
+fn filter_step(phi: &[f64], k: &[f64], yt: f64, xp: &mut [f64], xf: &mut [f64]) -> f64 {
+    let p = phi.len();
+    let e = yt - xp[0];
+    for i in 0..p {
+        xf[i] = xp[i] + k[i] * e;
+    }
+    xp[0] = (0..p).map(|i| phi[i] * xf[i]).sum();
+    xp[1..p].copy_from_slice(&xf[..p - 1]);
+    e
+}
+
 /// Runs the Kalman filter (and, with `smooth`, the RTS smoother) on `y` (mean
 /// removed by the caller). The filter starts exact, from the stationary
 /// covariance, with time-varying gains (O(p^2) per sample, the smoother's gain
-/// J_t = P_{t|t} F' P_{t+1|t}^-1 kept for those samples) until its gain is
-/// within 1e-9 of the steady-state gain or [`TRANSIENT_CAP`] samples have
-/// passed, and goes on with the steady-state gains: O(N p) for the filter,
-/// O(N p^2) for the smoother, memory N p plus the transient's gains.
+/// J_t = P_{t|t} F' P_{t+1|t}^-1 and the filtered state kept for those samples)
+/// until its gain is within 1e-9 of the steady-state gain or [`TRANSIENT_CAP`]
+/// samples have passed, and goes on with the steady-state gains: O(N p) for
+/// the filter, O(N p^2) for the smoother. The smoother needs the filtered
+/// states backwards; of the steady-state part only the predicted state at
+/// every `BLOCK`-th sample is kept, and each block's filtered states are
+/// recomputed from it (the same arithmetic, so the same values) as the
+/// smoother reaches it: one more filter pass, memory O(p (N / BLOCK + BLOCK))
+/// plus the transient's gains and states.
 pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     let p = ss.p;
     let n = y.len();
     let mut xp = vec![0.0; p]; // s_{t|t-1}
-    let mut states = if smooth { vec![0.0; n * p] } else { Vec::new() };
+    // Filtered states of the transient, and predicted states at the steady
+    // part's checkpoints (every BLOCK samples from its first).
+    let mut states: Vec<f64> = Vec::new();
+    let mut checkpoints: Vec<f64> = Vec::new();
     let mut filtered = Vec::with_capacity(n);
     let mut ll = 0.0;
     let two_pi = 2.0 * std::f64::consts::PI;
@@ -338,82 +367,102 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     let mut pf = vec![0.0; p * p];
     let mut next = vec![0.0; p * p];
     let mut k = ss.k.clone();
-    let mut s = ss.s;
     let mut transient = true;
+    let mut t_exact = n;
     let mut js: Vec<f64> = Vec::new();
     let kmax = ss.k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    // Steady-state part of the log-likelihood: sum e^2 and the sample count.
-    let (mut ss_e2, mut ss_count) = (0.0f64, 0usize);
     for (t, &yt) in y.iter().enumerate() {
-        if transient {
-            s = pm[0] + ss.r;
-            for i in 0..p {
-                k[i] = if s > 0.0 { pm[i * p] / s } else { 0.0 };
-            }
+        if !transient {
+            t_exact = t;
+            break;
         }
-        let e = yt - xp[0];
-        if transient {
-            if s > 0.0 {
-                ll -= 0.5 * ((two_pi * s).ln() + e * e / s);
-            }
-        } else {
-            // Constant innovation variance: its log term is added once, below.
-            ss_e2 += e * e;
-            ss_count += 1;
-        }
+        let s = pm[0] + ss.r;
         for i in 0..p {
-            xf[i] = xp[i] + k[i] * e;
+            k[i] = if s > 0.0 { pm[i * p] / s } else { 0.0 };
+        }
+        let e = filter_step(&ss.phi, &k, yt, &mut xp, &mut xf);
+        if s > 0.0 {
+            ll -= 0.5 * ((two_pi * s).ln() + e * e / s);
         }
         filtered.push(xf[0]);
         if smooth {
-            states[t * p..(t + 1) * p].copy_from_slice(&xf);
+            states.extend_from_slice(&xf);
         }
-        xp[0] = (0..p).map(|i| ss.phi[i] * xf[i]).sum();
-        xp[1..p].copy_from_slice(&xf[..p - 1]);
-        if transient {
-            for i in 0..p {
-                for j in 0..p {
-                    pf[i * p + j] = pm[i * p + j] - k[i] * pm[j];
-                }
-            }
-            companion_sandwich(&ss.phi, &pf, &mut next);
-            next[0] += ss.q;
-            if smooth {
-                js.extend(smoother_gain(&ss.phi, &pf, &next));
-            }
-            std::mem::swap(&mut pm, &mut next);
-            let s_next = pm[0] + ss.r;
-            let dk = (0..p)
-                .map(|i| {
-                    ((if s_next > 0.0 {
-                        pm[i * p] / s_next
-                    } else {
-                        0.0
-                    }) - ss.k[i])
-                        .abs()
-                })
-                .fold(0.0f64, f64::max);
-            if dk <= 1e-9 * kmax.max(f64::MIN_POSITIVE) || t + 1 >= TRANSIENT_CAP {
-                transient = false;
-                k.copy_from_slice(&ss.k);
-                s = ss.s;
+        for i in 0..p {
+            for j in 0..p {
+                pf[i * p + j] = pm[i * p + j] - k[i] * pm[j];
             }
         }
+        companion_sandwich(&ss.phi, &pf, &mut next);
+        next[0] += ss.q;
+        if smooth {
+            js.extend(smoother_gain(&ss.phi, &pf, &next));
+        }
+        std::mem::swap(&mut pm, &mut next);
+        let s_next = pm[0] + ss.r;
+        let dk = (0..p)
+            .map(|i| {
+                ((if s_next > 0.0 {
+                    pm[i * p] / s_next
+                } else {
+                    0.0
+                }) - ss.k[i])
+                    .abs()
+            })
+            .fold(0.0f64, f64::max);
+        if dk <= 1e-9 * kmax.max(f64::MIN_POSITIVE) || t + 1 >= TRANSIENT_CAP {
+            transient = false;
+        }
+    }
+    // Steady state: constant gain and innovation variance, whose log term is
+    // added once.
+    let (mut ss_e2, mut ss_count) = (0.0f64, 0usize);
+    for (t, &yt) in y.iter().enumerate().skip(t_exact) {
+        if smooth && (t - t_exact) % BLOCK == 0 {
+            checkpoints.extend_from_slice(&xp);
+        }
+        let e = filter_step(&ss.phi, &ss.k, yt, &mut xp, &mut xf);
+        ss_e2 += e * e;
+        ss_count += 1;
+        filtered.push(xf[0]);
     }
     if ss_count > 0 && ss.s > 0.0 {
         ll -= 0.5 * (ss_count as f64 * (two_pi * ss.s).ln() + ss_e2 / ss.s);
     }
-    let t_exact = js.len() / (p * p);
     let smoothed = smooth.then(|| {
         let mut out = vec![0.0; n];
         if n == 0 {
             return out;
         }
-        let mut xs = states[(n - 1) * p..].to_vec();
+        // s_{t|t} into `xt`: kept for the transient, recomputed block by block
+        // (from the block's checkpoint) for the steady part.
+        let mut block = vec![0.0; BLOCK.min(n) * p];
+        let mut start = usize::MAX; // first sample of the block in `block`
+        let mut load = |t: usize, xt: &mut [f64]| {
+            if t < t_exact {
+                xt.copy_from_slice(&states[t * p..(t + 1) * p]);
+                return;
+            }
+            if start == usize::MAX || t < start {
+                let b = (t - t_exact) / BLOCK;
+                start = t_exact + b * BLOCK;
+                let mut xp = checkpoints[b * p..(b + 1) * p].to_vec();
+                let mut xf = vec![0.0; p];
+                let end = (start + BLOCK).min(n);
+                for (i, &yt) in y[start..end].iter().enumerate() {
+                    filter_step(&ss.phi, &ss.k, yt, &mut xp, &mut xf);
+                    block[i * p..(i + 1) * p].copy_from_slice(&xf);
+                }
+            }
+            let o = (t - start) * p;
+            xt.copy_from_slice(&block[o..o + p]);
+        };
+        let (mut xs, mut xt) = (vec![0.0; p], vec![0.0; p]);
+        load(n - 1, &mut xs);
         out[n - 1] = xs[0];
         let mut d = vec![0.0; p];
         for t in (0..n - 1).rev() {
-            let xt = &states[t * p..(t + 1) * p];
+            load(t, &mut xt);
             // d = s_{t+1|N} - F s_{t|t}
             d[0] = xs[0] - (0..p).map(|i| ss.phi[i] * xt[i]).sum::<f64>();
             for i in 1..p {
@@ -714,6 +763,27 @@ mod tests {
                 (out.smoothed.as_ref().unwrap()[t] - s[t]).abs() < 1e-9,
                 "smoother t={t}"
             );
+        }
+    }
+
+    #[test]
+    fn smoother_recomputing_blocks_matches_dense_reference() {
+        // Several checkpoint blocks, the last one partial: the states the
+        // smoother recomputes from each checkpoint are the filter's.
+        let (_, y) = noisy_ar2(3 * BLOCK + 123, 7);
+        let m = StateSpace {
+            ar: ArModel {
+                phi: vec![1.6, -0.8],
+                sigma2: 1.0 / 12.0,
+            },
+            r: 4.0 / 12.0,
+        };
+        let out = run(&m.steady_state(), &y, true);
+        let (f, s) = dense_reference(&m, &y);
+        let sm = out.smoothed.unwrap();
+        for t in 0..y.len() {
+            assert!((out.filtered[t] - f[t]).abs() < 1e-9, "filter t={t}");
+            assert!((sm[t] - s[t]).abs() < 1e-9, "smoother t={t}: {} vs {}", sm[t], s[t]);
         }
     }
 
