@@ -363,7 +363,8 @@ class IemdResult:
 
 
 def _denoise_rows(x: ArrayLike, fs: Any, scheme: Any, axis: Any, options: dict[str, Any],
-                  func: str) -> tuple[list[IemdResult], NDArray[np.float64], np.dtype[Any]]:
+                  func: str, keep_imfs: bool = True
+                  ) -> tuple[list[IemdResult], NDArray[np.float64], np.dtype[Any]]:
     rate = _real(fs, "fs", func)
     _str(scheme, "scheme", func)
     a, dtype = _samples(x)
@@ -375,7 +376,8 @@ def _denoise_rows(x: ArrayLike, fs: Any, scheme: Any, axis: Any, options: dict[s
         raise ValueError(f"{func}() x must be 1-D or 2-D, got shape {a.shape}")
     opts = dict(options)
     opts["scheme"] = scheme
-    out = _iemd.denoise_axes(rows, rate, _config_json(opts, func))
+    # The IMFs come back only when asked for: 1.8 GB for 1e7 samples.
+    out = _iemd.denoise_axes(rows, rate, _config_json(opts, func), keep_imfs)
     results = [IemdResult(d.astype(dtype, copy=False), imfs.astype(dtype, copy=False),
                           res.astype(dtype, copy=False), json.loads(rep))
                for d, imfs, res, rep in out]
@@ -432,7 +434,7 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
     >>> bool(np.sqrt(np.mean((y - truth) ** 2)) < np.sqrt(np.mean((x - truth) ** 2)))
     True
     """
-    results, a, dtype = _denoise_rows(x, fs, scheme, axis, options, "denoise")
+    results, a, dtype = _denoise_rows(x, fs, scheme, axis, options, "denoise", keep_imfs=False)
     if a.ndim == 1:
         return results[0].denoised
     return _pack_columns([r.denoised for r in results], a, int(axis), dtype)

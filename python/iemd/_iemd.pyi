@@ -56,11 +56,12 @@ def simulate(
 
 
 def denoise_axes(
-    x: NDArray[np.float64], fs: float, config_json: str
+    x: NDArray[np.float64], fs: float, config_json: str, keep_imfs: bool = True
 ) -> list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], str]]:
     """Denoise each row of a (n_axes, N) float64 array at fs Hz, rows in parallel.
 
-    Returns per row (denoised, imfs, residue, report_json).
+    Returns per row (denoised, imfs, residue, report_json); with keep_imfs
+    False the IMFs and residue are empty.
     """
 
 def ar_fit(x: NDArray[np.float64], order: int, method: str) -> tuple[list[float], float]:

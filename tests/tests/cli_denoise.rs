@@ -128,3 +128,76 @@ fn demo_runs_every_scheme() {
         );
     }
 }
+
+#[test]
+fn low_memory_way_writes_the_same_file() {
+    // A simulated 3-axis swing above a lowered `low_memory_above`: axes one at
+    // a time, IMFs in a temporary file; the output file is the same bytes, and
+    // no temporary file is left (the store's file has no name).
+    let dir = tempfile::tempdir().unwrap();
+    let inp = dir.path().join("swing.csv");
+    let o = iemd(&[
+        "simulate",
+        "--profile",
+        "swing",
+        "--duration",
+        "30",
+        "--axes",
+        "3",
+        "--seed",
+        "5",
+        "-o",
+        inp.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lean = dir.path().join("lean.toml");
+    std::fs::write(&lean, "[denoise]\nlow_memory_above = 1000\n").unwrap();
+    let tmp = dir.path().join("tmp");
+    std::fs::create_dir(&tmp).unwrap();
+    let mut outs = Vec::new();
+    for (name, config) in [("plain.csv", None), ("lean.csv", Some(&lean))] {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "denoise",
+            inp.to_str().unwrap(),
+            "--columns",
+            "gyro_x,gyro_y,gyro_z",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        if let Some(c) = config {
+            args.extend(["--config", c.to_str().unwrap()]);
+        }
+        let o = std::process::Command::new(common::iemd_bin())
+            .args(&args)
+            .env("TMPDIR", &tmp)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        outs.push(std::fs::read(&out).unwrap());
+    }
+    assert_eq!(outs[0], outs[1]);
+    assert_eq!(std::fs::read_dir(&tmp).unwrap().count(), 0);
+    // No temporary directory: an error that says so, and no output.
+    let out = dir.path().join("none.csv");
+    let o = std::process::Command::new(common::iemd_bin())
+        .args([
+            "denoise",
+            inp.to_str().unwrap(),
+            "--columns",
+            "gyro_x",
+            "-o",
+        ])
+        .arg(&out)
+        .args(["--config", lean.to_str().unwrap()])
+        .env("TMPDIR", dir.path().join("missing"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("temporary IMF file") && e.contains("TMPDIR"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}

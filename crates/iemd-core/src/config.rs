@@ -85,6 +85,13 @@ pub struct DenoiseConfig {
     /// gaps are listed in the report. A longer run is an error naming it.
     /// Default `None`: any non-finite sample is an error.
     pub fill_gaps: Option<usize>,
+    /// Records of more samples than this are denoised in the low-memory way
+    /// ([`crate::denoise::low_memory`]): the IMFs but IMF_1 in an anonymous
+    /// temporary file, the record's decomposition and its cross-validation
+    /// one after the other, and the axes one at a time.
+    /// The output is the same. Default 2,097,152 (2^21: 5.8 h at 100 Hz, 1.9 h
+    /// at 300 Hz).
+    pub low_memory_above: usize,
 }
 
 impl Default for DenoiseConfig {
@@ -98,6 +105,7 @@ impl Default for DenoiseConfig {
             calibration_len: 32_768,
             calibration_runs: 2,
             fill_gaps: None,
+            low_memory_above: 1 << 21,
         }
     }
 }

@@ -64,19 +64,30 @@
 //! runs beside it, and the two cross-validation halves run side by side
 //! ([`crate::parallel::join`]); each is sequential code, so the result does not
 //! depend on the number of threads. Memory: the record's IMFs (n_imfs N) and,
-//! while the cross-validation runs, those of both halves.
+//! while the cross-validation runs, those of both halves, plus each running
+//! decomposition's buffers (about 10 N). A record of more than
+//! `denoise.low_memory_above` samples (default 2^21) is denoised in the
+//! low-memory way ([`low_memory`]): every decomposition keeps IMF_1 in memory
+//! and the other IMFs in an anonymous temporary file ([`crate::emd::store`]),
+//! which each stage reads back one IMF at a time; the record's decomposition
+//! and the cross-validation (and the axes in [`denoise_axes`]) run one after
+//! another, the two cross-validation halves (which together hold what one
+//! decomposition of the record holds) side by side. The arithmetic is the
+//! same, so is the output, bit for bit; the price is the lost parallelism and
+//! a few sequential reads of the file.
 
 use rustfft::{FftPlanner, num_complex::Complex};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Config, DenoiseConfig, Scheme};
-use crate::emd::{Decomposition, ImfDiagnostics, decompose};
+use crate::emd::store::StoredDecomposition;
+use crate::emd::{ImfDiagnostics, decompose_stored};
 use crate::error::Error;
 use crate::gaps::Gap;
 use crate::kalman::{NoiseFit, fit_ar_plus_noise, run};
 use crate::model::{self, ArModel, Checks, Family, Whiteness};
 use crate::noise::{Calibration, calibration, sigma_from_imf1};
-use crate::screen::{Class, Screening, screen};
+use crate::screen::{Class, Screening, screen_stored};
 
 /// Fewest samples the denoiser accepts.
 pub const MIN_SAMPLES: usize = 64;
@@ -163,6 +174,14 @@ pub struct Report {
 
 /// Denoises one axis sampled at `fs` Hz.
 pub fn denoise(x: &[f64], fs: f64, cfg: &Config) -> Result<Denoised, Error> {
+    denoise_with(x, fs, cfg, true)
+}
+
+/// [`denoise`], with the record's IMFs and residue in the result only when
+/// `keep_imfs` holds; otherwise `imfs` and `residue` come back empty, and the
+/// IMFs of a long record are never read back into memory (what the command
+/// line does unless it plots them).
+pub fn denoise_with(x: &[f64], fs: f64, cfg: &Config, keep_imfs: bool) -> Result<Denoised, Error> {
     cfg.validate()?;
     if !(fs.is_finite() && fs > 0.0) {
         return Err(Error::SampleRate(fs));
@@ -178,14 +197,25 @@ pub fn denoise(x: &[f64], fs: f64, cfg: &Config) -> Result<Denoised, Error> {
             what: "denoising",
         });
     }
-    let mut d = denoise_checked(&x, cfg);
+    let mut d = denoise_checked(&x, cfg, keep_imfs)?;
     d.report.gaps_filled = gaps;
     Ok(d)
 }
 
-/// Denoises each axis, in parallel across axes; the result equals calling
-/// [`denoise`] on each.
+/// Denoises each axis, in parallel across axes (one after another for a long
+/// record, [`low_memory`]); the result equals calling [`denoise`] on each.
 pub fn denoise_axes(axes: &[&[f64]], fs: f64, cfg: &Config) -> Result<Vec<Denoised>, Error> {
+    denoise_axes_with(axes, fs, cfg, true)
+}
+
+/// [`denoise_axes`], with the IMFs and residues in the result only when
+/// `keep_imfs` holds (see [`denoise_with`]).
+pub fn denoise_axes_with(
+    axes: &[&[f64]],
+    fs: f64,
+    cfg: &Config,
+    keep_imfs: bool,
+) -> Result<Vec<Denoised>, Error> {
     cfg.validate()?;
     if !(fs.is_finite() && fs > 0.0) {
         return Err(Error::SampleRate(fs));
@@ -199,7 +229,10 @@ pub fn denoise_axes(axes: &[&[f64]], fs: f64, cfg: &Config) -> Result<Vec<Denois
         });
     }
     let refs: Vec<&[f64]> = filled.iter().map(|(x, _)| x.as_ref()).collect();
-    let mut out = crate::parallel::map(&refs, |x| denoise_checked(x, cfg));
+    let out = crate::parallel::map_if(!low_memory(axes[0].len(), cfg), &refs, |x| {
+        denoise_checked(x, cfg, keep_imfs)
+    });
+    let mut out = out.into_iter().collect::<Result<Vec<_>, _>>()?;
     for (d, (_, gaps)) in out.iter_mut().zip(filled) {
         d.report.gaps_filled = gaps;
     }
@@ -220,30 +253,55 @@ enum Side {
     },
 }
 
-fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
+/// Whether a record of `n` samples is denoised in the low-memory way: more
+/// than `denoise.low_memory_above` samples. Its IMFs (all but IMF_1) are then
+/// kept in a temporary file ([`crate::emd::store`]), the record's
+/// decomposition and the cross-validation run one after the other, and the
+/// axes of a recording one at a time; the output is the same, bit for bit.
+pub fn low_memory(n: usize, cfg: &Config) -> bool {
+    n > cfg.denoise.low_memory_above
+}
+
+/// Bytes of IMFs a decomposition of `n` samples keeps in memory: all of them,
+/// or in the low-memory way only IMF_1 (read by every IMF-based scheme).
+fn imf_budget(n: usize, lean: bool) -> usize {
+    if lean { 8 * n } else { usize::MAX }
+}
+
+/// The decomposition of `x` and its screening.
+fn decompose_and_screen(
+    x: &[f64],
+    cfg: &Config,
+    lean: bool,
+) -> Result<(StoredDecomposition, Screening), Error> {
+    let d = decompose_stored(x, &cfg.emd, imf_budget(x.len(), lean))?;
+    let s = screen_stored(x, &d.imfs, &cfg.screen)?;
+    Ok((d, s))
+}
+
+fn denoise_checked(x: &[f64], cfg: &Config, keep_imfs: bool) -> Result<Denoised, Error> {
     let dc = &cfg.denoise;
+    let lean = low_memory(x.len(), cfg);
     // The decomposition and screening of the record, and beside them what does
     // not need them (the whole-signal AR fit, the cross-validation).
-    let ((d, screening), side) = crate::parallel::join(
-        || {
-            let d = decompose(x, &cfg.emd).expect("input checked");
-            let s = screen(x, &d.imfs, &cfg.screen);
-            (d, s)
-        },
+    let (record, side) = crate::parallel::join_if(
+        !lean,
+        || decompose_and_screen(x, cfg, lean),
         || match dc.scheme {
-            Scheme::Paper => Side::None,
+            Scheme::Paper => Ok(Side::None),
             Scheme::Ar => {
                 let (y, m) = ar_scheme(x, dc);
-                Side::Ar(y, m)
+                Ok(Side::Ar(y, m))
             }
-            Scheme::Emd => Side::Choice {
+            Scheme::Emd => Ok(Side::Choice {
                 kind: Kind::Emd,
                 still_p_value: None,
                 candidates: Vec::new(),
-            },
-            Scheme::Iemd => choose(x, cfg),
+            }),
+            Scheme::Iemd => choose(x, cfg, lean),
         },
     );
+    let (d, screening) = record?;
     let mut report = Report {
         scheme: dc.scheme,
         n_imfs: d.n_imfs(),
@@ -262,9 +320,9 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
         chosen: None,
         gaps_filled: Vec::new(),
     };
-    let denoised = match side {
+    let denoised = match side? {
         Side::None => {
-            let (y, models) = paper_scheme(&d, &screening, dc);
+            let (y, models) = paper_scheme(&d, &screening, dc)?;
             report.models = models;
             y
         }
@@ -283,31 +341,36 @@ fn denoise_checked(x: &[f64], cfg: &Config) -> Denoised {
                 report.chosen = Some(kind.name().to_string());
             }
             let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
-            let r = apply(kind, x, &d, &screening, &cal, cfg);
+            let r = apply(kind, x, &d, &screening, &cal, cfg)?;
             report.classes = r.classes;
             report.signal_model = r.model;
-            report.noise_sigma = Some(sigma_of(&d, &cal));
+            report.noise_sigma = Some(sigma_of(&d, &cal)?);
             r.y
         }
     };
-    Denoised {
+    let (imfs, residue) = if keep_imfs {
+        (d.imfs.into_vecs()?, d.residue)
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    Ok(Denoised {
         denoised,
-        imfs: d.imfs,
-        residue: d.residue,
+        imfs,
+        residue,
         report,
-    }
+    })
 }
 
 /// The `iemd` choice: `mean` for a still record, else the candidate with the
 /// smallest cross-validated risk.
-fn choose(x: &[f64], cfg: &Config) -> Side {
+fn choose(x: &[f64], cfg: &Config, lean: bool) -> Result<Side, Error> {
     let still_p_value = still_p_value(x);
     if still_p_value.is_some_and(|p| p >= STILL_P) {
-        return Side::Choice {
+        return Ok(Side::Choice {
             kind: Kind::Mean,
             still_p_value,
             candidates: Vec::new(),
-        };
+        });
     }
     let kinds = [
         Kind::IntervalThreshold,
@@ -317,11 +380,11 @@ fn choose(x: &[f64], cfg: &Config) -> Side {
         Kind::Mean,
         Kind::Raw,
     ];
-    let risks = cross_validate(x, &kinds, cfg);
+    let risks = cross_validate(x, &kinds, cfg, lean)?;
     let best = (0..kinds.len())
         .min_by(|&a, &b| risks[a].total_cmp(&risks[b]))
         .unwrap_or(kinds.len() - 1);
-    Side::Choice {
+    Ok(Side::Choice {
         kind: kinds[best],
         still_p_value,
         candidates: kinds
@@ -332,7 +395,7 @@ fn choose(x: &[f64], cfg: &Config) -> Side {
                 cv_risk: r,
             })
             .collect(),
-    }
+    })
 }
 
 fn sum_into(y: &mut [f64], v: &[f64]) {
@@ -341,24 +404,22 @@ fn sum_into(y: &mut [f64], v: &[f64]) {
 
 /// Scheme 3, literally.
 fn paper_scheme(
-    d: &Decomposition,
+    d: &StoredDecomposition,
     s: &Screening,
     dc: &DenoiseConfig,
-) -> (Vec<f64>, Vec<MixedModel>) {
+) -> Result<(Vec<f64>, Vec<MixedModel>), Error> {
     let mut y = d.residue.clone();
     let mut models = Vec::new();
-    for (i, imf) in d.imfs.iter().enumerate() {
-        match s.class(i) {
-            Class::Noise => {}
-            Class::Signal => sum_into(&mut y, imf),
-            Class::Mixed => {
-                let (m, filtered) = model_mixed(i, imf, dc);
-                sum_into(&mut y, &filtered);
-                models.push(m);
-            }
+    d.imfs.for_each(|i, imf| match s.class(i) {
+        Class::Noise => {}
+        Class::Signal => sum_into(&mut y, imf),
+        Class::Mixed => {
+            let (m, filtered) = model_mixed(i, imf, dc);
+            sum_into(&mut y, &filtered);
+            models.push(m);
         }
-    }
-    (y, models)
+    })?;
+    Ok((y, models))
 }
 
 /// Models and filters one mixed IMF (0-based index `i`).
@@ -438,40 +499,50 @@ fn ar_scheme(x: &[f64], dc: &DenoiseConfig) -> (Vec<f64>, Option<NoiseFit>) {
     }
 }
 
-fn sigma_of(d: &Decomposition, cal: &Calibration) -> f64 {
-    d.imfs.first().map_or(0.0, |i1| sigma_from_imf1(i1, cal))
+fn sigma_of(d: &StoredDecomposition, cal: &Calibration) -> Result<f64, Error> {
+    if d.imfs.is_empty() {
+        return Ok(0.0);
+    }
+    Ok(sigma_from_imf1(&d.imfs.get(0)?, cal))
 }
 
 /// Scheme 2: drop the leading IMFs not significantly above the noise energy.
 /// Returns the estimate and the index of the first kept IMF.
-fn emd_scheme(d: &Decomposition, cal: &Calibration) -> (Vec<f64>, usize) {
-    let sigma = sigma_of(d, cal);
+fn emd_scheme(d: &StoredDecomposition, cal: &Calibration) -> Result<(Vec<f64>, usize), Error> {
+    let sigma = sigma_of(d, cal)?;
     let n = d.residue.len() as f64;
-    let keep_from = d
-        .imfs
-        .iter()
-        .enumerate()
-        .position(|(k, imf)| {
+    let mut keep_from = None;
+    d.imfs.for_each(|k, imf| {
+        if keep_from.is_none() {
             let e = imf.iter().map(|v| v * v).sum::<f64>() / n;
             let nu = d.diagnostics[k].extrema.max(1) as f64;
-            e > cal.energy_of(k) * sigma * sigma * (1.0 + 2.5 * (2.0 / nu).sqrt())
-        })
-        .unwrap_or(d.n_imfs());
+            if e > cal.energy_of(k) * sigma * sigma * (1.0 + 2.5 * (2.0 / nu).sqrt()) {
+                keep_from = Some(k);
+            }
+        }
+    })?;
+    let keep_from = keep_from.unwrap_or(d.n_imfs());
     let mut y = d.residue.clone();
-    for imf in &d.imfs[keep_from..] {
-        sum_into(&mut y, imf);
-    }
-    (y, keep_from)
+    d.imfs.for_each(|k, imf| {
+        if k >= keep_from {
+            sum_into(&mut y, imf);
+        }
+    })?;
+    Ok((y, keep_from))
 }
 
 /// EMD interval thresholding (hard, per zero-crossing interval).
-fn interval_threshold(d: &Decomposition, cal: &Calibration, c: f64) -> (Vec<f64>, Vec<Class>) {
-    let sigma = sigma_of(d, cal);
+fn interval_threshold(
+    d: &StoredDecomposition,
+    cal: &Calibration,
+    c: f64,
+) -> Result<(Vec<f64>, Vec<Class>), Error> {
+    let sigma = sigma_of(d, cal)?;
     let n = d.residue.len();
     let ln_n = (n as f64).ln();
     let mut y = d.residue.clone();
     let mut classes = Vec::with_capacity(d.n_imfs());
-    for (k, imf) in d.imfs.iter().enumerate() {
+    d.imfs.for_each(|k, imf| {
         let t = c * (2.0 * cal.energy_of(k) * sigma * sigma * ln_n).sqrt();
         let mut kept = 0usize;
         let mut intervals = 0usize;
@@ -497,8 +568,8 @@ fn interval_threshold(d: &Decomposition, cal: &Calibration, c: f64) -> (Vec<f64>
             k if k == intervals => Class::Signal,
             _ => Class::Mixed,
         });
-    }
-    (y, classes)
+    })?;
+    Ok((y, classes))
 }
 
 /// The `iemd` candidates.
@@ -534,15 +605,15 @@ struct Applied {
 fn apply(
     kind: Kind,
     x: &[f64],
-    d: &Decomposition,
+    d: &StoredDecomposition,
     screening: &Screening,
     cal: &Calibration,
     cfg: &Config,
-) -> Applied {
+) -> Result<Applied, Error> {
     let dc = &cfg.denoise;
-    match kind {
+    Ok(match kind {
         Kind::IntervalThreshold => {
-            let (y, classes) = interval_threshold(d, cal, dc.threshold_c);
+            let (y, classes) = interval_threshold(d, cal, dc.threshold_c)?;
             Applied {
                 y,
                 model: None,
@@ -559,7 +630,7 @@ fn apply(
             }
         }
         Kind::Emd => {
-            let (y, keep_from) = emd_scheme(d, cal);
+            let (y, keep_from) = emd_scheme(d, cal)?;
             let classes = (0..d.n_imfs())
                 .map(|i| {
                     if i < keep_from {
@@ -581,7 +652,7 @@ fn apply(
             classes: vec![Class::Signal; d.n_imfs()],
         },
         Kind::Paper => {
-            let (y, _) = paper_scheme(d, screening, dc);
+            let (y, _) = paper_scheme(d, screening, dc)?;
             Applied {
                 y,
                 model: None,
@@ -596,7 +667,7 @@ fn apply(
                 classes: vec![Class::Noise; d.n_imfs()],
             }
         }
-    }
+    })
 }
 
 /// Significance level of the still-record test.
@@ -627,26 +698,36 @@ fn still_p_value(x: &[f64]) -> Option<f64> {
 
 /// Even/odd two-fold cross-validated risk of each candidate; the two folds run
 /// in parallel, each summed in a fixed order.
-fn cross_validate(x: &[f64], kinds: &[Kind], cfg: &Config) -> Vec<f64> {
+fn cross_validate(x: &[f64], kinds: &[Kind], cfg: &Config, lean: bool) -> Result<Vec<f64>, Error> {
     let even: Vec<f64> = x.iter().step_by(2).copied().collect();
     let odd: Vec<f64> = x.iter().skip(1).step_by(2).copied().collect();
     // Fold 1: fit on even, predict odd at +1/2; fold 2: fit on odd, predict even at -1/2.
+    // Side by side even for a long record: the two halves together hold what
+    // one decomposition of the record holds.
     let (r1, r2) = crate::parallel::join(
-        || fold_errors(&even, &odd, 0.5, kinds, cfg),
-        || fold_errors(&odd, &even, -0.5, kinds, cfg),
+        || fold_errors(&even, &odd, 0.5, kinds, cfg, lean),
+        || fold_errors(&odd, &even, -0.5, kinds, cfg, lean),
     );
-    r1.iter()
+    let (r1, r2) = (r1?, r2?);
+    Ok(r1
+        .iter()
         .zip(&r2)
         .map(|(a, b)| (a + b) / x.len() as f64)
-        .collect()
+        .collect())
 }
 
 /// Sum of squared prediction errors of each candidate fitted on `train` and
 /// shifted by `shift` samples onto `test`.
-fn fold_errors(train: &[f64], test: &[f64], shift: f64, kinds: &[Kind], cfg: &Config) -> Vec<f64> {
+fn fold_errors(
+    train: &[f64],
+    test: &[f64],
+    shift: f64,
+    kinds: &[Kind],
+    cfg: &Config,
+    lean: bool,
+) -> Result<Vec<f64>, Error> {
     let dc = &cfg.denoise;
-    let d = decompose(train, &cfg.emd).expect("finite input");
-    let screening = screen(train, &d.imfs, &cfg.screen);
+    let (d, screening) = decompose_and_screen(train, cfg, lean)?;
     let cal = calibration(
         train.len(),
         dc.calibration_len,
@@ -657,12 +738,13 @@ fn fold_errors(train: &[f64], test: &[f64], shift: f64, kinds: &[Kind], cfg: &Co
     kinds
         .iter()
         .map(|&kind| {
-            let est = apply(kind, train, &d, &screening, &cal, cfg).y;
+            let est = apply(kind, train, &d, &screening, &cal, cfg)?.y;
             let pred = fractional_shift(&est, shift, test.len(), &mut planner);
-            test.iter()
+            Ok(test
+                .iter()
                 .zip(&pred)
                 .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
+                .sum::<f64>())
         })
         .collect()
 }

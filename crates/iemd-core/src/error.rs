@@ -43,6 +43,12 @@ pub enum Error {
         axis: usize,
         len: usize,
     },
+    /// The temporary file that holds the IMFs of a long record could not be
+    /// made, written or read (a full disk, say); the message names the cause.
+    #[error(
+        "{0} (the IMFs of a long record are kept in the system's temporary directory; set TMPDIR to another place)"
+    )]
+    TempFile(String),
     /// A configuration value is out of its range.
     #[error("invalid configuration: {field} = {value}: {reason}")]
     Config {

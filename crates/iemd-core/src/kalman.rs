@@ -783,7 +783,12 @@ mod tests {
         let sm = out.smoothed.unwrap();
         for t in 0..y.len() {
             assert!((out.filtered[t] - f[t]).abs() < 1e-9, "filter t={t}");
-            assert!((sm[t] - s[t]).abs() < 1e-9, "smoother t={t}: {} vs {}", sm[t], s[t]);
+            assert!(
+                (sm[t] - s[t]).abs() < 1e-9,
+                "smoother t={t}: {} vs {}",
+                sm[t],
+                s[t]
+            );
         }
     }
 

@@ -30,7 +30,9 @@ pub use allan::{
     oadev,
 };
 pub use config::{Config, DenoiseConfig, EmdConfig, Scheme, ScreenConfig, StopRule};
-pub use denoise::{Denoised, Report, denoise, denoise_axes};
+pub use denoise::{
+    Denoised, Report, denoise, denoise_axes, denoise_axes_with, denoise_with, low_memory,
+};
 pub use emd::{
     Decomposition, DecompositionStop, ImfDiagnostics, SiftStop, decompose, decompose_axes,
 };

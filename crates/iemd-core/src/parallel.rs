@@ -38,6 +38,32 @@ where
     }
 }
 
+/// [`map`] when `parallel` holds, else on the calling thread (what a caller
+/// whose items are too large to hold side by side asks for).
+pub fn map_if<T, R, F>(parallel: bool, items: &[T], f: F) -> Vec<R>
+where
+    T: Sync,
+    R: Send,
+    F: Fn(&T) -> R + Sync + Send,
+{
+    if parallel {
+        map(items, f)
+    } else {
+        items.iter().map(f).collect()
+    }
+}
+
+/// [`join`] when `parallel` holds, else `(a(), b())`.
+pub fn join_if<A, B, RA, RB>(parallel: bool, a: A, b: B) -> (RA, RB)
+where
+    A: FnOnce() -> RA + Send,
+    B: FnOnce() -> RB + Send,
+    RA: Send,
+    RB: Send,
+{
+    if parallel { join(a, b) } else { (a(), b()) }
+}
+
 /// `(a(), b())`, the two on different threads when parallelism is enabled and a
 /// thread is free (rayon's work stealing); the result does not depend on which.
 pub fn join<A, B, RA, RB>(a: A, b: B) -> (RA, RB)
@@ -54,11 +80,12 @@ where
     }
 }
 
-/// [`map`] that also reports progress: `progress(done, total)` is called once
-/// as each item finishes (from the thread that computed it, so `done` counts
-/// completions in whatever order they happen), with `total = items.len()`.
-/// The results are those of [`map`], in input order.
+/// [`map_if`] that also reports progress: `progress(done, total)` is called
+/// once as each item finishes (from the thread that computed it, so `done`
+/// counts completions in whatever order they happen), with `total =
+/// items.len()`. The results are those of [`map`], in input order.
 pub fn map_with_progress<T, R, F>(
+    parallel: bool,
     items: &[T],
     f: F,
     progress: &(dyn Fn(usize, usize) + Sync),
@@ -71,7 +98,7 @@ where
     use std::sync::atomic::{AtomicUsize, Ordering};
     let done = AtomicUsize::new(0);
     let total = items.len();
-    map(items, |x| {
+    map_if(parallel, items, |x| {
         let r = f(x);
         progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
         r
@@ -87,7 +114,7 @@ mod tests {
     fn progress_counts_every_item_once_and_keeps_the_order() {
         let items: Vec<u64> = (0..7).collect();
         let seen = Mutex::new(Vec::new());
-        let out = map_with_progress(&items, |x| x * x, &|done, total| {
+        let out = map_with_progress(true, &items, |x| x * x, &|done, total| {
             seen.lock().unwrap().push((done, total));
         });
         assert_eq!(out, items.iter().map(|x| x * x).collect::<Vec<_>>());

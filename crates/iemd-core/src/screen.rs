@@ -31,6 +31,8 @@ use rustfft::{FftPlanner, num_complex::Complex};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Bandwidth, ScreenConfig};
+use crate::emd::store::ImfStore;
+use crate::error::Error;
 
 /// What screening found; every intermediate value is kept.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -69,33 +71,60 @@ impl Screening {
     }
 }
 
+/// The IMFs as screening reads them: a function that calls its argument with
+/// (index, IMF) for every IMF in order, as often as it is called.
+type Each<'a> = &'a dyn Fn(Visit) -> Result<(), Error>;
+
+/// What [`Each`] calls per IMF.
+type Visit<'v> = &'v mut dyn FnMut(usize, &[f64]);
+
 /// Screens the IMFs of `x`.
 pub fn screen(x: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig) -> Screening {
+    screen_each(x, imfs.len(), &in_memory(imfs), cfg).expect("IMFs in memory cannot fail to read")
+}
+
+/// [`screen`] of IMFs in an [`ImfStore`] (read twice); errors only when the
+/// store's temporary file cannot be read.
+pub fn screen_stored(x: &[f64], imfs: &ImfStore, cfg: &ScreenConfig) -> Result<Screening, Error> {
+    screen_each(x, imfs.len(), &|f| imfs.for_each(|i, v| f(i, v)), cfg)
+}
+
+fn in_memory(imfs: &[Vec<f64>]) -> impl Fn(Visit) -> Result<(), Error> + '_ {
+    move |f| {
+        imfs.iter().enumerate().for_each(|(i, v)| f(i, v));
+        Ok(())
+    }
+}
+
+fn screen_each(
+    x: &[f64],
+    n_imfs: usize,
+    each: Each,
+    cfg: &ScreenConfig,
+) -> Result<Screening, Error> {
     let n = x.len();
     let m = x.iter().sum::<f64>() / n.max(1) as f64;
     let xc: Vec<f64> = x.iter().map(|v| v - m).collect();
-    let bhattacharyya = bhattacharyya_distances(&xc, imfs, cfg);
+    let bhattacharyya = distances_each(&xc, n_imfs, each, cfg)?;
     let j = largest_jump(&bhattacharyya);
     let acf_lags = cfg
         .acf_max_lag
         .unwrap_or(usize::MAX)
         .min(n.saturating_sub(1));
     let mut planner = RealFftPlanner::new();
-    let acf_variance: Vec<f64> = imfs
-        .iter()
-        .map(|imf| acf_variance(imf, acf_lags, &mut planner))
-        .collect();
+    let mut acf_variance = Vec::with_capacity(n_imfs);
+    each(&mut |_, imf| acf_variance.push(acf_variance_of(imf, acf_lags, &mut planner)))?;
     let k = acf_variance
         .iter()
         .rposition(|&v| v < cfg.acf_threshold)
         .map_or(0, |i| i + 1);
-    Screening {
+    Ok(Screening {
         bhattacharyya,
         j,
         acf_variance,
         acf_lags,
         k,
-    }
+    })
 }
 
 /// j = argmax_{i=1..n-1} |L(i+1) - L(i)| (1-based); 0 with fewer than two IMFs.
@@ -193,21 +222,35 @@ fn kde_on_grid(
 
 /// L(i) for every IMF against the centred signal, on one common grid.
 pub fn bhattacharyya_distances(xc: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig) -> Vec<f64> {
-    if imfs.is_empty() || xc.len() < 2 {
-        return vec![f64::NAN; imfs.len()];
+    distances_each(xc, imfs.len(), &in_memory(imfs), cfg)
+        .expect("IMFs in memory cannot fail to read")
+}
+
+/// [`bhattacharyya_distances`] reading the IMFs twice: for their bandwidths and
+/// ranges (which fix the grid), then for their densities.
+fn distances_each(
+    xc: &[f64],
+    n_imfs: usize,
+    each: Each,
+    cfg: &ScreenConfig,
+) -> Result<Vec<f64>, Error> {
+    if n_imfs == 0 || xc.len() < 2 {
+        return Ok(vec![f64::NAN; n_imfs]);
     }
-    let series: Vec<&[f64]> = std::iter::once(xc)
-        .chain(imfs.iter().map(|v| v.as_slice()))
-        .collect();
-    let hs: Vec<f64> = series.iter().map(|s| bandwidth(s, cfg.bandwidth)).collect();
-    let hmax = hs.iter().cloned().fold(0.0, f64::max);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for s in &series {
-        for &v in s.iter() {
-            lo = lo.min(v);
-            hi = hi.max(v);
+    let range = |s: &[f64], lo: &mut f64, hi: &mut f64| {
+        for &v in s {
+            *lo = lo.min(v);
+            *hi = hi.max(v);
         }
-    }
+    };
+    let mut hs: Vec<f64> = vec![bandwidth(xc, cfg.bandwidth)];
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    range(xc, &mut lo, &mut hi);
+    each(&mut |_, imf| {
+        hs.push(bandwidth(imf, cfg.bandwidth));
+        range(imf, &mut lo, &mut hi);
+    })?;
+    let hmax = hs.iter().cloned().fold(0.0, f64::max);
     lo -= 3.0 * hmax;
     hi += 3.0 * hmax;
     let g = cfg.kde_grid.max(16);
@@ -217,17 +260,15 @@ pub fn bhattacharyya_distances(xc: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig
         1.0
     };
     let mut planner = FftPlanner::new();
-    let px = kde_on_grid(series[0], hs[0], lo, dx, g, &mut planner);
-    series[1..]
-        .iter()
-        .zip(&hs[1..])
-        .map(|(s, &h)| {
-            let pi = kde_on_grid(s, h, lo, dx, g, &mut planner);
-            // Masses per grid point: sum sqrt(p_x p_i) dx with the dx inside.
-            let bc: f64 = px.iter().zip(&pi).map(|(a, b)| (a * b).sqrt()).sum::<f64>();
-            -bc.max(f64::MIN_POSITIVE).ln()
-        })
-        .collect()
+    let px = kde_on_grid(xc, hs[0], lo, dx, g, &mut planner);
+    let mut out = Vec::with_capacity(n_imfs);
+    each(&mut |i, imf| {
+        let pi = kde_on_grid(imf, hs[i + 1], lo, dx, g, &mut planner);
+        // Masses per grid point: sum sqrt(p_x p_i) dx with the dx inside.
+        let bc: f64 = px.iter().zip(&pi).map(|(a, b)| (a * b).sqrt()).sum::<f64>();
+        out.push(-bc.max(f64::MIN_POSITIVE).ln());
+    })?;
+    Ok(out)
 }
 
 /// The smallest even 5-smooth number (2^a 3^b 5^c, a >= 1) >= `min`: a length
@@ -294,7 +335,7 @@ pub fn acf(x: &[f64], maxlag: usize, planner: &mut RealFftPlanner<f64>) -> Vec<f
 
 /// Variance of rho(1..=maxlag) (population variance about its mean): over all
 /// lags by Parseval (module doc), else from the ACF itself.
-fn acf_variance(x: &[f64], maxlag: usize, planner: &mut RealFftPlanner<f64>) -> f64 {
+fn acf_variance_of(x: &[f64], maxlag: usize, planner: &mut RealFftPlanner<f64>) -> f64 {
     let n = x.len();
     let maxlag = maxlag.min(n.saturating_sub(1));
     if maxlag == 0 {
@@ -367,15 +408,15 @@ mod tests {
                 let v = &r[1..];
                 let m = v.iter().sum::<f64>() / v.len() as f64;
                 let direct = v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / v.len() as f64;
-                let fast = acf_variance(&x, n - 1, &mut planner);
+                let fast = acf_variance_of(&x, n - 1, &mut planner);
                 assert!(
                     (fast - direct).abs() <= 1e-12 * direct.max(1e-3),
                     "n {n}, tone {tone}: {fast} vs {direct}"
                 );
             }
         }
-        assert_eq!(acf_variance(&[1.0], 0, &mut planner), 0.0);
-        assert_eq!(acf_variance(&[2.0; 50], 49, &mut planner), 0.0);
+        assert_eq!(acf_variance_of(&[1.0], 0, &mut planner), 0.0);
+        assert_eq!(acf_variance_of(&[2.0; 50], 49, &mut planner), 0.0);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The one mapping of Rust errors to Python exceptions.
 
 use pyo3::PyErr;
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
 
 /// An error on its way to Python.
 pub struct Error(PyErr);
@@ -12,8 +12,9 @@ impl From<Error> for PyErr {
     }
 }
 
-/// Every `iemd_core` error is about a value the caller gave (the samples or
-/// an option): `ValueError`, with the core's message. Listed one by one so that
+/// Every `iemd_core` error but one is about a value the caller gave (the
+/// samples or an option): `ValueError`, with the core's message; a failing
+/// temporary file is an `OSError`. Listed one by one so that
 /// a new variant has to be placed here.
 impl From<iemd_core::Error> for Error {
     fn from(e: iemd_core::Error) -> Self {
@@ -27,6 +28,9 @@ impl From<iemd_core::Error> for Error {
             | E::SampleRate(_)
             | E::AxisLength { .. }
             | E::Config { .. } => PyValueError::new_err(msg),
+            // The temporary IMF file of a long record: the system's fault
+            // (a full disk), as Python reports such failures.
+            E::TempFile(_) => PyOSError::new_err(msg),
         })
     }
 }

@@ -287,14 +287,17 @@ type DenoisedAxis<'py> = (
 
 /// Denoises each row of a (n_axes, N) float64 array sampled at `fs` Hz, the
 /// rows in parallel. Returns per row (denoised, imfs, residue, report_json),
-/// the report being `iemd_core::Report` as JSON. Use `iemd.denoise` or
-/// `iemd.iemd`, which take keyword options.
+/// the report being `iemd_core::Report` as JSON; with `keep_imfs` false the
+/// IMFs and residue are empty. Use `iemd.denoise` or `iemd.iemd`, which take
+/// keyword options.
 #[pyfunction]
+#[pyo3(signature = (x, fs, config_json, keep_imfs = true))]
 fn denoise_axes<'py>(
     py: Python<'py>,
     x: PyReadonlyArray2<'py, f64>,
     fs: f64,
     config_json: &str,
+    keep_imfs: bool,
 ) -> PyResult<Vec<DenoisedAxis<'py>>> {
     let cfg = parse_config(config_json)?;
     let view = x.as_array();
@@ -303,7 +306,7 @@ fn denoise_axes<'py>(
     }
     let out = py.detach(|| {
         let rows = rows_of(view);
-        iemd_core::denoise_axes(&as_refs(&rows), fs, &cfg)
+        iemd_core::denoise_axes_with(&as_refs(&rows), fs, &cfg, keep_imfs)
             .map_err(Error::from)
             .map(|ds| {
                 ds.into_iter()

@@ -62,6 +62,7 @@ pub fn run(args: Args) -> Result<()> {
     let reports: Vec<NoiseReport> = {
         let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();
         let per_axis = iemd_core::parallel::map_with_progress(
+            true,
             &axes,
             |y| allan::noise_coefficients(y, table.fs, &taus),
             &progress.callback(),

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use clap::Args as ClapArgs;
 use iemd_core::screen::Class;
-use iemd_core::{Denoised, Error, Scheme, denoise};
+use iemd_core::{Denoised, Error, Scheme, denoise_with, low_memory};
 use plotters::style::RGBColor;
 use serde_json::json;
 
@@ -99,25 +99,17 @@ pub fn run(args: Args) -> Result<()> {
     progress.stage("denoising");
     let t0 = Instant::now();
     // `denoise` per axis through `parallel::map_with_progress` is what
-    // `denoise_axes` does, with each axis counted on the bar as it finishes.
-    // Unless they are plotted, each axis's IMFs (n_imfs x N samples, 1.8 GB for
-    // 1e7 samples) are dropped as soon as it is done: only the series and the
-    // report are written.
+    // `denoise_axes` does (the axes of a long record one at a time), with each
+    // axis counted on the bar as it finishes. Unless they are plotted, the
+    // IMFs (n_imfs x N samples, 1.8 GB for 1e7 samples) are not returned: only
+    // the series and the report are written.
     let keep_imfs = args.plot.is_some();
     let indexed: Vec<(usize, &[f64])> = axes.iter().copied().enumerate().collect();
+    let n = axes.first().map_or(0, |x| x.len());
     let results = iemd_core::parallel::map_with_progress(
+        !low_memory(n, &cfg),
         &indexed,
-        |&(a, x)| {
-            denoise(x, table.fs, &cfg)
-                .map(|mut d| {
-                    if !keep_imfs {
-                        d.imfs = Vec::new();
-                        d.residue = Vec::new();
-                    }
-                    d
-                })
-                .map_err(|e| on_axis(e, a))
-        },
+        |&(a, x)| denoise_with(x, table.fs, &cfg, keep_imfs).map_err(|e| on_axis(e, a)),
         &progress.callback(),
     )
     .into_iter()

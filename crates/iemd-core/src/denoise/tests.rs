@@ -190,3 +190,37 @@ fn still_records_take_the_mean_and_moving_ones_do_not() {
         assert!(e < rmse(&out.gyro[0], &out.truth_gyro[0]), "{name}");
     }
 }
+
+#[test]
+fn low_memory_way_gives_the_same_bits() {
+    // A swing and a still record, each above a lowered `low_memory_above`: the
+    // IMFs but IMF_1 go to a temporary file and everything runs serially, and
+    // every scheme's output, report and (read back) IMFs are those of the
+    // in-memory way.
+    let fs = 100.0;
+    let n = 6000;
+    let swing: Vec<f64> = (0..n)
+        .map(|i| 8.0 * (2.0 * PI * 0.4 * i as f64 / fs).sin())
+        .zip(noise(n, 3, 0.45))
+        .map(|(a, b)| a + b)
+        .collect();
+    let still = noise(n, 4, 0.3);
+    for x in [&swing, &still] {
+        for s in [Scheme::Iemd, Scheme::Paper, Scheme::Emd, Scheme::Ar] {
+            let cfg = with_scheme(s);
+            let mut lean = cfg.clone();
+            lean.denoise.low_memory_above = 1000;
+            assert!(low_memory(n, &lean) && !low_memory(n, &cfg));
+            let a = denoise(x, fs, &cfg).unwrap();
+            let b = denoise(x, fs, &lean).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.denoised), bits(&b.denoised), "{s:?}");
+            assert_eq!(a, b, "{s:?}");
+            assert!(a.imfs.len() > 3);
+            let c = denoise_with(x, fs, &lean, false).unwrap();
+            assert_eq!(bits(&c.denoised), bits(&a.denoised), "{s:?}");
+            assert!(c.imfs.is_empty() && c.residue.is_empty());
+            assert_eq!(c.report, a.report);
+        }
+    }
+}

@@ -30,6 +30,7 @@
 
 pub mod extrema;
 pub mod spline;
+pub mod store;
 
 use serde::{Deserialize, Serialize};
 
@@ -37,6 +38,7 @@ use crate::config::{EmdConfig, StopRule};
 use crate::error::{Error, check_finite};
 use extrema::Extrema;
 use spline::SplineScratch;
+use store::{ImfStore, StoredDecomposition};
 
 /// Why the sifting of one IMF stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -121,7 +123,41 @@ pub fn decompose(x: &[f64], cfg: &EmdConfig) -> Result<Decomposition, Error> {
         return Err(Error::EmptyInput);
     }
     check_finite(x, None)?;
-    Ok(Sifter::new(x.len(), cfg).decompose(x))
+    let mut imfs = Vec::new();
+    let (residue, diagnostics, stop) = Sifter::new(x.len(), cfg).decompose(x, |imf| {
+        imfs.push(imf.to_vec());
+        Ok(())
+    })?;
+    Ok(Decomposition {
+        imfs,
+        residue,
+        diagnostics,
+        stop,
+    })
+}
+
+/// [`decompose`] with the IMFs in an [`ImfStore`] that keeps at most `budget`
+/// bytes of them in memory and the rest in a temporary file; the values are
+/// those of [`decompose`].
+pub fn decompose_stored(
+    x: &[f64],
+    cfg: &EmdConfig,
+    budget: usize,
+) -> Result<StoredDecomposition, Error> {
+    cfg.validate()?;
+    if x.is_empty() {
+        return Err(Error::EmptyInput);
+    }
+    check_finite(x, None)?;
+    let mut imfs = ImfStore::new(x.len(), budget);
+    let (residue, diagnostics, stop) =
+        Sifter::new(x.len(), cfg).decompose(x, |imf| imfs.push(imf))?;
+    Ok(StoredDecomposition {
+        imfs,
+        residue,
+        diagnostics,
+        stop,
+    })
 }
 
 /// Decomposes each axis, in parallel across axes. All axes must have the same
@@ -130,7 +166,7 @@ pub fn decompose_axes(axes: &[&[f64]], cfg: &EmdConfig) -> Result<Vec<Decomposit
     cfg.validate()?;
     check_axes(axes)?;
     Ok(crate::parallel::map(axes, |x| {
-        Sifter::new(x.len(), cfg).decompose(x)
+        decompose(x, cfg).expect("input checked")
     }))
 }
 
@@ -184,13 +220,27 @@ impl Envelope {
         }
     }
 
-    /// The spline through the extrema `ext` of `h` and their mirror images.
-    fn build(&mut self, h: &[f64], ext: &[i64], left: (i64, &Few), right: (i64, &Few)) {
+    /// The knots: the extrema `ext` of `h` and their mirror images.
+    fn knots(&mut self, h: &[f64], ext: &[i64], left: (i64, &Few), right: (i64, &Few)) {
         build_knots(h, ext, left, right, &mut self.knot_t, &mut self.knot_y);
-        self.spline.fit(&self.knot_t, &self.knot_y);
-        self.spline
-            .eval_padded(&self.knot_t, &self.knot_y, &mut self.values, h.len());
     }
+
+    /// The spline (fitted) at every sample.
+    fn eval(&mut self, n: usize) {
+        self.spline
+            .eval_padded(&self.knot_t, &self.knot_y, &mut self.values, n);
+    }
+}
+
+/// Fits the splines of both envelopes through their knots, side by side
+/// ([`SplineScratch::fit_pair`]).
+fn fit_envelopes(u: &mut Envelope, l: &mut Envelope) {
+    SplineScratch::fit_pair(
+        &mut u.spline,
+        (&u.knot_t, &u.knot_y),
+        &mut l.spline,
+        (&l.knot_t, &l.knot_y),
+    );
 }
 
 /// What one pass over the envelopes measures, for every stop rule at once.
@@ -215,19 +265,24 @@ impl<'a> Sifter<'a> {
         }
     }
 
-    fn decompose(&mut self, x: &[f64]) -> Decomposition {
+    /// Decomposes `x`, handing each IMF to `keep` as it is extracted; returns
+    /// the residue, the diagnostics and why it stopped.
+    fn decompose(
+        &mut self,
+        x: &[f64],
+        mut keep: impl FnMut(&[f64]) -> Result<(), Error>,
+    ) -> Result<(Vec<f64>, Vec<ImfDiagnostics>, DecompositionStop), Error> {
         let mut residue = x.to_vec();
-        let mut imfs = Vec::new();
         let mut diagnostics = Vec::new();
         self.ext.scan(&residue);
         // EMD halves the frequency per IMF, so log2(N) IMFs is the natural
         // count; this limit only guards against a decomposition that stalls.
         let hard_limit = 2 * (usize::BITS - x.len().leading_zeros()) as usize + 16;
         let stop = loop {
-            if self.cfg.max_imfs.is_some_and(|m| imfs.len() >= m) {
+            if self.cfg.max_imfs.is_some_and(|m| diagnostics.len() >= m) {
                 break DecompositionStop::MaxImfs;
             }
-            if imfs.len() >= hard_limit {
+            if diagnostics.len() >= hard_limit {
                 break DecompositionStop::Stalled;
             }
             match self.ext.count() {
@@ -246,14 +301,9 @@ impl<'a> Sifter<'a> {
             diagnostics.push(diag);
             // r <- r - IMF, and the extrema of the new residue, in one pass.
             self.ext.subtract_and_scan(&mut residue, &self.h);
-            imfs.push(self.h.clone());
+            keep(&self.h)?;
         };
-        Decomposition {
-            imfs,
-            residue,
-            diagnostics,
-            stop,
-        }
+        Ok((residue, diagnostics, stop))
     }
 
     /// Sifts `self.h` into an IMF; `self.ext` holds the extrema of `self.h`
@@ -321,12 +371,16 @@ impl<'a> Sifter<'a> {
         let (lsym, lmax, lmin) = mirror_plan(&self.h, maxima, minima, k, End::Left);
         let (rsym, rmax, rmin) = mirror_plan(&self.h, maxima, minima, k, End::Right);
         let n = self.h.len();
-        // The two envelopes are built one after the other: built on two threads
-        // they measured slower on a 2-core machine (1.9 s against 2.2 s for the
-        // benchmark EMD of 360,000 samples; each pass is bound by memory traffic).
+        // The two envelopes are built on one thread, their fits side by side:
+        // built on two threads (rayon::join) they measured slower on a 2-core
+        // machine (2.2 s against 1.63 s for the benchmark EMD of 360,000
+        // samples: the envelopes then cross between the cores' caches).
         let h = &self.h[..];
-        self.upper.build(h, maxima, (lsym, &lmax), (rsym, &rmax));
-        self.lower.build(h, minima, (lsym, &lmin), (rsym, &rmin));
+        self.upper.knots(h, maxima, (lsym, &lmax), (rsym, &rmax));
+        self.lower.knots(h, minima, (lsym, &lmin), (rsym, &rmin));
+        fit_envelopes(&mut self.upper, &mut self.lower);
+        self.upper.eval(n);
+        self.lower.eval(n);
         let mut st = EnvelopeStats::default();
         let (u, l) = (&mut self.upper.values[..n], &self.lower.values[..n]);
         if let StopRule::Cauchy { .. } = self.cfg.stop {

@@ -25,16 +25,15 @@
 //! use the first or last segment's polynomial. Cost: O(m + n), no allocation
 //! once the scratch buffers have grown to size.
 
-/// Scratch space reused across spline fits: knot slopes, secants, and the
-/// tridiagonal system.
+/// Scratch space reused across spline fits: knot slopes (which hold the
+/// eliminated right-hand side until the back substitution), secants, inverse
+/// spacings and the eliminated diagonal's inverse; four values per knot.
 #[derive(Debug, Default, Clone)]
 pub struct SplineScratch {
     slope: Vec<f64>,
     secant: Vec<f64>,
     inv_h: Vec<f64>,
     inv_diag: Vec<f64>,
-    upper: Vec<f64>,
-    rhs: Vec<f64>,
 }
 
 impl SplineScratch {
@@ -50,6 +49,63 @@ impl SplineScratch {
 
     /// Computes the knot slopes of the spline through `(t, y)`.
     pub fn fit(&mut self, t: &[i64], y: &[f64]) {
+        if self.prepare(t, y) {
+            self.forward_start(t);
+            for i in 1..t.len() {
+                self.forward_row(t, i);
+            }
+            self.back_start();
+            for i in (0..t.len() - 1).rev() {
+                self.back_row(t, i);
+            }
+        }
+    }
+
+    /// Fits two splines, `a` through `(ta, ya)` and `b` through `(tb, yb)`,
+    /// with the same arithmetic as [`Self::fit`] on each. The Thomas
+    /// algorithm is a chain of dependent divisions; running the two chains in
+    /// one loop lets the processor overlap them, which halves the time of the
+    /// long fits of the first IMFs (the envelopes' hundred thousand knots).
+    pub fn fit_pair(
+        a: &mut SplineScratch,
+        (ta, ya): (&[i64], &[f64]),
+        b: &mut SplineScratch,
+        (tb, yb): (&[i64], &[f64]),
+    ) {
+        let (na, nb) = (a.prepare(ta, ya), b.prepare(tb, yb));
+        if !(na && nb) {
+            if na {
+                a.fit(ta, ya);
+            }
+            if nb {
+                b.fit(tb, yb);
+            }
+            return;
+        }
+        let (ma, mb) = (ta.len(), tb.len());
+        let common = ma.min(mb);
+        a.forward_start(ta);
+        b.forward_start(tb);
+        for i in 1..common {
+            a.forward_row(ta, i);
+            b.forward_row(tb, i);
+        }
+        (common..ma).for_each(|i| a.forward_row(ta, i));
+        (common..mb).for_each(|i| b.forward_row(tb, i));
+        a.back_start();
+        b.back_start();
+        // Rows from the last: a's row ma - 2 - k beside b's row mb - 2 - k.
+        for k in 0..common - 1 {
+            a.back_row(ta, ma - 2 - k);
+            b.back_row(tb, mb - 2 - k);
+        }
+        (0..ma - common).rev().for_each(|i| a.back_row(ta, i));
+        (0..mb - common).rev().for_each(|i| b.back_row(tb, i));
+    }
+
+    /// Secants and spacings of `(t, y)`, and the slopes of one to three knots.
+    /// Returns whether the not-a-knot system (m >= 4) remains to be solved.
+    fn prepare(&mut self, t: &[i64], y: &[f64]) -> bool {
         let m = t.len();
         debug_assert!(m >= 1 && y.len() == m);
         debug_assert!(t.windows(2).all(|w| w[0] < w[1]));
@@ -69,8 +125,9 @@ impl SplineScratch {
                 self.slope[1] = self.secant[0];
             }
             3 => self.parabola_slopes(t),
-            _ => self.not_a_knot_slopes(t),
+            _ => return true,
         }
+        false
     }
 
     /// Slopes of the parabola through three knots.
@@ -85,45 +142,61 @@ impl SplineScratch {
         self.slope[2] = d1 + c * h1;
     }
 
-    /// Assembles and solves the not-a-knot tridiagonal system (m >= 4) by the
-    /// Thomas algorithm; no pivoting is needed, the system being diagonally
-    /// dominant apart from the two end rows, whose elimination is stable for
-    /// positive knot spacings (de Boor, ch. IV).
-    fn not_a_knot_slopes(&mut self, t: &[i64]) {
+    // The not-a-knot tridiagonal system (m >= 4), solved by the Thomas
+    // algorithm: row 0, then rows 1..m eliminated forward, then the back
+    // substitution from row m - 1 down. No pivoting is needed, the system
+    // being diagonally dominant apart from the two end rows, whose
+    // elimination is stable for positive knot spacings (de Boor, ch. IV).
+
+    /// The super-diagonal entry of row i (0..m-1): h_0 + h_1 in row 0, h_{i-1}
+    /// in the interior rows (row m-1 has none).
+    #[inline(always)]
+    fn upper(t: &[i64], i: usize) -> f64 {
+        if i == 0 {
+            (t[2] - t[0]) as f64
+        } else {
+            (t[i] - t[i - 1]) as f64
+        }
+    }
+
+    /// Row 0 (not-a-knot at t_1); its right-hand side goes into `slope[0]`.
+    fn forward_start(&mut self, t: &[i64]) {
+        let d = &self.secant;
+        self.inv_diag.clear();
+        let (h0, h1) = ((t[1] - t[0]) as f64, (t[2] - t[1]) as f64);
+        self.inv_diag.push(1.0 / h1);
+        self.slope[0] = ((h0 + 2.0 * (h0 + h1)) * h1 * d[0] + h0 * h0 * d[1]) / (h0 + h1);
+    }
+
+    /// Row i (1..m) as (lower, diagonal, right-hand side), eliminated; the
+    /// right-hand side goes into `slope[i]`.
+    #[inline(always)]
+    fn forward_row(&mut self, t: &[i64], i: usize) {
         let m = t.len();
         let h = |i: usize| (t[i + 1] - t[i]) as f64;
         let d = &self.secant;
-        self.inv_diag.clear();
-        self.upper.clear();
-        self.rhs.clear();
-        // Row 0 (not-a-knot at t_1).
-        let (h0, h1) = (h(0), h(1));
-        self.inv_diag.push(1.0 / h1);
-        self.upper.push(h0 + h1);
-        self.rhs
-            .push(((h0 + 2.0 * (h0 + h1)) * h1 * d[0] + h0 * h0 * d[1]) / (h0 + h1));
-        // Rows 1..m-1: (lower, diagonal, upper, right-hand side), eliminated forward.
-        for i in 1..m {
-            let (lower, diag, upper, r) = if i < m - 1 {
-                let (hp, hi) = (h(i - 1), h(i));
-                (hi, 2.0 * (hp + hi), hp, 3.0 * (hi * d[i - 1] + hp * d[i]))
-            } else {
-                // Row m-1 (not-a-knot at t_{m-2}).
-                let (hp, hl) = (h(m - 3), h(m - 2));
-                let r = (hl * hl * d[m - 3] + (2.0 * (hp + hl) + hl) * hp * d[m - 2]) / (hp + hl);
-                (hp + hl, hp, 0.0, r)
-            };
-            let w = lower * self.inv_diag[i - 1];
-            self.inv_diag.push(1.0 / (diag - w * self.upper[i - 1]));
-            self.upper.push(upper);
-            let r = r - w * self.rhs[i - 1];
-            self.rhs.push(r);
-        }
-        // Back substitution.
-        self.slope[m - 1] = self.rhs[m - 1] * self.inv_diag[m - 1];
-        for i in (0..m - 1).rev() {
-            self.slope[i] = (self.rhs[i] - self.upper[i] * self.slope[i + 1]) * self.inv_diag[i];
-        }
+        let (lower, diag, r) = if i < m - 1 {
+            let (hp, hi) = (h(i - 1), h(i));
+            (hi, 2.0 * (hp + hi), 3.0 * (hi * d[i - 1] + hp * d[i]))
+        } else {
+            // Row m-1 (not-a-knot at t_{m-2}).
+            let (hp, hl) = (h(m - 3), h(m - 2));
+            let r = (hl * hl * d[m - 3] + (2.0 * (hp + hl) + hl) * hp * d[m - 2]) / (hp + hl);
+            (hp + hl, hp, r)
+        };
+        let w = lower * self.inv_diag[i - 1];
+        self.inv_diag.push(1.0 / (diag - w * Self::upper(t, i - 1)));
+        self.slope[i] = r - w * self.slope[i - 1];
+    }
+
+    fn back_start(&mut self) {
+        let m = self.slope.len();
+        self.slope[m - 1] *= self.inv_diag[m - 1];
+    }
+
+    #[inline(always)]
+    fn back_row(&mut self, t: &[i64], i: usize) {
+        self.slope[i] = (self.slope[i] - Self::upper(t, i) * self.slope[i + 1]) * self.inv_diag[i];
     }
 
     /// Writes the spline last fitted through `(t, y)` at samples 0..n into
@@ -222,6 +295,38 @@ mod tests {
         ];
         for (i, v) in expect {
             assert!((out[i] - v).abs() < 1e-9, "sample {i}: {} vs {v}", out[i]);
+        }
+    }
+
+    #[test]
+    fn fitting_in_pairs_gives_the_same_bits() {
+        let knots = |m: usize, seed: i64| -> (Vec<i64>, Vec<f64>) {
+            let t: Vec<i64> = (0..m as i64).map(|i| -3 + 3 * i + (i * seed) % 3).collect();
+            let y = t
+                .iter()
+                .map(|&v| ((v * 37 + seed) as f64 * 0.7).sin())
+                .collect();
+            (t, y)
+        };
+        for (ma, mb) in [
+            (1, 5),
+            (2, 3),
+            (4, 4),
+            (5, 9),
+            (9, 5),
+            (300, 301),
+            (1000, 4),
+        ] {
+            let (ta, ya) = knots(ma, 1);
+            let (tb, yb) = knots(mb, 2);
+            let (mut a, mut b) = (SplineScratch::default(), SplineScratch::default());
+            SplineScratch::fit_pair(&mut a, (&ta, &ya), &mut b, (&tb, &yb));
+            let (mut ra, mut rb) = (SplineScratch::default(), SplineScratch::default());
+            ra.fit(&ta, &ya);
+            rb.fit(&tb, &yb);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.slope), bits(&ra.slope), "{ma} {mb}");
+            assert_eq!(bits(&b.slope), bits(&rb.slope), "{ma} {mb}");
         }
     }
 

@@ -257,3 +257,18 @@ fn tiny_oscillation_on_a_huge_offset_terminates() {
     assert!(d.n_imfs() < 12, "{} IMFs, stop {:?}", d.n_imfs(), d.stop);
     assert!(rel_reconstruction_error(&x, &d) < 1e-12);
 }
+
+#[test]
+fn stored_decomposition_spills_and_matches() {
+    let x: Vec<f64> = (0..5000)
+        .map(|i| ((i * 7919 % 1013) as f64 / 1013.0 - 0.5) + (i as f64 * 0.01).sin())
+        .collect();
+    let cfg = EmdConfig::default();
+    let d = decompose(&x, &cfg).unwrap();
+    // One IMF's worth of budget: IMF_1 in memory, the rest in the file.
+    let s = decompose_stored(&x, &cfg, 8 * x.len()).unwrap();
+    assert!(s.imfs.spilled() && d.n_imfs() > 3);
+    assert_eq!(s.diagnostics, d.diagnostics);
+    assert_eq!(s.residue, d.residue);
+    assert_eq!(s.imfs.into_vecs().unwrap(), d.imfs);
+}
