@@ -105,6 +105,24 @@ def test_threads_give_identical_results() -> None:
         np.testing.assert_array_equal(y, ref)
 
 
+def test_low_memory_way_gives_the_same_result(tmp_path, monkeypatch) -> None:
+    # Above `low_memory_above` the IMFs but IMF_1 go to an anonymous file in
+    # TMPDIR and the axes run one at a time: the same numbers, and no file left.
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    x, _ = swing(6000)
+    xyz = np.stack([x, swing(6000, seed=2)[0], swing(6000, seed=3)[0]], axis=1)
+    for scheme in ("iemd", "paper"):
+        ref = iemd.denoise(xyz, fs=FS, scheme=scheme)
+        lean = iemd.denoise(xyz, fs=FS, scheme=scheme, low_memory_above=1000)
+        np.testing.assert_array_equal(lean, ref)
+    full = iemd.iemd(x, fs=FS, low_memory_above=1000)
+    plain = iemd.iemd(x, fs=FS)
+    np.testing.assert_array_equal(full.imfs, plain.imfs)
+    np.testing.assert_array_equal(full.residue, plain.residue)
+    assert full.report == plain.report
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_causal_filter_option() -> None:
     x, truth = swing()
     y = iemd.denoise(x, fs=FS, scheme="ar", smoother=False)

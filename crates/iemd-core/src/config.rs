@@ -87,8 +87,7 @@ pub struct DenoiseConfig {
     pub fill_gaps: Option<usize>,
     /// Records of more samples than this are denoised in the low-memory way
     /// ([`crate::denoise::low_memory`]): the IMFs but IMF_1 in an anonymous
-    /// temporary file, the record's decomposition and its cross-validation
-    /// one after the other, and the axes one at a time.
+    /// temporary file, the denoiser's parts and the axes one after another.
     /// The output is the same. Default 2,097,152 (2^21: 5.8 h at 100 Hz, 1.9 h
     /// at 300 Hz).
     pub low_memory_above: usize,

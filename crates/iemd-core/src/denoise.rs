@@ -69,12 +69,10 @@
 //! `denoise.low_memory_above` samples (default 2^21) is denoised in the
 //! low-memory way ([`low_memory`]): every decomposition keeps IMF_1 in memory
 //! and the other IMFs in an anonymous temporary file ([`crate::emd::store`]),
-//! which each stage reads back one IMF at a time; the record's decomposition
-//! and the cross-validation (and the axes in [`denoise_axes`]) run one after
-//! another, the two cross-validation halves (which together hold what one
-//! decomposition of the record holds) side by side. The arithmetic is the
-//! same, so is the output, bit for bit; the price is the lost parallelism and
-//! a few sequential reads of the file.
+//! which each stage reads back one IMF at a time, and the parts above (and the
+//! axes in [`denoise_axes`]) run one after another, so one decomposition runs
+//! at a time. The arithmetic is the same, so is the output, bit for bit; the
+//! price is the lost parallelism and a few sequential reads of the file.
 
 use rustfft::{FftPlanner, num_complex::Complex};
 use serde::{Deserialize, Serialize};
@@ -255,9 +253,9 @@ enum Side {
 
 /// Whether a record of `n` samples is denoised in the low-memory way: more
 /// than `denoise.low_memory_above` samples. Its IMFs (all but IMF_1) are then
-/// kept in a temporary file ([`crate::emd::store`]), the record's
-/// decomposition and the cross-validation run one after the other, and the
-/// axes of a recording one at a time; the output is the same, bit for bit.
+/// kept in a temporary file ([`crate::emd::store`]), the parts of the
+/// denoiser run one after another, and the axes of a recording one at a time;
+/// the output is the same, bit for bit.
 pub fn low_memory(n: usize, cfg: &Config) -> bool {
     n > cfg.denoise.low_memory_above
 }
@@ -702,9 +700,11 @@ fn cross_validate(x: &[f64], kinds: &[Kind], cfg: &Config, lean: bool) -> Result
     let even: Vec<f64> = x.iter().step_by(2).copied().collect();
     let odd: Vec<f64> = x.iter().skip(1).step_by(2).copied().collect();
     // Fold 1: fit on even, predict odd at +1/2; fold 2: fit on odd, predict even at -1/2.
-    // Side by side even for a long record: the two halves together hold what
-    // one decomposition of the record holds.
-    let (r1, r2) = crate::parallel::join(
+    // One after the other for a long record: side by side, with their
+    // screening and prediction buffers, they measured 2.2 GB at 1e7 samples
+    // (benches/memory.sh), against 1.5 GB.
+    let (r1, r2) = crate::parallel::join_if(
+        !lean,
         || fold_errors(&even, &odd, 0.5, kinds, cfg, lean),
         || fold_errors(&odd, &even, -0.5, kinds, cfg, lean),
     );
