@@ -229,7 +229,7 @@ fn invert(m: &[f64], p: usize) -> Option<Vec<f64>> {
 }
 
 impl StateSpace {
-    /// Solves the steady-state Riccati equation: by doubling ([`doubling`],
+    /// Solves the steady-state Riccati equation: by doubling (`doubling`,
     /// O(p^3) per step), confirmed by a few Riccati iterations (O(p^2) each);
     /// by plain iteration (up to 20,000 steps) should doubling fail.
     /// Independent of N.

@@ -736,8 +736,8 @@ impl ErrorTerms {
 
 /// The Gauss-Markov bank that models bias instability `b` (module doc): pairs of
 /// (correlation time T_i in s, variance sigma_i^2 = b^2 ln(r) / pi) with T_i =
-/// band[0] r^i, r = 10^(1/per_decade), i = 0..=round(per_decade log10(band[1] / band[0])),
-/// so the last lies within half a step of band[1].
+/// `band[0] r^i`, r = 10^(1/per_decade), i = 0..=round(per_decade log10(`band[1] / band[0]`)),
+/// so the last lies within half a step of `band[1]`.
 pub fn gauss_markov_bank(b: f64, band: [f64; 2], per_decade: usize) -> Vec<(f64, f64)> {
     let per_decade = per_decade.max(1) as f64;
     let count = (per_decade * libm::log10(band[1] / band[0]))

@@ -22,6 +22,10 @@
 //! is reached. The residue is updated as r <- r - IMF, so the sum of the IMFs
 //! and the residue reproduces x to rounding (about n_imfs ulp).
 //!
+//! [`decompose`] returns the IMFs in memory; [`decompose_stored`] hands them
+//! to an [`ImfStore`], which writes those past a byte budget to an anonymous
+//! temporary file ([`store`]), for records whose IMFs would not fit.
+//!
 //! Cost: one sifting is O(n) (extrema, two splines, the stop rule) with all
 //! buffers reused; a decomposition is O(n * total siftings), with the number of
 //! IMFs about log2(n). Axes of a recording are decomposed in parallel
