@@ -11,7 +11,7 @@
 //! - swing (Table 7): 10 deg/s amplitude at 0.4 Hz, `3dm-10a`, 100 Hz, 600 s [120 s].
 //! - vehicle (Table 9): the simulator's drive, `imu-200a` gyros and accelerometers
 //!   at 300 Hz, 660 s [220 s = one lap]. Each gyro axis is denoised over the whole
-//!   record by [`iemd_core::denoise`]. Every straight stretch of the drive at speed
+//!   record by [`iemd_core::denoise()`]. Every straight stretch of the drive at speed
 //!   (truth yaw, pitch and roll rates zero, speed > 1 m/s) gives non-overlapping
 //!   20 s outages of position aiding: free inertial navigation ([`iemd_core::ins`],
 //!   flat-earth model of the simulator) starts from the true state at the start of
