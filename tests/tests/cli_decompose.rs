@@ -435,3 +435,51 @@ fn gzip_input_and_named_time_column() {
     assert_eq!(names[0], "stamp");
     assert!(reconstruction_error(&cols[1..], &x) <= 1e-12);
 }
+
+#[test]
+fn low_memory_way_writes_the_same_file() {
+    // Above a lowered `denoise.low_memory_above` the IMFs but IMF_1 sit in an
+    // anonymous temporary file and the CSV is written from it a block of rows
+    // at a time (65,536 rows: the record spans several blocks): same bytes.
+    let dir = tempfile::tempdir().unwrap();
+    let inp = dir.path().join("sweep.csv");
+    let o = iemd(&[
+        "simulate",
+        "--profile",
+        "sweep",
+        "--duration",
+        "1500",
+        "--seed",
+        "6",
+        "-o",
+        inp.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lean = dir.path().join("lean.toml");
+    std::fs::write(&lean, "[denoise]\nlow_memory_above = 1000\n").unwrap();
+    let tmp = dir.path().join("tmp");
+    std::fs::create_dir(&tmp).unwrap();
+    let mut outs = Vec::new();
+    for (name, config) in [("plain.csv", None), ("lean.csv", Some(&lean))] {
+        let out = dir.path().join(name);
+        let mut cmd = std::process::Command::new(common::iemd_bin());
+        cmd.args([
+            "decompose",
+            inp.to_str().unwrap(),
+            "--column",
+            "gyro_x",
+            "-o",
+        ])
+        .arg(&out)
+        .env("TMPDIR", &tmp);
+        if let Some(c) = config {
+            cmd.arg("--config").arg(c);
+        }
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        outs.push(std::fs::read(&out).unwrap());
+    }
+    assert!(outs[0].len() > 1_000_000);
+    assert_eq!(outs[0], outs[1]);
+    assert_eq!(std::fs::read_dir(&tmp).unwrap().count(), 0);
+}

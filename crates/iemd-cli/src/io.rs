@@ -846,24 +846,52 @@ pub fn write_json(out: &mut dyn Write, value: &impl serde::Serialize) -> io::Res
 
 /// Writes a CSV table: a header line, then one line per sample.
 pub fn write_csv(out: &mut dyn Write, header: &[&str], columns: &[&[f64]]) -> io::Result<()> {
+    let n = columns.first().map_or(0, |c| c.len());
+    write_csv_blocks(out, header, n, &mut |k, start, buf| {
+        buf.copy_from_slice(&columns[k][start..start + buf.len()]);
+        Ok(())
+    })
+}
+
+/// What [`write_csv_blocks`] calls to fill a block: (column, first row, buffer).
+pub type FillColumn<'a> = &'a mut dyn FnMut(usize, usize, &mut [f64]) -> io::Result<()>;
+
+/// Rows written per block by [`write_csv_blocks`].
+const ROWS_PER_BLOCK: usize = 65_536;
+
+/// [`write_csv`] of `n` rows whose columns (one per header name) are not held
+/// in memory: `fill(column, start, buf)` puts the column's values
+/// `start..start + buf.len()` into `buf`, a block of rows at a time.
+pub fn write_csv_blocks(
+    out: &mut dyn Write,
+    header: &[&str],
+    n: usize,
+    fill: FillColumn,
+) -> io::Result<()> {
     {
         let mut w = csv::Writer::from_writer(&mut *out);
         w.write_record(header).map_err(io::Error::other)?;
         w.flush()?;
     }
-    let n = columns.first().map_or(0, |c| c.len());
+    let mut bufs = vec![vec![0.0; ROWS_PER_BLOCK.min(n)]; header.len()];
     let mut line = String::new();
-    for i in 0..n {
-        line.clear();
-        for (k, c) in columns.iter().enumerate() {
-            if k > 0 {
-                line.push(',');
-            }
-            use std::fmt::Write as _;
-            let _ = write!(line, "{}", c[i]);
+    for start in (0..n).step_by(ROWS_PER_BLOCK) {
+        let len = ROWS_PER_BLOCK.min(n - start);
+        for (k, b) in bufs.iter_mut().enumerate() {
+            fill(k, start, &mut b[..len])?;
         }
-        line.push('\n');
-        out.write_all(line.as_bytes())?;
+        for i in 0..len {
+            line.clear();
+            for (k, c) in bufs.iter().enumerate() {
+                if k > 0 {
+                    line.push(',');
+                }
+                use std::fmt::Write as _;
+                let _ = write!(line, "{}", c[i]);
+            }
+            line.push('\n');
+            out.write_all(line.as_bytes())?;
+        }
     }
     Ok(())
 }

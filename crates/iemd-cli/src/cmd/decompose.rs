@@ -4,7 +4,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args as ClapArgs;
-use iemd_core::{Decomposition, decompose};
+use iemd_core::emd::decompose_stored;
+use iemd_core::emd::store::StoredDecomposition;
+use iemd_core::low_memory;
 use serde_json::json;
 
 use crate::error::{CliError, Result};
@@ -21,7 +23,9 @@ text, with or without a header, optionally .gz; a single line of numbers is one 
 Units: IMFs and residue are in the input's unit (deg/s for gyro rates); time in seconds; fs in
 Hz (it only sets the report's mean frequencies). Defaults: Rilling's stop rule (0.05, 0.5,
 0.05), at most 50 siftings per IMF, IMFs until the residue is monotonic (see `iemd config
---print-default`). The JSON schema is in the README.
+--print-default`). A column of more than `denoise.low_memory_above` samples (default
+2,097,152) keeps its IMFs but the first in an anonymous file in the temporary directory
+(TMPDIR) while they are written; the output is the same. The JSON schema is in the README.
 
 Examples:
   iemd decompose walk.csv --column 'Gyroscope X (deg/s)' -o imfs.csv --json report.json
@@ -86,40 +90,61 @@ pub fn run(args: Args) -> Result<()> {
     let x = &table.columns[0].values;
     progress.stage("decomposing");
     let t0 = Instant::now();
-    let d =
-        decompose(x, &cfg.emd).map_err(|e| CliError::input(format!("{}: {e}", table.source)))?;
+    // A long record (as `iemd denoise` decides it, `denoise.low_memory_above`)
+    // keeps IMF_1 in memory and the other IMFs in an anonymous temporary file,
+    // read back a block of rows at a time as the CSV is written.
+    let budget = if low_memory(x.len(), &cfg) {
+        8 * x.len()
+    } else {
+        usize::MAX
+    };
+    let in_input = |e| CliError::input(format!("{}: {e}", table.source));
+    let d = decompose_stored(x, &cfg.emd, budget).map_err(in_input)?;
     let elapsed = t0.elapsed().as_secs_f64();
     progress.stage("writing");
 
     let names: Vec<String> = (1..=d.n_imfs()).map(|i| format!("imf_{i}")).collect();
     let mut header: Vec<&str> = Vec::new();
-    let mut cols: Vec<&[f64]> = Vec::new();
-    if let Some(t) = &table.time {
+    let time = table.time.as_ref();
+    if let Some(t) = time {
         header.push(&t.name);
-        cols.push(&t.values);
     }
-    for (name, imf) in names.iter().zip(&d.imfs) {
-        header.push(name);
-        cols.push(imf);
-    }
+    header.extend(names.iter().map(String::as_str));
     header.push("residue");
-    cols.push(&d.residue);
-    out_file.commit(|w| io::write_csv(w, &header, &cols))?;
+    let first_imf = usize::from(time.is_some());
+    out_file.commit(|w| {
+        io::write_csv_blocks(w, &header, x.len(), &mut |k, start, buf| {
+            // Column k: the time, an IMF (from the store), or the residue.
+            let held: Option<&[f64]> = match (time, k.checked_sub(first_imf)) {
+                (Some(t), None) => Some(&t.values),
+                (_, Some(i)) if i < d.n_imfs() => None,
+                _ => Some(&d.residue),
+            };
+            match held {
+                Some(v) => buf.copy_from_slice(&v[start..start + buf.len()]),
+                None => d
+                    .imfs
+                    .read(k - first_imf, start, buf)
+                    .map_err(std::io::Error::other)?,
+            }
+            Ok(())
+        })
+    })?;
 
     if let Some(r) = report_file {
-        let value = report_json(&table, &d, &cfg, elapsed);
+        let value = report_json(&table, &d, &cfg, elapsed).map_err(in_input)?;
         r.commit(|w| io::write_json(w, &value))?;
     }
     if let Some(p) = &args.plot {
         progress.stage("plotting");
-        plot::write(p, &figure(&table, &d))?;
+        plot::write(p, &figure(&table, &d).map_err(in_input)?)?;
     }
     progress.finish();
     Ok(())
 }
 
 /// The input, IMF_1 (fastest) .. IMF_n and the residue, one strip each.
-fn figure(table: &Table, d: &Decomposition) -> Stack {
+fn figure(table: &Table, d: &StoredDecomposition) -> std::result::Result<Stack, iemd_core::Error> {
     let x = &table.columns[0].values;
     let t = plot::times(
         table.time.as_ref().map(|c| c.values.as_slice()),
@@ -133,19 +158,19 @@ fn figure(table: &Table, d: &Decomposition) -> Stack {
         series: vec![(reduce(x), grey)],
         tall: true,
     }];
-    for (i, imf) in d.imfs.iter().enumerate() {
+    d.imfs.for_each(|i, imf| {
         panels.push(Panel {
             label: format!("IMF {}", i + 1),
             series: vec![(reduce(imf), COLOURS[0])],
             tall: false,
         });
-    }
+    })?;
     panels.push(Panel {
         label: "residue".to_string(),
         series: vec![(reduce(&d.residue), grey)],
         tall: false,
     });
-    Stack {
+    Ok(Stack {
         title: format!("iemd decompose: {}", table.source),
         legend: format!(
             "{} IMFs (IMF 1 the fastest) and the residue; they add up to the input",
@@ -156,25 +181,26 @@ fn figure(table: &Table, d: &Decomposition) -> Stack {
             t.first().copied().unwrap_or(0.0),
             t.last().copied().unwrap_or(1.0),
         ),
-    }
+    })
 }
 
 /// The report: input, rate, stop reason and one entry per IMF. Units are in
 /// the key names; amplitudes are in the input's unit.
 fn report_json(
     table: &Table,
-    d: &Decomposition,
+    d: &StoredDecomposition,
     cfg: &iemd_core::Config,
     elapsed: f64,
-) -> serde_json::Value {
+) -> std::result::Result<serde_json::Value, iemd_core::Error> {
     let n = table.columns[0].values.len();
     let duration = n as f64 / table.fs;
-    let imfs: Vec<_> = d
-        .imfs
+    let mut rms_of = Vec::with_capacity(d.n_imfs());
+    d.imfs.for_each(|_, imf| rms_of.push(rms(imf)))?;
+    let imfs: Vec<_> = rms_of
         .iter()
         .zip(&d.diagnostics)
         .enumerate()
-        .map(|(i, (imf, g))| {
+        .map(|(i, (&imf_rms, g))| {
             json!({
                 "imf": i + 1,
                 "siftings": g.siftings,
@@ -183,11 +209,11 @@ fn report_json(
                 "zero_crossings": g.zero_crossings,
                 // Half a period per zero crossing.
                 "mean_frequency_hz": g.zero_crossings as f64 / (2.0 * duration),
-                "rms": rms(imf),
+                "rms": imf_rms,
             })
         })
         .collect();
-    json!({
+    Ok(json!({
         "schema": "iemd.decompose/1",
         "input": table.source,
         "column": table.columns[0].name,
@@ -203,7 +229,7 @@ fn report_json(
         "units": { "rms": "input unit", "mean": "input unit", "mean_frequency_hz": "Hz" },
         "imfs": imfs,
         "residue": { "rms": rms(&d.residue), "mean": mean(&d.residue) },
-    })
+    }))
 }
 
 fn rms(x: &[f64]) -> f64 {

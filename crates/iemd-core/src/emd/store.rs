@@ -131,6 +131,11 @@ impl ImfStore {
     }
 
     fn read_into(&self, k: usize, out: &mut [f64]) -> Result<(), Error> {
+        self.read_at(k, 0, out)
+    }
+
+    /// Values from `start` of the `k`-th IMF in the file into `out`.
+    fn read_at(&self, k: usize, start: usize, out: &mut [f64]) -> Result<(), Error> {
         let mut guard = self
             .file
             .as_ref()
@@ -139,7 +144,7 @@ impl ImfStore {
             .unwrap_or_else(|p| p.into_inner());
         let f: &mut File = &mut guard;
         let err = |e| io_error("cannot read the temporary IMF file", e);
-        f.seek(SeekFrom::Start((8 * self.n * k) as u64))
+        f.seek(SeekFrom::Start((8 * (self.n * k + start)) as u64))
             .map_err(err)?;
         let mut buf = vec![0u8; 8 * CHUNK];
         for part in out.chunks_mut(CHUNK) {
@@ -150,6 +155,16 @@ impl ImfStore {
             }
         }
         Ok(())
+    }
+
+    /// Values `start..start + out.len()` of IMF `i` (0-based) into `out`.
+    pub fn read(&self, i: usize, start: usize, out: &mut [f64]) -> Result<(), Error> {
+        assert!(i < self.len() && start + out.len() <= self.n, "IMF range");
+        if i < self.memory.len() {
+            out.copy_from_slice(&self.memory[i][start..start + out.len()]);
+            return Ok(());
+        }
+        self.read_at(i - self.memory.len(), start, out)
     }
 
     /// Calls `f(i, imf)` for every IMF in order, reading those on disk into
@@ -214,6 +229,11 @@ mod tests {
         .unwrap();
         assert_eq!(seen, 5);
         assert_eq!(&*s.get(3).unwrap(), &imfs[3][..]);
+        for i in [1, 4] {
+            let mut part = vec![0.0; CHUNK + 5];
+            s.read(i, 17, &mut part).unwrap();
+            assert_eq!(part, imfs[i][17..17 + CHUNK + 5]);
+        }
         assert!(matches!(s.get(1).unwrap(), Cow::Borrowed(_)));
         assert_eq!(s.into_vecs().unwrap(), imfs);
     }
