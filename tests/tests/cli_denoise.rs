@@ -155,6 +155,7 @@ fn low_memory_way_writes_the_same_file() {
     let tmp = dir.path().join("tmp");
     std::fs::create_dir(&tmp).unwrap();
     let mut outs = Vec::new();
+    let rep = dir.path().join("report.json");
     for (name, config) in [("plain.csv", None), ("lean.csv", Some(&lean))] {
         let out = dir.path().join(name);
         let mut args = vec![
@@ -164,6 +165,8 @@ fn low_memory_way_writes_the_same_file() {
             "gyro_x,gyro_y,gyro_z",
             "-o",
             out.to_str().unwrap(),
+            "--json",
+            rep.to_str().unwrap(),
         ];
         if let Some(c) = config {
             args.extend(["--config", c.to_str().unwrap()]);
@@ -175,6 +178,9 @@ fn low_memory_way_writes_the_same_file() {
             .unwrap();
         assert!(o.status.success(), "{}", stderr(&o));
         outs.push(std::fs::read(&out).unwrap());
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+        assert_eq!(r["low_memory"], config.is_some());
     }
     assert_eq!(outs[0], outs[1]);
     assert_eq!(std::fs::read_dir(&tmp).unwrap().count(), 0);

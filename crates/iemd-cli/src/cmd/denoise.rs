@@ -170,6 +170,7 @@ pub fn run(args: Args) -> Result<()> {
                 "phi": "1 (x_t = sum phi_i x_(t-i) + a_t)",
             },
             "fill_gaps": cfg.denoise.fill_gaps,
+            "low_memory": low_memory(n, &cfg),
             "axes": axes,
         });
         r.commit(|w| io::write_json(w, &value))?;
