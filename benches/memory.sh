@@ -27,12 +27,12 @@ report() { # label, time -v output
     local rss wall
     rss=$(awk -F': ' '/Maximum resident set size/ {print $2}' "$2")
     wall=$(awk -F': ' '/Elapsed \(wall clock\)/ {print $2}' "$2")
-    printf '%-28s peak RSS %8.1f MB   wall %s\n' "$1" "$(python3 -c "print($rss / 1024)")" "$wall"
+    printf '%-28s peak RSS %8.1f MiB   wall %s\n' "$1" "$(python3 -c "print($rss / 1024)")" "$wall"
 }
 
 /usr/bin/time -v -o "$tmp/sim.time" "$bin" simulate --profile swing --preset imu-200a \
     --duration "$duration" --fs "$fs" --axes 3 --seed 1 -o "$tmp/log.csv"
-echo "samples per axis: $n (3 axes, $fs Hz), CSV $(du -m "$tmp/log.csv" | cut -f1) MB, scheme $scheme"
+echo "samples per axis: $n (3 axes, $fs Hz), CSV $(du -m "$tmp/log.csv" | cut -f1) MiB, scheme $scheme"
 report "simulate (not the target)" "$tmp/sim.time"
 header=$(head -1 "$tmp/log.csv")
 cols=$(echo "$header" | tr ',' '\n' | grep -v -i '^time\|^t$' | grep -i gyro | head -3 | paste -sd,)
