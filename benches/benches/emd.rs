@@ -3,23 +3,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use iemd_core::{EmdConfig, decompose, decompose_axes};
 
-/// Deterministic gyro-like test signal: white noise, a slow swing and a drift.
-fn signal(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed;
-    let mut uniform = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((s >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    };
-    (0..n)
-        .map(|i| {
-            let t = i as f64 / 100.0;
-            let g = (-2.0 * uniform().ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos();
-            0.5 * g + 8.0 * (std::f64::consts::TAU * 0.4 * t).sin() + 1e-4 * t
-        })
-        .collect()
-}
+use iemd_benches::gyro_like as signal;
 
 fn bench(c: &mut Criterion) {
     let n = 360_000;

@@ -9,13 +9,7 @@ fn main() {
     let n: usize = std::env::args()
         .nth(1)
         .map_or(360_000, |a| a.parse().unwrap());
-    let mut s = 7u64;
-    let mut uniform = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((s >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    };
+    let mut uniform = iemd_benches::uniform(7);
     for period in [3.0f64, 40.0, 1000.0] {
         let x: Vec<f64> = (0..n)
             .map(|i| (i as f64 * std::f64::consts::TAU / period).sin() + 0.3 * (uniform() - 0.5))

@@ -1,1 +1,27 @@
-//! Benchmarks live in `benches/`; this crate has no library code.
+//! Signals shared by the benchmarks in `benches/` and the profiling examples
+//! in `examples/`.
+
+/// Uniform numbers in (0, 1) from a 64-bit LCG (Knuth's MMIX constants), the
+/// top 53 bits of each state: the same sequence on every platform.
+pub fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+}
+
+/// Deterministic gyro-like test signal at 100 Hz: white noise of 0.5 (Box-Muller
+/// on [`uniform`]), an 8 deg/s swing at 0.4 Hz and a drift of 1e-4 per s.
+pub fn gyro_like(n: usize, seed: u64) -> Vec<f64> {
+    let mut u = uniform(seed);
+    (0..n)
+        .map(|i| {
+            let t = i as f64 / 100.0;
+            let g = (-2.0 * u().ln()).sqrt() * (std::f64::consts::TAU * u()).cos();
+            0.5 * g + 8.0 * (std::f64::consts::TAU * 0.4 * t).sin() + 1e-4 * t
+        })
+        .collect()
+}

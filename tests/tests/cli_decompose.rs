@@ -442,23 +442,12 @@ fn low_memory_way_writes_the_same_file() {
     // anonymous temporary file and the CSV is written from it a block of rows
     // at a time (65,536 rows: the record spans several blocks): same bytes.
     let dir = tempfile::tempdir().unwrap();
-    let inp = dir.path().join("sweep.csv");
-    let o = iemd(&[
-        "simulate",
-        "--profile",
-        "sweep",
-        "--duration",
-        "1500",
-        "--seed",
-        "6",
-        "-o",
-        inp.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let lean = dir.path().join("lean.toml");
-    std::fs::write(&lean, "[denoise]\nlow_memory_above = 1000\n").unwrap();
-    let tmp = dir.path().join("tmp");
-    std::fs::create_dir(&tmp).unwrap();
+    let inp = common::simulated(
+        dir.path(),
+        "sweep.csv",
+        &["--profile", "sweep", "--duration", "1500", "--seed", "6"],
+    );
+    let (lean, tmp) = common::low_memory_setup(dir.path());
     let mut outs = Vec::new();
     for (name, config) in [("plain.csv", None), ("lean.csv", Some(&lean))] {
         let out = dir.path().join(name);

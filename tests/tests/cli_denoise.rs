@@ -135,25 +135,21 @@ fn low_memory_way_writes_the_same_file() {
     // a time, IMFs in a temporary file; the output file is the same bytes, and
     // no temporary file is left (the store's file has no name).
     let dir = tempfile::tempdir().unwrap();
-    let inp = dir.path().join("swing.csv");
-    let o = iemd(&[
-        "simulate",
-        "--profile",
-        "swing",
-        "--duration",
-        "30",
-        "--axes",
-        "3",
-        "--seed",
-        "5",
-        "-o",
-        inp.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let lean = dir.path().join("lean.toml");
-    std::fs::write(&lean, "[denoise]\nlow_memory_above = 1000\n").unwrap();
-    let tmp = dir.path().join("tmp");
-    std::fs::create_dir(&tmp).unwrap();
+    let inp = common::simulated(
+        dir.path(),
+        "swing.csv",
+        &[
+            "--profile",
+            "swing",
+            "--duration",
+            "30",
+            "--axes",
+            "3",
+            "--seed",
+            "5",
+        ],
+    );
+    let (lean, tmp) = common::low_memory_setup(dir.path());
     let mut outs = Vec::new();
     let rep = dir.path().join("report.json");
     for (name, config) in [("plain.csv", None), ("lean.csv", Some(&lean))] {

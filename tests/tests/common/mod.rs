@@ -59,3 +59,25 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     }
     (names, cols)
 }
+
+/// A recording simulated by `iemd simulate ARGS -o DIR/NAME`; its path.
+pub fn simulated(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
+    let path = dir.join(name);
+    let mut all = vec!["simulate"];
+    all.extend_from_slice(args);
+    all.extend(["-o", path.to_str().unwrap()]);
+    let o = iemd(&all);
+    assert!(o.status.success(), "{}", stderr(&o));
+    path
+}
+
+/// A configuration file that sends records of more than 1000 samples the
+/// low-memory way (`denoise.low_memory_above`), and an empty directory to
+/// serve as TMPDIR.
+pub fn low_memory_setup(dir: &Path) -> (PathBuf, PathBuf) {
+    let config = dir.join("lean.toml");
+    fs::write(&config, "[denoise]\nlow_memory_above = 1000\n").unwrap();
+    let tmp = dir.join("tmp");
+    fs::create_dir(&tmp).unwrap();
+    (config, tmp)
+}
