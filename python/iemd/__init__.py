@@ -49,8 +49,8 @@ __all__ = [
 ]
 
 # Parameters of each sifting stop rule when only its name (or part of its
-# parameters) is given, e.g. ``stop="cauchy"``. Rilling's are the library's
-# defaults; S = 4 is libeemd's S-number; SD = 0.2 is the threshold of Huang et
+# parameters) is given, e.g. ``stop="cauchy"``. Cauchy's SD 0.2 is the library's
+# default; Rilling's are those of Rilling et al. (2003); S = 4 is libeemd's S-number; SD = 0.2 is the threshold of Huang et
 # al. (1998) that PyEMD also uses; 10 fixed siftings as Huang et al. (2003).
 _STOP_RULE_PARAMETERS: dict[str, dict[str, Any]] = {
     "rilling": {"theta1": 0.05, "theta2": 0.5, "alpha": 0.05},
@@ -207,8 +207,8 @@ def decompose(x: ArrayLike, **options: Any) -> tuple[NDArray[np.float64], NDArra
 
     x(t) = sum_i imfs[i](t) + residue(t), IMF 1 (``imfs[0]``) the highest
     frequency. Cubic-spline envelopes with 2 extrema mirrored at each end;
-    sifting stops by Rilling's criterion (theta1 0.05, theta2 0.5, alpha
-    0.05) by default, at most 50 siftings per IMF.
+    sifting stops by Cauchy's SD criterion (SD < 0.2, Huang et al. 1998) by
+    default, at most 50 siftings per IMF.
 
     Parameters
     ----------
@@ -219,8 +219,8 @@ def decompose(x: ArrayLike, **options: Any) -> tuple[NDArray[np.float64], NDArra
     **options
         Fields of the ``emd`` section of the configuration (see
         :func:`default_config`): ``max_siftings=50`` (cap per IMF),
-        ``max_imfs=None`` (no limit), ``mirror_extrema=2``, ``stop="rilling"``
-        (default; theta1 0.05, theta2 0.5, alpha 0.05) / ``"cauchy"`` (SD 0.2)
+        ``max_imfs=None`` (no limit), ``mirror_extrema=2``, ``stop="cauchy"``
+        (default; SD 0.2) / ``"rilling"`` (theta1 0.05, theta2 0.5, alpha 0.05)
         / ``"s_number"`` (S 4) / ``"fixed"`` (10 siftings), or a dict such as
         ``stop={"rule": "s_number", "s": 3}``.
 
@@ -674,7 +674,7 @@ def simulate(
         Zero rate; constant ``amplitude`` deg/s; ``amplitude`` sin(2 pi ``frequency`` t);
         a logarithmic chirp 0.01-5 Hz of ``amplitude``; a 3-axis drive on flat
         ground (north-east-down frame, body forward-right-down).
-    preset : "3dm-10a" | "imu-200a" | "tactical", default "3dm-10a"
+    preset : "3dm-10a" | "imu-200a" | "tactical" | "consumer", default "3dm-10a"
         Sensor error model (ARW, bias instability, rate random walk,
         quantisation, bias, scale factor).
     duration : float, default 60.0

@@ -130,7 +130,7 @@ def test_options_map_onto_the_config() -> None:
 def test_default_config_is_a_fresh_dict() -> None:
     cfg = iemd.default_config()
     assert cfg["emd"]["max_siftings"] == 50
-    assert cfg["emd"]["stop"]["rule"] == "rilling"
+    assert cfg["emd"]["stop"] == {"rule": "cauchy", "sd": 0.2}
     cfg["emd"]["max_siftings"] = 1
     assert iemd.default_config()["emd"]["max_siftings"] == 50
 

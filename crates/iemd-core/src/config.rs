@@ -227,12 +227,12 @@ pub enum StopRule {
 }
 
 impl Default for StopRule {
+    /// Cauchy's SD criterion at 0.2 (Huang et al. 1998 advise 0.2-0.3; MATLAB's
+    /// `emd` defaults to a relative tolerance of 0.2). It converges in 1-5
+    /// siftings per IMF on noisy records, where Rilling's rule ran 9 of 17
+    /// IMFs of one hour to the cap (613 passes); see [`crate::emd`].
     fn default() -> Self {
-        StopRule::Rilling {
-            theta1: 0.05,
-            theta2: 0.5,
-            alpha: 0.05,
-        }
+        StopRule::Cauchy { sd: 0.2 }
     }
 }
 
@@ -240,7 +240,7 @@ impl Default for StopRule {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EmdConfig {
-    /// Sifting stop rule. Default: Rilling (0.05, 0.5, 0.05).
+    /// Sifting stop rule. Default: Cauchy's SD criterion at 0.2.
     pub stop: StopRule,
     /// Cap on the siftings of one IMF; on the cap the proto-IMF is accepted and
     /// the stop reason recorded. Default 50.
@@ -341,7 +341,7 @@ mod tests {
         let s = serde_json::to_string(&c).unwrap();
         let back: Config = serde_json::from_str(&s).unwrap();
         assert_eq!(c, back);
-        assert!(s.contains("\"rule\":\"rilling\""));
+        assert!(s.contains("\"rule\":\"cauchy\""));
     }
 
     #[test]

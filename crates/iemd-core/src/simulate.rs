@@ -246,7 +246,7 @@ pub struct Preset {
 }
 
 /// Names accepted by [`preset`].
-pub const PRESET_NAMES: [&str; 3] = ["3dm-10a", "imu-200a", "tactical"];
+pub const PRESET_NAMES: [&str; 4] = ["3dm-10a", "imu-200a", "tactical", "consumer"];
 
 /// The named presets.
 ///
@@ -260,6 +260,10 @@ pub const PRESET_NAMES: [&str; 3] = ["3dm-10a", "imu-200a", "tactical"];
 ///   scale factor 500 ppm.
 /// - `tactical`: a tactical-grade IMU (assumed, HG1700 class): N = 0.1 deg/h^0.5,
 ///   B = 1 deg/h, K = 1 deg/h^1.5, no quantisation, bias 1 deg/h, 100 ppm, 200 Hz.
+/// - `consumer`: a noisy consumer MEMS gyro (assumed, phone / hobby IMU class, ±2000 deg/s
+///   range): N = 0.07 deg/s^0.5 (4.2 deg/h^0.5, 0.7 deg/s per sample at 100 Hz), B = 40 deg/h,
+///   K = 20 deg/h^1.5, LSB 0.061 deg/s (16 bits over ±2000 deg/s), bias 0.5 deg/s,
+///   scale factor 1000 ppm, 100 Hz.
 ///
 /// Accelerometer values are assumed for all three (MEMS / tactical typical).
 pub fn preset(name: &str) -> Result<Preset, Error> {
@@ -325,11 +329,33 @@ pub fn preset(name: &str) -> Result<Preset, Error> {
                 ..AccelErrorModel::default()
             },
         },
+        "consumer" => Preset {
+            name: "consumer",
+            description: "noisy consumer MEMS gyro (assumed): N 0.07 deg/s^0.5, B 40 deg/h, K 20 deg/h^1.5, LSB 0.061 deg/s",
+            fs_hz: 100.0,
+            gyro: GyroErrorModel {
+                arw_deg_per_sqrt_s: 0.07,
+                bias_instability_deg_per_h: 40.0,
+                rrw_deg_per_h_1p5: 20.0,
+                lsb_deg_per_s: 0.061,
+                bias_deg_per_s: 0.5,
+                scale_factor_ppm: 1000.0,
+                ..GyroErrorModel::default()
+            },
+            accel: AccelErrorModel {
+                vrw_m_per_s_per_sqrt_s: 0.006,
+                bias_instability_m_per_s2: 0.02,
+                bias_m_per_s2: 0.1,
+                lsb_m_per_s2: 0.005,
+                scale_factor_ppm: 2000.0,
+                ..AccelErrorModel::default()
+            },
+        },
         _ => {
             return Err(Error::Config {
                 field: "preset",
                 value: name.to_string(),
-                reason: "unknown preset; expected 3dm-10a, imu-200a or tactical",
+                reason: "unknown preset; expected 3dm-10a, imu-200a, tactical or consumer",
             });
         }
     };

@@ -21,8 +21,8 @@ The output CSV has the input's time column (when it has one), then imf_1 .. imf_
 residue; the columns add up to the input column. Input: CSV, TSV or whitespace-separated
 text, with or without a header, optionally .gz; a single line of numbers is one column.
 Units: IMFs and residue are in the input's unit (deg/s for gyro rates); time in seconds; fs in
-Hz (it only sets the report's mean frequencies). Defaults: Rilling's stop rule (0.05, 0.5,
-0.05), at most 50 siftings per IMF, IMFs until the residue is monotonic (see `iemd config
+Hz (it only sets the report's mean frequencies). Defaults: Cauchy's SD stop rule (SD < 0.2),
+at most 50 siftings per IMF, IMFs until the residue is monotonic (see `iemd config
 --print-default`). A column of more than `denoise.low_memory_above` samples (default
 2,097,152) keeps its IMFs but the first in an anonymous file in the temporary directory
 (TMPDIR) while they are written; the output is the same. The JSON schema is in the README.

@@ -24,7 +24,8 @@ Columns: time (s), truth_x.. and gyro_x.. (deg/s); for the vehicle also truth_ac
 accel_x..z (specific force, m/s^2, body frame forward-right-down), and the truth trajectory
 pos_n, pos_e, pos_d (m), vel_n, vel_e, vel_d (m/s), roll, pitch, yaw (deg) in a flat-earth
 north-east-down frame. Presets: 3dm-10a (paper Table 2, 100 Hz), imu-200a (300 Hz, assumed
-values), tactical (200 Hz). Same seed, same output, on every machine.
+values), tactical (200 Hz), consumer (100 Hz, a noisy phone-class gyro). Same seed, same
+output, on every machine.
 
 Examples:
   iemd simulate --profile static --preset 3dm-10a --duration 3600 -o static.csv
@@ -33,7 +34,7 @@ pub struct Args {
     /// Motion: static, rotation (10 deg/s), swing (10 deg/s, --swing-hz), sweep (0.01-5 Hz chirp), vehicle (3-axis drive).
     #[arg(long, value_enum, default_value = "static")]
     profile: ProfileName,
-    /// Sensor error model: 3dm-10a, imu-200a or tactical.
+    /// Sensor error model: 3dm-10a, imu-200a, tactical or consumer.
     #[arg(long, default_value = "3dm-10a", value_name = "NAME")]
     preset: String,
     /// Length in seconds.
