@@ -25,6 +25,7 @@ wrong types ``TypeError``.
 from __future__ import annotations
 
 import json
+import os
 from typing import Any, Literal
 
 import numpy as np
@@ -353,8 +354,10 @@ class IemdResult:
         self.models: list[dict[str, Any]] = list(report["models"])
         self.candidates: list[dict[str, Any]] = list(report["candidates"])
         self.chosen: str | None = report["chosen"]
-        self.still_p_value: float | None = report["still_p_value"]
         self.noise_sigma: float | None = report["noise_sigma"]
+        self.noise_level: dict[str, Any] | None = report["noise_level"]
+        self.noise_estimates: dict[str, Any] | None = report["noise_estimates"]
+        self.drift_variance: float | None = report["drift_variance"]
         self.gaps_filled: list[dict[str, int]] = list(report.get("gaps_filled", []))
 
     def __repr__(self) -> str:
@@ -362,11 +365,34 @@ class IemdResult:
                 f"n_imfs={self.imfs.shape[0]}, j={self.j}, k={self.k}, chosen={self.chosen!r})")
 
 
+def _noise_models(noise: Any, func: str) -> list[dict[str, float]] | None:
+    """The ``noise=`` argument as the configuration's list of per-axis models."""
+    if noise is None:
+        return None
+    if isinstance(noise, (str, os.PathLike)):
+        with open(noise, encoding="utf-8") as f:
+            text = f.read()
+    elif isinstance(noise, (dict, list, tuple)):
+        try:
+            text = json.dumps(noise, default=_plain)
+        except (TypeError, ValueError) as e:
+            raise TypeError(f"{func}() noise: {e}") from None
+    else:
+        raise TypeError(f"{func}() noise must be a dict (an iemd.noise_coefficients result, or N, B, K), "
+                        f"a list of them, or the path of an `iemd allan --json` report; "
+                        f"got {type(noise).__name__}")
+    models: list[dict[str, float]] = json.loads(_iemd.parse_noise_json(text))
+    return models
+
+
 def _denoise_rows(x: ArrayLike, fs: Any, scheme: Any, axis: Any, options: dict[str, Any],
                   func: str, keep_imfs: bool = True
                   ) -> tuple[list[IemdResult], NDArray[np.float64], np.dtype[Any]]:
     rate = _real(fs, "fs", func)
     _str(scheme, "scheme", func)
+    options = dict(options)
+    if "noise" in options:
+        options["noise"] = _noise_models(options["noise"], func)
     a, dtype = _samples(x)
     if a.ndim == 1:
         rows = a.reshape(1, -1)

@@ -91,6 +91,11 @@ pub struct DenoiseConfig {
     /// The output is the same. Default 2,097,152 (2^21: 5.8 h at 100 Hz, 1.9 h
     /// at 300 Hz).
     pub low_memory_above: usize,
+    /// The sensor's noise model (N, B, K in the Allan report's units,
+    /// [`crate::noise_model`]): one entry for every axis, or one per axis.
+    /// With it the white level and the drift spectrum come from the model,
+    /// not from the record. Default `None`: estimated from the record.
+    pub noise: Option<Vec<crate::noise_model::NoiseModel>>,
 }
 
 impl Default for DenoiseConfig {
@@ -105,6 +110,7 @@ impl Default for DenoiseConfig {
             calibration_runs: 2,
             fill_gaps: None,
             low_memory_above: 1 << 21,
+            noise: None,
         }
     }
 }
@@ -140,6 +146,16 @@ impl DenoiseConfig {
                 self.calibration_runs,
                 "must lie in 1..=64",
             ));
+        }
+        if let Some(models) = &self.noise {
+            if models.is_empty() {
+                return Err(bad(
+                    "denoise.noise",
+                    "[]",
+                    "must hold at least one model (or be null)",
+                ));
+            }
+            models.iter().try_for_each(|m| m.validate())?;
         }
         Ok(())
     }

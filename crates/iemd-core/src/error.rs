@@ -56,6 +56,25 @@ pub enum Error {
         value: String,
         reason: &'static str,
     },
+    /// A noise model (`--noise FILE`, Python `noise=`) is malformed.
+    #[error("invalid noise model: {field} = {value}: {reason}")]
+    NoiseModel {
+        field: String,
+        value: String,
+        reason: &'static str,
+    },
+    /// A noise model does not fit the record it is applied to.
+    #[error(
+        "the noise model does not fit the record{}: its white level {model:.4} per sample at this rate is {relation} the record's own estimate {record:.4} ({reason})",
+        axis.map(|a| format!(" (axis {a})")).unwrap_or_default()
+    )]
+    NoiseMismatch {
+        axis: Option<usize>,
+        model: f64,
+        record: f64,
+        relation: &'static str,
+        reason: &'static str,
+    },
 }
 
 /// Checks that every sample is finite; names the first one that is not.

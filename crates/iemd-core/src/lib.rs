@@ -21,6 +21,7 @@ pub mod ins;
 pub mod kalman;
 pub mod model;
 pub mod noise;
+pub mod noise_model;
 pub mod parallel;
 pub mod screen;
 pub mod simulate;

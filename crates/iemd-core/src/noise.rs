@@ -11,6 +11,8 @@
 //!   ratio W_k / W_{k-1}. Seeds are fixed, so the result is deterministic; it is
 //!   cached per (L, EMD settings) for the life of the process. Cost: `runs` EMDs
 //!   of L samples, once.
+//!   gamma, the 10% quantile of IMF_1's RMS over 64-sample windows, is
+//!   calibrated the same way (the still-windows level).
 //! * Noise level of a record: sigma = (median |IMF_1| / 0.6745) / beta. The median
 //!   is robust to the signal that mode mixing puts into IMF_1 (its plain energy
 //!   can be inflated 4x on a swept sine).
@@ -33,6 +35,10 @@ pub struct Calibration {
     pub energy: Vec<f64>,
     /// beta: (median |IMF_1| / 0.6745) of unit white noise.
     pub mad_ratio: f64,
+    /// gamma: the 10% quantile of the RMS of IMF_1 over windows of 64 samples,
+    /// for unit white noise (the `still_windows` level,
+    /// [`crate::denoise::level`]).
+    pub still_ratio: f64,
 }
 
 impl Calibration {
@@ -72,6 +78,7 @@ fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
     let mut sums: Vec<f64> = Vec::new();
     let mut counts: Vec<usize> = Vec::new();
     let mut mad = 0.0;
+    let mut still = 0.0;
     for run in 0..runs {
         // Stream 7 of sensor axis 7: no simulated record uses it.
         let mut g = Gaussian::new(0x1E3D_0000 + run as u64, 7, 7);
@@ -86,6 +93,10 @@ fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
             counts[k] += 1;
         }
         mad += d.imfs.first().map_or(1.0, |i1| median_abs(i1) / 0.6745);
+        still += d.imfs.first().map_or(0.0, |i1| {
+            let mut w = crate::denoise::level::window_levels(i1);
+            crate::denoise::level::quantile(&mut w)
+        });
     }
     Calibration {
         len,
@@ -95,6 +106,7 @@ fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
             .map(|(s, &c)| s / c as f64)
             .collect(),
         mad_ratio: mad / runs as f64,
+        still_ratio: still / runs as f64,
     }
 }
 

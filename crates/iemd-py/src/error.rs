@@ -27,7 +27,9 @@ impl From<iemd_core::Error> for Error {
             | E::Gap { .. }
             | E::SampleRate(_)
             | E::AxisLength { .. }
-            | E::Config { .. } => PyValueError::new_err(msg),
+            | E::Config { .. }
+            | E::NoiseModel { .. }
+            | E::NoiseMismatch { .. } => PyValueError::new_err(msg),
             // The temporary IMF file of a long record: the system's fault
             // (a full disk), as Python reports such failures.
             E::TempFile(_) => PyOSError::new_err(msg),

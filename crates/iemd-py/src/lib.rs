@@ -375,6 +375,14 @@ fn ar_fit(
     Ok((m.phi, m.sigma2))
 }
 
+/// Parses and validates a noise model (any form `iemd_core::noise_model`
+/// accepts, as JSON text); returns the per-axis models as JSON.
+#[pyfunction]
+fn parse_noise_json(text: &str) -> PyResult<String> {
+    let models = iemd_core::noise_model::parse(text).map_err(Error::from)?;
+    serde_json::to_string(&models).map_err(|e| Error::from(e).into())
+}
+
 #[pymodule]
 fn _iemd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -386,5 +394,6 @@ fn _iemd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(denoise_axes, m)?)?;
     m.add_function(wrap_pyfunction!(ar_fit, m)?)?;
+    m.add_function(wrap_pyfunction!(parse_noise_json, m)?)?;
     Ok(())
 }

@@ -1,0 +1,407 @@
+//! The `iemd` choice: which candidate denoises this record, decided by a risk
+//! estimate that never sees the truth.
+//!
+//! Risk: even/odd two-fold cross-validation. Each candidate denoises the even
+//! samples (a record at fs/2, with its own decomposition, noise levels and
+//! calibration) and predicts the odd ones by band-limited half-sample
+//! interpolation ([`fractional_shift`]), and vice versa; its risk is the
+//! mean squared prediction error over both folds. For noise of variance
+//! sigma^2 the risk is about sigma^2 + the estimate's mean squared error, so
+//! the order of the risks is the order of the errors, over-smoothing and
+//! under-smoothing alike.
+//!
+//! Rule ([`choose`]): the candidate of least risk, with one exception that
+//! only a user's noise model can trigger. Without a model the record's slow
+//! wander (bias instability, rate random walk) is predictable from
+//! neighbouring samples, so the cross-validation keeps it as signal; with a
+//! model it is noise, and a candidate that rejects it (the record's `mean`,
+//! or a `spectral` gate whose noise density holds the model's drift PSD)
+//! pays for that in risk by up to the drift variance D that the model
+//! predicts over the record ([`crate::noise_model`]). Such a drift-rejecting
+//! candidate is taken when its risk exceeds the least risk by no more than D.
+//!
+//! Why no motion well above the noise can come out flat: `mean` (or any
+//! near-constant output) is one candidate among the others, never a shortcut.
+//! Its risk exceeds that of a candidate that follows the motion by about the
+//! motion's variance about its mean minus what that candidate gets wrong; so
+//! `mean` is chosen only when the motion's variance is below the best
+//! candidate's error (blind: no allowance) or below it plus D (with a
+//! model): motion of a variance well above the noise level and the model's
+//! drift never comes out constant. Steps, ramps, sweeps and bursts are
+//! tested exactly so (`denoise::tests`).
+//!
+//! Determinism: each fold is sequential code summed in a fixed order; the two
+//! folds (and, in the parent, the record's decomposition) may run on
+//! different threads, with the same result.
+
+use realfft::RealFftPlanner;
+use rustfft::{FftPlanner, num_complex::Complex};
+
+use crate::config::Config;
+use crate::emd::store::StoredDecomposition;
+use crate::error::Error;
+use crate::kalman::NoiseFit;
+use crate::model;
+use crate::noise::{Calibration, calibration};
+use crate::noise_model::NoiseModel;
+use crate::screen::{Class, Screening};
+
+use super::level::{Noise, NoiseEstimates, Source};
+use super::schemes::{ar_scheme, emd_scheme, paper_scheme};
+use super::{Candidate, interval, spectral, stft};
+
+/// Smoothing half-widths of the `spectral` candidates (bins).
+pub const SPECTRAL_HALF_WIDTHS: [usize; 2] = [2, 16];
+
+/// What a candidate computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Kind {
+    /// Whole-signal gate, smoothing half-width h.
+    Spectral(usize),
+    /// Short-time gate, window length L.
+    Stft(usize),
+    IntervalThreshold,
+    ArRts,
+    Emd,
+    Paper,
+    Mean,
+    Raw,
+}
+
+/// A candidate: what it computes and with which white level.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Cand {
+    pub kind: Kind,
+    pub source: Source,
+}
+
+impl Cand {
+    fn uses_level(self) -> bool {
+        matches!(
+            self.kind,
+            Kind::Spectral(_) | Kind::Stft(_) | Kind::IntervalThreshold
+        )
+    }
+
+    pub fn name(self) -> String {
+        let base = match self.kind {
+            Kind::Spectral(h) => format!("spectral_{}", 2 * h + 1),
+            Kind::Stft(l) => format!("stft_{l}"),
+            Kind::IntervalThreshold => "interval_threshold".into(),
+            Kind::ArRts => "ar_rts".into(),
+            Kind::Emd => "emd".into(),
+            Kind::Paper => "paper".into(),
+            Kind::Mean => "mean".into(),
+            Kind::Raw => "raw".into(),
+        };
+        if self.uses_level() {
+            format!("{base}@{}", self.source.name())
+        } else {
+            base
+        }
+    }
+
+    /// The white level it used, if any.
+    pub fn level_source(self) -> Option<Source> {
+        (self.uses_level() || self.kind == Kind::Emd).then_some(self.source)
+    }
+
+    /// Rejects the model's drift as noise (module doc).
+    fn drift_rejecting(self) -> bool {
+        self.source == Source::NoiseModel && matches!(self.kind, Kind::Spectral(_))
+            || self.kind == Kind::Mean
+    }
+}
+
+/// The candidates: with a model, every level-using one at the model's level;
+/// blind, at both record levels.
+pub(crate) fn candidates(with_model: bool) -> Vec<Cand> {
+    let sources: &[Source] = if with_model {
+        &[Source::NoiseModel]
+    } else {
+        &[Source::Imf1Median, Source::StillWindows]
+    };
+    let mut out = Vec::new();
+    for &source in sources {
+        for h in SPECTRAL_HALF_WIDTHS {
+            out.push(Cand {
+                kind: Kind::Spectral(h),
+                source,
+            });
+        }
+        for l in stft::WINDOWS {
+            out.push(Cand {
+                kind: Kind::Stft(l),
+                source,
+            });
+        }
+        out.push(Cand {
+            kind: Kind::IntervalThreshold,
+            source,
+        });
+    }
+    for kind in [Kind::ArRts, Kind::Emd, Kind::Paper, Kind::Mean, Kind::Raw] {
+        out.push(Cand {
+            kind,
+            source: Source::Imf1Median,
+        });
+    }
+    out
+}
+
+/// What applying a candidate gives.
+pub(crate) struct Applied {
+    pub y: Vec<f64>,
+    pub model: Option<NoiseFit>,
+    pub classes: Vec<Class>,
+}
+
+/// Everything a candidate may read about one series.
+pub(crate) struct Inputs<'a> {
+    pub x: &'a [f64],
+    pub fs: f64,
+    pub d: &'a StoredDecomposition,
+    pub screening: &'a Screening,
+    pub cal: &'a Calibration,
+    pub levels: &'a NoiseEstimates,
+    pub model: Option<&'a NoiseModel>,
+}
+
+pub(crate) fn apply(
+    c: Cand,
+    inp: &Inputs,
+    cfg: &Config,
+    planner: &mut RealFftPlanner<f64>,
+) -> Result<Applied, Error> {
+    let dc = &cfg.denoise;
+    let n_imfs = inp.d.n_imfs();
+    let sigma = inp.levels.of(c.source);
+    let noise = Noise {
+        sigma,
+        model: if c.source == Source::NoiseModel {
+            inp.model
+        } else {
+            None
+        },
+        fs: inp.fs,
+    };
+    let whole = |y: Vec<f64>, class: Class| Applied {
+        y,
+        model: None,
+        classes: vec![class; n_imfs],
+    };
+    Ok(match c.kind {
+        // Whole-signal filters drop no IMF.
+        Kind::Spectral(h) => whole(spectral::gate(inp.x, &noise, h, planner), Class::Signal),
+        Kind::Stft(l) => whole(stft::gate(inp.x, &noise, l, planner), Class::Signal),
+        Kind::IntervalThreshold => {
+            let (y, classes) = interval::interval_threshold(inp.d, inp.cal, sigma, dc.threshold_c)?;
+            Applied {
+                y,
+                model: None,
+                classes,
+            }
+        }
+        Kind::ArRts => {
+            let (y, model) = ar_scheme(inp.x, dc);
+            Applied {
+                y,
+                model,
+                classes: vec![Class::Signal; n_imfs],
+            }
+        }
+        Kind::Emd => {
+            let (y, keep_from) = emd_scheme(inp.d, inp.cal, inp.levels.imf1_median)?;
+            Applied {
+                y,
+                model: None,
+                classes: (0..n_imfs)
+                    .map(|i| {
+                        if i < keep_from {
+                            Class::Noise
+                        } else {
+                            Class::Signal
+                        }
+                    })
+                    .collect(),
+            }
+        }
+        Kind::Paper => {
+            let (y, _) = paper_scheme(inp.d, inp.screening, dc)?;
+            Applied {
+                y,
+                model: None,
+                classes: (0..n_imfs).map(|i| inp.screening.class(i)).collect(),
+            }
+        }
+        Kind::Mean => whole(vec![model::mean(inp.x); inp.x.len()], Class::Noise),
+        Kind::Raw => whole(inp.x.to_vec(), Class::Signal),
+    })
+}
+
+/// The decision: the chosen candidate's index and every candidate's risk.
+pub(crate) struct Choice {
+    pub chosen: usize,
+    pub candidates: Vec<Candidate>,
+    /// The drift allowance D used (with a model).
+    pub drift_variance: Option<f64>,
+}
+
+/// The rule of the module doc, given each candidate's risk.
+pub(crate) fn rule(cands: &[Cand], risks: &[f64], drift_variance: Option<f64>) -> usize {
+    let argmin = |keep: &dyn Fn(usize) -> bool| {
+        (0..cands.len())
+            .filter(|&i| keep(i) && risks[i].is_finite())
+            .min_by(|&a, &b| risks[a].total_cmp(&risks[b]))
+    };
+    let raw = cands.iter().position(|c| c.kind == Kind::Raw).unwrap_or(0);
+    let best = argmin(&|_| true).unwrap_or(raw);
+    match (drift_variance, argmin(&|i| cands[i].drift_rejecting())) {
+        (Some(d), Some(r)) if risks[r] <= risks[best] + d => r,
+        _ => best,
+    }
+}
+
+/// Cross-validates every candidate on `x` (at `fs`) and applies the rule.
+pub(crate) fn choose(
+    x: &[f64],
+    fs: f64,
+    cfg: &Config,
+    model: Option<&NoiseModel>,
+    lean: bool,
+) -> Result<Choice, Error> {
+    let cands = candidates(model.is_some());
+    let risks = cross_validate(x, fs, &cands, cfg, model, lean)?;
+    let drift_variance = model.map(|m| m.drift_variance(x.len() as f64 / fs, fs));
+    let chosen = rule(&cands, &risks, drift_variance);
+    Ok(Choice {
+        chosen,
+        candidates: cands
+            .iter()
+            .zip(&risks)
+            .map(|(c, &r)| Candidate {
+                name: c.name(),
+                cv_risk: r,
+            })
+            .collect(),
+        drift_variance,
+    })
+}
+
+/// Even/odd two-fold cross-validated risk of each candidate; the two folds run
+/// in parallel, each summed in a fixed order.
+fn cross_validate(
+    x: &[f64],
+    fs: f64,
+    cands: &[Cand],
+    cfg: &Config,
+    model: Option<&NoiseModel>,
+    lean: bool,
+) -> Result<Vec<f64>, Error> {
+    let even: Vec<f64> = x.iter().step_by(2).copied().collect();
+    let odd: Vec<f64> = x.iter().skip(1).step_by(2).copied().collect();
+    // Fold 1: fit on even, predict odd at +1/2; fold 2: fit on odd, predict even at -1/2.
+    // One after the other for a long record: side by side, with their
+    // screening and prediction buffers, they measured 2.2 GB at 1e7 samples
+    // (benches/memory.sh), against 1.5 GB.
+    let (r1, r2) = crate::parallel::join_if(
+        !lean,
+        || fold_errors(&even, &odd, 0.5, fs / 2.0, cands, cfg, model, lean),
+        || fold_errors(&odd, &even, -0.5, fs / 2.0, cands, cfg, model, lean),
+    );
+    let (r1, r2) = (r1?, r2?);
+    Ok(r1
+        .iter()
+        .zip(&r2)
+        .map(|(a, b)| (a + b) / x.len() as f64)
+        .collect())
+}
+
+/// Sum of squared prediction errors of each candidate fitted on `train` (at
+/// `fs` Hz) and shifted by `shift` samples onto `test`.
+#[allow(clippy::too_many_arguments)]
+fn fold_errors(
+    train: &[f64],
+    test: &[f64],
+    shift: f64,
+    fs: f64,
+    cands: &[Cand],
+    cfg: &Config,
+    model: Option<&NoiseModel>,
+    lean: bool,
+) -> Result<Vec<f64>, Error> {
+    let dc = &cfg.denoise;
+    let (d, screening) = super::decompose_and_screen(train, cfg, lean)?;
+    let cal = calibration(
+        train.len(),
+        dc.calibration_len,
+        dc.calibration_runs,
+        &cfg.emd,
+    );
+    let levels = super::record_levels(&d, &cal, model, fs)?;
+    let inp = Inputs {
+        x: train,
+        fs,
+        d: &d,
+        screening: &screening,
+        cal: &cal,
+        levels: &levels,
+        model,
+    };
+    let mut planner = FftPlanner::new();
+    let mut real = RealFftPlanner::new();
+    cands
+        .iter()
+        .map(|&c| {
+            let est = apply(c, &inp, cfg, &mut real)?.y;
+            let pred = fractional_shift(&est, shift, test.len(), &mut planner);
+            Ok(test
+                .iter()
+                .zip(&pred)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>())
+        })
+        .collect()
+}
+
+/// Band-limited values of `v` at positions i + shift, i = 0..len, from the FFT of
+/// its half-sample-symmetric extension (v, reversed v), which has no jump at the
+/// ends. The Nyquist bin, whose phase a half-sample shift leaves undefined, is
+/// dropped. O(M log M).
+pub fn fractional_shift(
+    v: &[f64],
+    shift: f64,
+    len: usize,
+    planner: &mut FftPlanner<f64>,
+) -> Vec<f64> {
+    let m = v.len();
+    let l = 2 * m;
+    let mut a: Vec<Complex<f64>> = v
+        .iter()
+        .chain(v.iter().rev())
+        .map(|&x| Complex::new(x, 0.0))
+        .collect();
+    planner.plan_fft_forward(l).process(&mut a);
+    for (k, c) in a.iter_mut().enumerate() {
+        let f = if k <= l / 2 {
+            k as f64
+        } else {
+            k as f64 - l as f64
+        };
+        if l % 2 == 0 && k == l / 2 {
+            *c = Complex::new(0.0, 0.0);
+            continue;
+        }
+        let ph = 2.0 * std::f64::consts::PI * f * shift / l as f64;
+        *c *= Complex::new(ph.cos(), ph.sin());
+    }
+    planner.plan_fft_inverse(l).process(&mut a);
+    let scale = 1.0 / l as f64;
+    (0..len)
+        .map(|i| {
+            // Positions past the end read the symmetric extension (index wraps
+            // to its mirror image), never out of bounds.
+            a[i.min(l - 1)].re * scale
+        })
+        .collect()
+}

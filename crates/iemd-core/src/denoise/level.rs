@@ -1,0 +1,144 @@
+//! The noise a candidate removes: a white level sigma (per-sample standard
+//! deviation) and, with a sensor noise model, its drift spectrum.
+//!
+//! White level, three sources ([`Source`]):
+//! * `imf1_median`: sigma = (median |IMF_1| / 0.6745) / beta, beta the same
+//!   ratio on unit white noise ([`crate::noise`]). Within 5% on swings,
+//!   drives, steps, tones and still records; robust to the signal that mode
+//!   mixing puts into IMF_1. It fails on motion that fills the finest scale
+//!   (a walk): 10-40x too high there.
+//! * `still_windows`: the stillest stretches of the record. IMF_1 is cut into
+//!   windows of [`WINDOW`] samples; sigma = q_0.1(window RMS) / gamma, gamma
+//!   the same 10% quantile on unit white noise (calibrated, so white noise
+//!   gives sigma back). Where the record has still stretches (the first
+//!   seconds of a walk, stops in a drive) they hold the lowest windows. On
+//!   stationary noise it agrees with `imf1_median`.
+//! * `noise_model`: sigma = N_s sqrt(fs) from the user's model
+//!   ([`crate::noise_model`]); then no level is read from the record.
+//!
+//! Without a model both record levels become candidates and the
+//! cross-validation decides: an over-estimated level over-smooths, which the
+//! prediction error of the held-out samples sees.
+//!
+//! Noise density of a series at fs_x Hz, in per-sample variance units (white
+//! noise has the flat density sigma^2 at every frequency):
+//! N(f) = sigma^2 + fs_x S_drift(f), S_drift the model's two-sided drift PSD
+//! (zero without a model). Cost: O(N) (a selection per quantile).
+
+use serde::{Deserialize, Serialize};
+
+use crate::noise::{Calibration, median_abs, sigma_from_imf1};
+use crate::noise_model::NoiseModel;
+
+/// Samples per window of the `still_windows` level.
+pub const WINDOW: usize = 64;
+/// Quantile of the window levels taken as the still level.
+pub const QUANTILE: f64 = 0.1;
+
+/// Where a white level came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    Imf1Median,
+    StillWindows,
+    NoiseModel,
+}
+
+impl Source {
+    pub fn name(self) -> &'static str {
+        match self {
+            Source::Imf1Median => "imf1_median",
+            Source::StillWindows => "still_windows",
+            Source::NoiseModel => "noise_model",
+        }
+    }
+}
+
+/// The white levels of one series.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoiseEstimates {
+    pub imf1_median: f64,
+    pub still_windows: f64,
+    /// From the noise model, when there is one.
+    pub noise_model: Option<f64>,
+}
+
+impl NoiseEstimates {
+    pub fn of(&self, s: Source) -> f64 {
+        match s {
+            Source::Imf1Median => self.imf1_median,
+            Source::StillWindows => self.still_windows,
+            Source::NoiseModel => self.noise_model.unwrap_or(self.imf1_median),
+        }
+    }
+}
+
+/// The level used, and its source (the report's `noise_level`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoiseLevel {
+    pub sigma: f64,
+    pub source: Source,
+}
+
+/// RMS of each whole window of `WINDOW` samples.
+pub fn window_levels(imf1: &[f64]) -> Vec<f64> {
+    imf1.chunks_exact(WINDOW)
+        .map(|w| (w.iter().map(|v| v * v).sum::<f64>() / WINDOW as f64).sqrt())
+        .collect()
+}
+
+/// The `QUANTILE` of `v` (lower order statistic); 0 when empty.
+pub fn quantile(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let i = ((v.len() as f64 * QUANTILE) as usize).min(v.len() - 1);
+    *v.select_nth_unstable_by(i, f64::total_cmp).1
+}
+
+/// The record's white levels from its IMF_1, and the model's at `fs`.
+pub fn estimates(
+    imf1: &[f64],
+    cal: &Calibration,
+    model: Option<&NoiseModel>,
+    fs: f64,
+) -> NoiseEstimates {
+    let imf1_median = sigma_from_imf1(imf1, cal);
+    let mut w = window_levels(imf1);
+    // Fewer than 10 windows: no quantile worth the name.
+    let still_windows = if w.len() >= 10 && cal.still_ratio > 0.0 {
+        quantile(&mut w) / cal.still_ratio
+    } else {
+        imf1_median
+    };
+    NoiseEstimates {
+        imf1_median,
+        still_windows,
+        noise_model: model.map(|m| m.white_sigma(fs)),
+    }
+}
+
+/// The noise one candidate removes from a series sampled at `fs` Hz.
+#[derive(Debug, Clone, Copy)]
+pub struct Noise<'a> {
+    pub sigma: f64,
+    pub model: Option<&'a NoiseModel>,
+    pub fs: f64,
+}
+
+impl Noise<'_> {
+    /// N(f), per-sample variance units (module doc).
+    pub fn density(&self, f: f64) -> f64 {
+        let white = self.sigma * self.sigma;
+        match self.model {
+            Some(m) if f > 0.0 => white + self.fs * m.drift_psd(f),
+            Some(_) => f64::INFINITY,
+            None => white,
+        }
+    }
+}
+
+/// Median |x| / 0.6745 of a series (exposed for the calibration's tests).
+pub fn mad_sigma(x: &[f64]) -> f64 {
+    median_abs(x) / 0.6745
+}

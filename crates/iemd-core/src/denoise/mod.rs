@@ -1,0 +1,467 @@
+//! The denoiser: decompose -> screen -> candidates -> choice -> reconstruct,
+//! and the paper's three schemes. One file per part: [`schemes`] (`paper`,
+//! `ar`, `emd`), [`level`] (the noise each candidate removes), one per
+//! candidate ([`spectral`], [`stft`], [`interval`]), and [`choice`] (the
+//! risk estimate and the rule).
+//!
+//! Schemes ([`Scheme`]):
+//! * `paper` (scheme 3, literally): EMD; Bhattacharyya j and ACF k
+//!   ([`crate::screen`]); IMF_1..IMF_j dropped; each mixed IMF_{j+1}..IMF_k
+//!   modelled by AR(p), p by the least-squares BIC over 1..=p_max, then a Kalman
+//!   RTS smoother (or causal filter) with the AR part and R refitted jointly by
+//!   maximum likelihood at that order ([`crate::kalman::fit_ar_plus_noise`]);
+//!   signal IMFs and the residue kept. y' = sum filtered mixed + sum signal + r.
+//! * `ar` (scheme 1): the whole signal as AR(p) + white(R), p and R by maximum
+//!   likelihood and the state-space BIC, then the smoother (or filter).
+//! * `emd` (scheme 2, traditional EMD denoising): drop the leading IMFs whose
+//!   energy is not significantly above the white-noise energy W_k sigma^2
+//!   ([`crate::noise`]): IMF_k is noise while E_k <= W_k sigma^2 (1 + 2.5
+//!   sqrt(2 / nu_k)), nu_k its number of extrema (about its degrees of freedom;
+//!   a 2.5 sigma bound on the chi-square spread of a noise IMF's energy); the
+//!   first significant IMF and all after it are kept.
+//! * `iemd` (the default): the robust form, a choice per record among
+//!   candidates, EMD supplying the noise model. Why it looks the way it does,
+//!   each point measured: (a) the literal j and k boundaries misplace the
+//!   noise/signal split (on a swept sine they delete the sweep), and a
+//!   narrowband mixed IMF is explained by its AR model with R near 0, so the
+//!   Kalman step removes almost nothing; (b) a strong tone is spread by EMD
+//!   over several IMFs whose artefacts cancel in the sum, so per-IMF
+//!   processing breaks the cancellation and some candidate must work on the
+//!   whole signal; (c) an ungated Wiener gain leaks chance noise ("musical
+//!   noise"), so every gain is gated by a significance margin; (d) no single
+//!   candidate wins on every kind of record. The candidates:
+//!     - `spectral_m` ([`spectral`]): a gated Wiener gain on the whole
+//!       signal's smoothed periodogram (m = 5 and 33 bins): tones, swings,
+//!       slow ramps and sweeps (the half-sample symmetric extension leaks
+//!       nothing from the ends);
+//!     - `stft_L` ([`stft`]): the same gate in short-time Fourier frames of
+//!       L = 64, 256, 1024 samples: drives, bursts, steps, walks;
+//!     - `interval_threshold` ([`interval`]): EMD interval thresholding,
+//!       steps and bursts;
+//!     - `ar_rts` (scheme 1), `emd` (scheme 2), `paper` (scheme 3);
+//!     - `mean`: the record's mean; `raw`: the input, so the choice is never
+//!       worse than doing nothing by the risk estimate.
+//!
+//!   Each gate-based candidate runs at each white level available
+//!   ([`level`]): blind, the median of |IMF_1| and the stillest windows of
+//!   IMF_1 (a walk's first seconds); with a sensor noise model, its level
+//!   and drift spectrum only. The choice ([`choice`]) is the least even/odd
+//!   cross-validated risk; with a noise model a drift-rejecting candidate
+//!   (`mean`, `spectral` at the model's density) is preferred while its risk
+//!   exceeds the least by no more than the drift variance the model predicts
+//!   over the record. No shortcut decides before the risk estimate, so no
+//!   motion well above the noise comes out flat ([`choice`] says why).
+//!   Screening (j, k, the distances and ACF variances) is computed and
+//!   reported in every scheme as diagnostics.
+//!
+//! A noise model ([`crate::noise_model`], `denoise.noise`) is checked
+//! against the record: its white level may not exceed twice the record's
+//! median-|IMF_1| level (the record cannot be quieter than its sensor), nor
+//! fall below a twentieth of its stillest windows' level (a model of another
+//! sensor, rate or unit); either is an error, never a silent fallback.
+//!
+//! Cost: one EMD of the record plus, for `iemd`, one EMD of each half and the
+//! white-noise calibration (cached); the gates are O(N log N) each, the AR
+//! fits O(N_fit p_max^2 grid) with N_fit <= `ml_max_samples`. What does not
+//! need the record's decomposition (the cross-validation) runs beside it, and
+//! the two cross-validation halves run side by side
+//! ([`crate::parallel::join`]); each is sequential code, so the result does not
+//! depend on the number of threads. Memory: the record's IMFs (n_imfs N) and,
+//! while the cross-validation runs, those of both halves, plus each running
+//! decomposition's buffers (about 10 N). A record of more than
+//! `denoise.low_memory_above` samples (default 2^21) is denoised in the
+//! low-memory way ([`low_memory`]): every decomposition keeps IMF_1 in memory
+//! and the other IMFs in an anonymous temporary file ([`crate::emd::store`]),
+//! which each stage reads back one IMF at a time, and the parts above (and the
+//! axes in [`denoise_axes`]) run one after another, so one decomposition runs
+//! at a time. The arithmetic is the same, so is the output, bit for bit; the
+//! price is the lost parallelism and a few sequential reads of the file.
+
+pub mod choice;
+pub mod interval;
+pub mod level;
+pub mod schemes;
+pub mod spectral;
+pub mod stft;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{Config, Scheme};
+use crate::emd::store::StoredDecomposition;
+use crate::emd::{ImfDiagnostics, decompose_stored};
+use crate::error::Error;
+use crate::gaps::Gap;
+use crate::kalman::NoiseFit;
+use crate::model::{ArModel, Checks, Family, Whiteness};
+use crate::noise::{Calibration, calibration};
+use crate::noise_model::{NoiseModel, per_axis};
+use crate::screen::{Class, Screening, screen_stored};
+
+pub use choice::fractional_shift;
+use level::{NoiseEstimates, NoiseLevel, Source};
+
+/// Fewest samples the denoiser accepts.
+pub const MIN_SAMPLES: usize = 64;
+
+/// The model of one mixed IMF (scheme `paper`), with every check reported.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MixedModel {
+    /// 1-based IMF index.
+    pub imf: usize,
+    /// Zero-mean and normality checks (not gating).
+    pub checks: Checks,
+    /// Family from the ACF/PACF cut-offs (paper Table 1).
+    pub family: Family,
+    /// Least-squares AR model at the BIC order, and the BIC of each order 1..
+    pub least_squares: ArModel,
+    pub bic: Vec<f64>,
+    /// Yule-Walker (Levinson-Durbin) model of the same order.
+    pub yule_walker: ArModel,
+    /// Whiteness of the least-squares residual.
+    pub whiteness: Whiteness,
+    /// The state-space model used by the Kalman step: AR part and R by maximum
+    /// likelihood at the BIC order.
+    pub kalman: Option<NoiseFit>,
+}
+
+/// The risk estimate of one `iemd` candidate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    pub name: String,
+    /// Even/odd cross-validated mean squared prediction error.
+    pub cv_risk: f64,
+}
+
+/// Everything the denoiser computed for one axis: the series and the report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Denoised {
+    /// The denoised series, same length as the input.
+    pub denoised: Vec<f64>,
+    /// The decomposition of the input: IMF_1 first, and the residue.
+    pub imfs: Vec<Vec<f64>>,
+    pub residue: Vec<f64>,
+    /// Everything else: screening, classes, models, the `iemd` choice.
+    pub report: Report,
+}
+
+/// What the denoiser found besides the series: what the CLI's `--json` report
+/// and the Python result's `report` hold, per axis. Units: the input's (deg/s
+/// for gyro rates); noise_sigma is the white-noise standard deviation per sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub scheme: Scheme,
+    pub n_imfs: usize,
+    /// Sifting diagnostics of each IMF.
+    pub diagnostics: Vec<ImfDiagnostics>,
+    /// Noise boundary j and signal boundary k (1-based, screening), and the
+    /// screening statistics.
+    pub j: usize,
+    pub k: usize,
+    pub bhattacharyya: Vec<f64>,
+    pub acf_variance: Vec<f64>,
+    pub acf_lags: usize,
+    /// Class of each IMF as the scheme used it (`paper`: the screening's;
+    /// `emd`: noise or signal; `iemd`: as the chosen candidate used them: for
+    /// interval thresholding noise when no interval was kept, signal when all
+    /// were, mixed otherwise; signal for every IMF under the whole-signal
+    /// candidates (`spectral`, `stft`, `ar_rts`, `raw`), which drop none;
+    /// noise for every IMF under `mean`).
+    pub classes: Vec<Class>,
+    /// Models of the mixed IMFs (scheme `paper`).
+    pub models: Vec<MixedModel>,
+    /// Whole-signal model (schemes `ar`, and `iemd` when it chose `ar_rts`).
+    pub signal_model: Option<NoiseFit>,
+    /// White noise level sigma (per sample) that the scheme or the chosen
+    /// candidate used (schemes `emd`, `iemd`; None for `paper` and `ar`, and
+    /// for the candidates that use none), and where it came from.
+    pub noise_sigma: Option<f64>,
+    pub noise_level: Option<NoiseLevel>,
+    /// Every white level estimated (schemes `emd`, `iemd`): from IMF_1's
+    /// median, from its stillest windows, and from the noise model.
+    pub noise_estimates: Option<NoiseEstimates>,
+    /// `iemd` with a noise model: the drift variance D it predicts over the
+    /// record, the choice's allowance for drift-rejecting candidates.
+    pub drift_variance: Option<f64>,
+    /// `iemd`: the candidates with their cross-validated risks, and the one
+    /// chosen.
+    pub candidates: Vec<Candidate>,
+    pub chosen: Option<String>,
+    /// Runs of non-finite input samples filled by interpolation before
+    /// denoising (`denoise.fill_gaps`; empty when there were none).
+    pub gaps_filled: Vec<Gap>,
+}
+
+/// Denoises one axis sampled at `fs` Hz.
+pub fn denoise(x: &[f64], fs: f64, cfg: &Config) -> Result<Denoised, Error> {
+    denoise_with(x, fs, cfg, true)
+}
+
+/// The noise model of each of `n_axes` axes (`denoise.noise`), checked.
+fn models_of(cfg: &Config, n_axes: usize) -> Result<Vec<Option<NoiseModel>>, Error> {
+    match &cfg.denoise.noise {
+        None => Ok(vec![None; n_axes]),
+        Some(models) => {
+            models.iter().try_for_each(NoiseModel::validate)?;
+            Ok(per_axis(models, n_axes)?.into_iter().map(Some).collect())
+        }
+    }
+}
+
+/// [`denoise`], with the record's IMFs and residue in the result only when
+/// `keep_imfs` holds; otherwise `imfs` and `residue` come back empty, and the
+/// IMFs of a long record are never read back into memory (what the command
+/// line does unless it plots them).
+pub fn denoise_with(x: &[f64], fs: f64, cfg: &Config, keep_imfs: bool) -> Result<Denoised, Error> {
+    cfg.validate()?;
+    if !(fs.is_finite() && fs > 0.0) {
+        return Err(Error::SampleRate(fs));
+    }
+    if x.is_empty() {
+        return Err(Error::EmptyInput);
+    }
+    let model = models_of(cfg, 1)?.remove(0);
+    let (x, gaps) = crate::gaps::fill(x, cfg.denoise.fill_gaps, None)?;
+    if x.len() < MIN_SAMPLES {
+        return Err(Error::TooShort {
+            len: x.len(),
+            min: MIN_SAMPLES,
+            what: "denoising",
+        });
+    }
+    let mut d = denoise_checked(&x, fs, cfg, model.as_ref(), None, keep_imfs)?;
+    d.report.gaps_filled = gaps;
+    Ok(d)
+}
+
+/// Denoises each axis, in parallel across axes (one after another for a long
+/// record, [`low_memory`]); the result equals calling [`denoise`] on each
+/// (with that axis's noise model when `denoise.noise` holds one per axis).
+pub fn denoise_axes(axes: &[&[f64]], fs: f64, cfg: &Config) -> Result<Vec<Denoised>, Error> {
+    denoise_axes_with(axes, fs, cfg, true)
+}
+
+/// [`denoise_axes`], with the IMFs and residues in the result only when
+/// `keep_imfs` holds (see [`denoise_with`]).
+pub fn denoise_axes_with(
+    axes: &[&[f64]],
+    fs: f64,
+    cfg: &Config,
+    keep_imfs: bool,
+) -> Result<Vec<Denoised>, Error> {
+    cfg.validate()?;
+    if !(fs.is_finite() && fs > 0.0) {
+        return Err(Error::SampleRate(fs));
+    }
+    let models = models_of(cfg, axes.len())?;
+    let filled = crate::gaps::fill_axes(axes, cfg.denoise.fill_gaps)?;
+    if axes[0].len() < MIN_SAMPLES {
+        return Err(Error::TooShort {
+            len: axes[0].len(),
+            min: MIN_SAMPLES,
+            what: "denoising",
+        });
+    }
+    let items: Vec<(usize, &[f64])> = filled
+        .iter()
+        .enumerate()
+        .map(|(i, (x, _))| (i, x.as_ref()))
+        .collect();
+    let out = crate::parallel::map_if(!low_memory(axes[0].len(), cfg), &items, |&(i, x)| {
+        let axis = (axes.len() > 1).then_some(i);
+        denoise_checked(x, fs, cfg, models[i].as_ref(), axis, keep_imfs)
+    });
+    let mut out = out.into_iter().collect::<Result<Vec<_>, _>>()?;
+    for (d, (_, gaps)) in out.iter_mut().zip(filled) {
+        d.report.gaps_filled = gaps;
+    }
+    Ok(out)
+}
+
+/// Whether a record of `n` samples is denoised in the low-memory way: more
+/// than `denoise.low_memory_above` samples. Its IMFs (all but IMF_1) are then
+/// kept in a temporary file ([`crate::emd::store`]), the parts of the
+/// denoiser run one after another, and the axes of a recording one at a time;
+/// the output is the same, bit for bit.
+pub fn low_memory(n: usize, cfg: &Config) -> bool {
+    n > cfg.denoise.low_memory_above
+}
+
+/// Bytes of IMFs a decomposition of `n` samples keeps in memory: all of them,
+/// or in the low-memory way only IMF_1 (read by every IMF-based scheme).
+fn imf_budget(n: usize, lean: bool) -> usize {
+    if lean { 8 * n } else { usize::MAX }
+}
+
+/// The decomposition of `x` and its screening.
+fn decompose_and_screen(
+    x: &[f64],
+    cfg: &Config,
+    lean: bool,
+) -> Result<(StoredDecomposition, Screening), Error> {
+    let d = decompose_stored(x, &cfg.emd, imf_budget(x.len(), lean))?;
+    let s = screen_stored(x, &d.imfs, &cfg.screen)?;
+    Ok((d, s))
+}
+
+/// The white levels of a decomposed series at `fs` Hz ([`level`]).
+fn record_levels(
+    d: &StoredDecomposition,
+    cal: &Calibration,
+    model: Option<&NoiseModel>,
+    fs: f64,
+) -> Result<NoiseEstimates, Error> {
+    if d.imfs.is_empty() {
+        return Ok(NoiseEstimates {
+            imf1_median: 0.0,
+            still_windows: 0.0,
+            noise_model: model.map(|m| m.white_sigma(fs)),
+        });
+    }
+    Ok(level::estimates(&d.imfs.get(0)?, cal, model, fs))
+}
+
+/// A model whose white level the record contradicts is an error (module doc).
+fn check_model(levels: &NoiseEstimates, axis: Option<usize>) -> Result<(), Error> {
+    let Some(model) = levels.noise_model else {
+        return Ok(());
+    };
+    if model > 2.0 * levels.imf1_median && levels.imf1_median > 0.0 {
+        return Err(Error::NoiseMismatch {
+            axis,
+            model,
+            record: levels.imf1_median,
+            relation: "more than twice",
+            reason: "a record cannot be quieter than its sensor: a model of another sensor, rate or unit?",
+        });
+    }
+    if model < levels.still_windows / 20.0 {
+        return Err(Error::NoiseMismatch {
+            axis,
+            model,
+            record: levels.still_windows,
+            relation: "less than a twentieth of",
+            reason: "even the stillest stretches are far noisier than the model: another sensor, rate or unit?",
+        });
+    }
+    Ok(())
+}
+
+fn denoise_checked(
+    x: &[f64],
+    fs: f64,
+    cfg: &Config,
+    model: Option<&NoiseModel>,
+    axis: Option<usize>,
+    keep_imfs: bool,
+) -> Result<Denoised, Error> {
+    let dc = &cfg.denoise;
+    let lean = low_memory(x.len(), cfg);
+    // The decomposition and screening of the record, and beside them what does
+    // not need them (the whole-signal AR fit, the cross-validation).
+    let (record, side) = crate::parallel::join_if(
+        !lean,
+        || decompose_and_screen(x, cfg, lean),
+        || match dc.scheme {
+            Scheme::Ar => Ok(Side::Ar(schemes::ar_scheme(x, dc))),
+            Scheme::Iemd => choice::choose(x, fs, cfg, model, lean).map(Side::Choice),
+            Scheme::Paper | Scheme::Emd => Ok(Side::None),
+        },
+    );
+    let (d, screening) = record?;
+    let mut report = Report {
+        scheme: dc.scheme,
+        n_imfs: d.n_imfs(),
+        diagnostics: d.diagnostics.clone(),
+        j: screening.j,
+        k: screening.k,
+        bhattacharyya: screening.bhattacharyya.clone(),
+        acf_variance: screening.acf_variance.clone(),
+        acf_lags: screening.acf_lags,
+        classes: (0..d.n_imfs()).map(|i| screening.class(i)).collect(),
+        models: Vec::new(),
+        signal_model: None,
+        noise_sigma: None,
+        noise_level: None,
+        noise_estimates: None,
+        drift_variance: None,
+        candidates: Vec::new(),
+        chosen: None,
+        gaps_filled: Vec::new(),
+    };
+    let side = side?;
+    let denoised = match (dc.scheme, side) {
+        (Scheme::Paper, _) => {
+            let (y, models) = schemes::paper_scheme(&d, &screening, dc)?;
+            report.models = models;
+            y
+        }
+        (_, Side::Ar((y, m))) => {
+            report.signal_model = m;
+            y
+        }
+        (scheme, side) => {
+            let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
+            let levels = record_levels(&d, &cal, model, fs)?;
+            check_model(&levels, axis)?;
+            let cand = match side {
+                Side::Choice(c) => {
+                    let cands = choice::candidates(model.is_some());
+                    let chosen = cands[c.chosen];
+                    report.chosen = Some(chosen.name());
+                    report.candidates = c.candidates;
+                    report.drift_variance = c.drift_variance;
+                    chosen
+                }
+                _ => {
+                    debug_assert_eq!(scheme, Scheme::Emd);
+                    choice::Cand {
+                        kind: choice::Kind::Emd,
+                        source: Source::Imf1Median,
+                    }
+                }
+            };
+            let inp = choice::Inputs {
+                x,
+                fs,
+                d: &d,
+                screening: &screening,
+                cal: &cal,
+                levels: &levels,
+                model,
+            };
+            let r = choice::apply(cand, &inp, cfg, &mut realfft::RealFftPlanner::new())?;
+            report.classes = r.classes;
+            report.signal_model = r.model;
+            if let Some(source) = cand.level_source() {
+                let sigma = levels.of(source);
+                report.noise_sigma = Some(sigma);
+                report.noise_level = Some(NoiseLevel { sigma, source });
+            }
+            report.noise_estimates = Some(levels);
+            r.y
+        }
+    };
+    let (imfs, residue) = if keep_imfs {
+        (d.imfs.into_vecs()?, d.residue)
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    Ok(Denoised {
+        denoised,
+        imfs,
+        residue,
+        report,
+    })
+}
+
+/// What a scheme computes without the decomposition of the record, beside it.
+enum Side {
+    None,
+    /// Scheme `ar`: the estimate and the model.
+    Ar((Vec<f64>, Option<NoiseFit>)),
+    /// Scheme `iemd`: the choice.
+    Choice(choice::Choice),
+}
+
+#[cfg(test)]
+mod tests;

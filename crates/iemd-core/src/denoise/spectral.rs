@@ -1,0 +1,102 @@
+//! Candidate `spectral`: a gated Wiener estimator on the whole signal, with
+//! EMD (or the user's model) supplying the noise density N(f).
+//!
+//! The record x_0..x_{n-1} is extended half-sample symmetrically to 2n
+//! samples (x, reversed x), so the ends join without a jump (a ramp or a
+//! slow sweep leaks no 1/f tail over the spectrum), and transformed: its
+//! bins X_k, k = 0..n, are 2 e^{i pi k / 2n} C_k with C_k the DCT-II of x.
+//! For white noise of variance sigma^2 the C_k are independent, so
+//! I_k = |X_k|^2 / 2n has mean sigma^2 and 1 degree of freedom.
+//!
+//! * Smoothed periodogram P_k = mean of I over the m = 2h + 1 bins
+//!   k - h..k + h (fewer at the ends): under noise alone P_k / N(f_k) ~
+//!   chi^2_m / m, f_k = k fs / 2n.
+//! * Gate: a bin passes only when P_k > t_m N(f_k), t_m the upper
+//!   alpha / n quantile of chi^2_m / m (alpha = [`ALPHA`], a Bonferroni bound
+//!   over the n bins tested: over the whole record, chance passes a bin with
+//!   probability about alpha), so chance peaks do not pass.
+//! * Gain g_k = 1 - N(f_k) / P_k on a passing bin (Wiener, on the smoothed
+//!   power), 0 elsewhere; the mean (k = 0) is kept. y = inverse of g X,
+//!   first n samples.
+//!
+//! With a noise model N(f) holds the drift PSD, which is infinite at f -> 0:
+//! the slow wander a static record shows is then noise, not signal, and a
+//! still record comes out near its mean. Why on the whole signal: a strong
+//! tone is spread by EMD over several IMFs whose artefacts cancel in the sum;
+//! per-IMF processing breaks the cancellation, a whole-signal gain does not.
+//! Two widths h are candidates: narrow (tones, a few bins) and wide
+//! (broadband motion, whose per-bin SNR is low but whose smoothed power is
+//! steady). Cost: two real FFTs of 2n samples, O(n log n), and O(n) for the
+//! gate.
+
+use realfft::RealFftPlanner;
+use rustfft::num_complex::Complex;
+
+use super::level::Noise;
+
+/// Family-wise probability that chance noise passes the gate anywhere.
+pub const ALPHA: f64 = 0.05;
+
+/// Upper `alpha / tests` quantile of chi^2_m / m.
+pub(crate) fn gate_threshold(m: f64, tests: usize) -> f64 {
+    let p = (ALPHA / tests.max(1) as f64).min(0.5);
+    crate::allan::chi2_quantile(1.0 - p, m) / m
+}
+
+/// The gated estimate of `x` (sampled at `noise.fs`) with smoothing
+/// half-width `h` bins.
+pub fn gate(x: &[f64], noise: &Noise, h: usize, planner: &mut RealFftPlanner<f64>) -> Vec<f64> {
+    let n = x.len();
+    let l = 2 * n;
+    let fwd = planner.plan_fft_forward(l);
+    let inv = planner.plan_fft_inverse(l);
+    let mut buf: Vec<f64> = x.iter().chain(x.iter().rev()).copied().collect();
+    let mut spec = fwd.make_output_vec();
+    fwd.process(&mut buf, &mut spec)
+        .expect("buffer lengths match the plan");
+    let power: Vec<f64> = spec.iter().map(|c| c.norm_sqr() / l as f64).collect();
+    // Bin n is exactly zero for the symmetric extension: the bins tested are 1..n-1.
+    let bins = n.saturating_sub(1);
+    let thresholds: Vec<f64> = (0..=2 * h + 1)
+        .map(|m| {
+            if m == 0 {
+                f64::INFINITY
+            } else {
+                gate_threshold(m as f64, bins)
+            }
+        })
+        .collect();
+    // Running sum over the window [k - h, k + h] within 1..=n-1.
+    let mut prefix = vec![0.0; power.len() + 1];
+    for (i, p) in power.iter().enumerate() {
+        prefix[i + 1] = prefix[i] + p;
+    }
+    for k in 1..spec.len() {
+        let g = if k < n {
+            let a = k.saturating_sub(h).max(1);
+            let b = (k + h).min(n - 1);
+            let m = b + 1 - a;
+            let p = (prefix[b + 1] - prefix[a]) / m as f64;
+            let nf = noise.density(k as f64 * noise.fs / l as f64);
+            if p > thresholds[m] * nf {
+                1.0 - nf / p
+            } else {
+                0.0
+            }
+        } else {
+            0.0
+        };
+        spec[k] *= g;
+    }
+    // realfft's inverse needs real DC and Nyquist bins; the gain is real.
+    spec[0].im = 0.0;
+    if let Some(last) = spec.last_mut() {
+        *last = Complex::new(last.re, 0.0);
+    }
+    inv.process(&mut spec, &mut buf)
+        .expect("buffer lengths match the plan");
+    let scale = 1.0 / l as f64;
+    buf.truncate(n);
+    buf.iter_mut().for_each(|v| *v *= scale);
+    buf
+}

@@ -1,0 +1,192 @@
+//! Candidate `stft`: the gate of [`super::spectral`] in a short-time Fourier
+//! frame, for motion whose spectrum changes (drives, bursts, steps, walks).
+//!
+//! Frames of L samples (periodic Hann window w, sum w^2 = 3L/8), hop L/4
+//! (75% overlap), over the record extended by L samples of half-sample
+//! symmetric reflection at each end. Per frame t and bin k = 0..L/2:
+//! X_{t,k} = FFT(w x)_k; for white noise E|X|^2 = sigma^2 sum w^2, and the
+//! noise of bin k is E_k = sum w^2 N(f_k), f_k = k fs / L.
+//!
+//! * Smoothed power P_{t,k}: mean of |X|^2 over the 3 x 3 cells t-1..t+1,
+//!   k-1..k+1 (those that exist). Neighbouring cells are correlated (the
+//!   window's overlap in time and its leakage in frequency): the correlation
+//!   of |X|^2 between cells (dt, dk) apart is rho^2 = |sum_j w_j w_{j+dt L/4}
+//!   e^{-2 pi i dk j / L}|^2 / (sum w^2)^2, computed once per L, and the
+//!   smoothed power has nu = 2 M^2 / sum_{a,b} rho^2_ab equivalent degrees of
+//!   freedom (M cells; the variance of a mean of correlated exponentials).
+//! * Gate: P > t E with t the upper alpha / (#cells) quantile of
+//!   chi^2_nu / nu; gain 1 - E / P there, 0 elsewhere. Bin 0 (each frame's
+//!   local mean) is kept: the slow part is the whole-signal candidates' and
+//!   the residue's business.
+//! * Overlap-add of the inverse transforms, divided by sum_t w(i - t L/4) = 2
+//!   (exact for the periodic Hann window at hop L/4), so a gain of 1
+//!   everywhere returns x to rounding.
+//!
+//! Window lengths are candidates of their own ([`WINDOWS`]); the
+//! cross-validation picks. Cost: 4 n / L frames of an L-point real FFT each
+//! way, O(n log L); memory three frames of spectra.
+
+use realfft::RealFftPlanner;
+use rustfft::num_complex::Complex;
+
+use super::level::Noise;
+use super::spectral::gate_threshold;
+
+/// Window lengths (samples) offered as candidates.
+pub const WINDOWS: [usize; 3] = [64, 256, 1024];
+
+fn hann(l: usize) -> Vec<f64> {
+    (0..l)
+        .map(|j| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * j as f64 / l as f64).cos())
+        .collect()
+}
+
+/// Equivalent degrees of freedom of the 3 x 3 smoothed power in the interior.
+fn smoothed_dof(w: &[f64]) -> f64 {
+    let l = w.len();
+    let hop = l / 4;
+    let s2: f64 = w.iter().map(|v| v * v).sum();
+    let rho2 = |dt: usize, dk: i64| -> f64 {
+        let mut c = Complex::new(0.0, 0.0);
+        for j in 0..l.saturating_sub(dt * hop) {
+            let ph = -2.0 * std::f64::consts::PI * dk as f64 * j as f64 / l as f64;
+            c += Complex::new(ph.cos(), ph.sin()) * (w[j] * w[j + dt * hop]);
+        }
+        c.norm_sqr() / (s2 * s2)
+    };
+    let mut sum = 0.0;
+    for dt in -2i64..=2 {
+        for dk in -2i64..=2 {
+            let pairs = ((3 - dt.abs()) * (3 - dk.abs())) as f64;
+            sum += pairs * rho2(dt.unsigned_abs() as usize, dk);
+        }
+    }
+    2.0 * 81.0 / sum
+}
+
+/// Index of sample `i` (possibly outside 0..n) in the half-sample symmetric
+/// periodic extension of a record of `n` samples.
+fn reflect(i: i64, n: i64) -> usize {
+    let p = 2 * n;
+    let r = i.rem_euclid(p);
+    (if r < n { r } else { p - 1 - r }) as usize
+}
+
+/// The gated estimate of `x` (at `noise.fs`) with windows of `l` samples; `x`
+/// itself when the record is shorter than two windows.
+pub fn gate(x: &[f64], noise: &Noise, l: usize, planner: &mut RealFftPlanner<f64>) -> Vec<f64> {
+    let n = x.len();
+    if n < 2 * l || l < 8 {
+        return x.to_vec();
+    }
+    let hop = l / 4;
+    let pad = l;
+    let frames = (n + 2 * pad - l).div_ceil(hop) + 1;
+    let padded_len = (frames - 1) * hop + l;
+    let xp: Vec<f64> = (0..padded_len)
+        .map(|i| x[reflect(i as i64 - pad as i64, n as i64)])
+        .collect();
+    let w = hann(l);
+    let s2: f64 = w.iter().map(|v| v * v).sum();
+    let bins = l / 2 + 1;
+    let nu = smoothed_dof(&w);
+    let t = gate_threshold(nu, frames * (bins - 1));
+    let noise_bin: Vec<f64> = (0..bins)
+        .map(|k| s2 * noise.density(k as f64 * noise.fs / l as f64))
+        .collect();
+    let fwd = planner.plan_fft_forward(l);
+    let inv = planner.plan_fft_inverse(l);
+    let mut seg = fwd.make_input_vec();
+    // Ring of three frames' spectra and powers: t-1, t, t+1.
+    let mut spec: Vec<Vec<Complex<f64>>> = (0..3).map(|_| fwd.make_output_vec()).collect();
+    let mut power: Vec<Vec<f64>> = vec![vec![0.0; bins]; 3];
+    let mut transform = |f: usize, spec: &mut Vec<Complex<f64>>, power: &mut Vec<f64>| {
+        let s = f * hop;
+        seg.iter_mut()
+            .zip(&xp[s..s + l])
+            .zip(&w)
+            .for_each(|((o, &v), &wv)| *o = v * wv);
+        fwd.process(&mut seg, spec)
+            .expect("buffer lengths match the plan");
+        power
+            .iter_mut()
+            .zip(spec.iter())
+            .for_each(|(p, c)| *p = c.norm_sqr());
+    };
+    let mut out = vec![0.0; padded_len];
+    let mut frame_out = inv.make_output_vec();
+    transform(0, &mut spec[0], &mut power[0]);
+    for f in 0..frames {
+        if f + 1 < frames {
+            let (a, b) = ((f + 1) % 3, (f + 1) % 3);
+            let (mut sp, mut pw) = (std::mem::take(&mut spec[a]), std::mem::take(&mut power[b]));
+            transform(f + 1, &mut sp, &mut pw);
+            spec[a] = sp;
+            power[b] = pw;
+        }
+        let lo = f.saturating_sub(1);
+        let hi = (f + 1).min(frames - 1);
+        let cur = f % 3;
+        let mut gains = vec![0.0; bins];
+        gains[0] = 1.0;
+        for k in 1..bins {
+            let (ka, kb) = (k - 1, (k + 1).min(bins - 1));
+            let (mut sum, mut cells) = (0.0, 0usize);
+            for g in lo..=hi {
+                let p = &power[g % 3];
+                for kk in ka.max(1)..=kb {
+                    sum += p[kk];
+                    cells += 1;
+                }
+            }
+            let pk = sum / cells as f64;
+            let e = noise_bin[k];
+            gains[k] = if pk > t * e { 1.0 - e / pk } else { 0.0 };
+        }
+        let mut y = spec[cur].clone();
+        y.iter_mut().zip(&gains).for_each(|(c, g)| *c *= g);
+        y[0].im = 0.0;
+        if l % 2 == 0 {
+            y[bins - 1].im = 0.0;
+        }
+        inv.process(&mut y, &mut frame_out)
+            .expect("buffer lengths match the plan");
+        let s = f * hop;
+        out[s..s + l]
+            .iter_mut()
+            .zip(&frame_out)
+            .for_each(|(o, v)| *o += v);
+    }
+    // Inverse FFT scale 1/L, window sum 2.
+    let scale = 1.0 / (2.0 * l as f64);
+    out[pad..pad + n].iter().map(|v| v * scale).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_gain_reconstructs_and_dof_is_sane() {
+        // With sigma = 0 every bin with power passes at gain 1.
+        let x: Vec<f64> = (0..3000).map(|i| ((i * 37) % 101) as f64 - 50.0).collect();
+        let noise = Noise {
+            sigma: 0.0,
+            model: None,
+            fs: 100.0,
+        };
+        let mut planner = RealFftPlanner::new();
+        for l in WINDOWS {
+            let y = gate(&x, &noise, l, &mut planner);
+            let err = x
+                .iter()
+                .zip(&y)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-9, "window {l}: {err}");
+            let nu = smoothed_dof(&hann(l));
+            // Nine cells, strongly correlated: between 2 and 18 dof.
+            assert!((2.0..18.0).contains(&nu), "dof {nu}");
+        }
+    }
+}
