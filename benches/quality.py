@@ -29,18 +29,24 @@ Cases (names ``motion/preset``, ``real_noise/motion`` or the recording's name)
   ``truth``. For the others the truth is the motion (for walk_motion and turn_motion the real
   recording itself, whose own noise is small next to the added noise) and the record is
   ``Quant(truth + e)``, where e = ``gyro - truth`` of ``iemd.simulate("static", preset=P, fs=fs,
-  seed=seed)`` (one independent axis per record), and Quant re-quantises the sum to the preset's
+  seed=...)`` (the record's seed; for walk_motion and turn_motion seed 1,000,000 + 100 seed + i,
+  an independent noise per record i), and Quant re-quantises the sum to the preset's
   LSB (0.01 deg/s for 3dm-10a, 0.061 for consumer, 0.005 for imu-200a, none for tactical), as the
   sensor would. In every simulated case the error therefore includes the preset's constant bias
   (0.5 deg/s for consumer, 0 for 3dm-10a), which no denoiser removes; the five simulator profiles
   include its scale-factor error too, the others do not (the error is taken at rest).
+  ``--calibrated`` counts these as truth instead (truth = (1 + s) motion + b0 for the simulator
+  profiles, motion + b0 for the others), as the real-noise cases count the record's long-term mean:
+  the error is then the noise alone.
 
-  Real noise, ``real_noise/<motion>`` for static, rotation, swing, sweep, vehicle, steps, ramp,
-  slow_sweep, bursts, two_tones (all 10 min here) and walk_motion: ``fast-foav/gyro2_x.txt``
+  Real noise, ``real_noise/<motion>`` for static, rotation, swing, sweep, vehicle (the
+  simulator's truth), steps, ramp, slow_sweep, bursts, two_tones (all 10 min here, bursts too) and
+  walk_motion (the decimated walks as above, taken as 100 Hz): ``fast-foav/gyro2_x.txt``
   (238,256 samples of one static L3G-class axis, LSB 0.00875 deg/s, sample rate unknown: taken as
   100 Hz). The first 2/3 of the record supplies the noise, the last third the noise model (below).
-  A record is Quant(segment + motion) - m, with the segment at a seed-dependent offset in the
-  first 2/3, Quant to 0.00875 deg/s and m the mean of the whole record; the truth is the motion
+  A record is Quant(segment + motion) - m, the segment at offset u (L2 - n) (L2 the length of the
+  first 2/3, n the record's, u uniform from the seed and the record's index), Quant to the
+  record's LSB 0.00875 deg/s and m the mean of the whole record; the truth is the motion
   (the motion plus the record's long-term mean, i.e. 0 after it is removed; never the segment's
   own mean, so its warm-up drift counts as error).
 
@@ -80,13 +86,20 @@ Metrics
 Targets, per run (printed as met / NOT met)
   records where iemd is worse than raw: 0 (hard); geometric mean of the case ratios <= 0.6;
   worst single record ratio <= 1.05; cases where iemd is strictly best (ratio < 1) are counted.
+  In the geometric mean a case ratio below 0.1 counts as 0.1 (a still segment whose truth is its
+  own mean gives ratio ~0 when iemd returns the mean; it would otherwise decide the mean alone).
   Blind run: the walking cases (motion that fills the finest scale: walk_motion/*,
   real_noise/walk_motion) only need case ratio <= 1.0 and are left out of the geometric mean and
   the worst-record figure (both are also printed over all cases).
 
+Output
+  Per run a table of every method's mean RMSE per case with ratio, worst, <=raw, chosen and
+  sigma; an SNR table; the noise models used; per run the summary against the targets; the time
+  per method. Progress goes to stderr. ``--json OUT`` writes every number (per record too).
+
 Usage
   python benches/quality.py [--quick] [--seeds 1,2,3] [--presets 3dm-10a,consumer]
-      [--cases PREFIX,...] [--noise-model {blind,model,both}] [--json OUT]
+      [--cases PREFIX,...] [--noise-model {blind,model,both}] [--calibrated] [--json OUT] [--list]
   --cases takes case names or prefixes of them: ``--cases steps,real_noise`` runs steps/* and
   every real_noise/* case; ``--cases real_noise/swing`` that one. ``--list`` prints the names.
 """
@@ -130,11 +143,14 @@ SIM_PROFILES = ("static", "rotation", "swing", "sweep", "vehicle")
 SYNTH_MOTIONS = ("steps", "ramp", "slow_sweep", "bursts", "two_tones")
 REAL_MOTION = ("walk_motion", "turn_motion")
 REAL_NOISE_MOTIONS = SIM_PROFILES + SYNTH_MOTIONS + ("walk_motion",)
-STILL_CASES = ("imucal", "fusion")
 WALKING = ("walk_motion",)                # motion filling the finest scale: the blind run's rule
 DEFAULT_PRESETS = ("3dm-10a", "consumer")
 # Rate LSB of each simulator preset (crates/iemd-core/src/simulate.rs), deg/s; 0 = none.
 PRESET_LSB = {"3dm-10a": 0.01, "imu-200a": 0.005, "tactical": 0.0, "consumer": 0.061}
+# Constant gyro bias (deg/s) and scale-factor error of each preset (same source), for --calibrated.
+PRESET_CAL = {"3dm-10a": (0.0, 0.0), "imu-200a": (0.2, 500e-6), "tactical": (1.0 / 3600.0, 100e-6),
+              "consumer": (0.5, 1000e-6)}
+CALIBRATED = False                        # set by --calibrated
 REAL_NOISE_FILE = os.path.join(DATA, "fast-foav", "gyro2_x.txt")
 REAL_NOISE_FS = 100.0                     # not stated upstream
 REAL_NOISE_LSB = 0.00875
@@ -145,6 +161,10 @@ NOISE_SEED_BASE = 1_000_000               # simulator seeds of the walk and turn
 TARGET_GEOMEAN = 0.6
 TARGET_WORST = 1.05
 TARGET_WALKING = 1.0
+# A case ratio below this counts as this in the geometric mean: where a constant is exact (a
+# still segment whose truth is its own mean, when iemd returns the mean) the ratio is ~0 and
+# would otherwise decide the mean alone.
+GEOMEAN_FLOOR = 0.1
 
 HAVE_RESULT = hasattr(iemd, "iemd")
 SALT = {m: i + 1 for i, m in enumerate(SIM_PROFILES + SYNTH_MOTIONS + REAL_MOTION)}
@@ -345,6 +365,11 @@ def quantise(v, lsb):
     return lsb * np.round(v / lsb) if lsb > 0 else v
 
 
+def bias_in_truth(preset):
+    """The preset's constant bias when --calibrated counts it as truth, else 0."""
+    return PRESET_CAL[preset][0] if CALIBRATED else 0.0
+
+
 def static_error(preset, n, fs, seed, axes=1):
     """(n, axes) sensor error at rest: gyro - truth of a static simulation."""
     s = iemd.simulate("static", preset=preset, duration=(n + 0.25) / fs, fs=fs, seed=seed, axes=axes)
@@ -362,8 +387,11 @@ def sim_records(profile, preset):
             kw = {"amplitude": 10.0} if profile in ("rotation", "swing", "sweep") else {}
             s = iemd.simulate(profile, preset=preset, duration=duration, fs=FS, seed=seed, **kw)
             fs = float(s["fs"])
-            out.append(Record(f"seed {seed}", s["gyro"][:, axis].copy(), s["truth"][:, axis].copy(),
-                              fs, ("sim", preset, fs, seed)))
+            truth = s["truth"][:, axis].copy()
+            if CALIBRATED:
+                b0, sf = PRESET_CAL[preset]
+                truth = (1.0 + sf) * truth + b0
+            out.append(Record(f"seed {seed}", s["gyro"][:, axis].copy(), truth, fs, ("sim", preset, fs, seed)))
         return out
     return make
 
@@ -377,7 +405,7 @@ def synth_records(motion, preset):
         for seed in seeds:
             truth = gen(n, FS, _rng(seed, motion))
             x = quantise(truth + static_error(preset, n, FS, seed)[:, 0], PRESET_LSB.get(preset, 0.0))
-            out.append(Record(f"seed {seed}", x, truth, FS, ("sim", preset, FS, seed)))
+            out.append(Record(f"seed {seed}", x, truth + bias_in_truth(preset), FS, ("sim", preset, FS, seed)))
         return out
     return make
 
@@ -395,7 +423,7 @@ def walk_records(preset):
                 for ax, axname in enumerate("XYZ"):
                     truth = g[:, ax].copy()
                     out.append(Record(f"{name} {axname} seed {seed}", quantise(truth + e[:, ax], lsb),
-                                      truth, fs, ("sim", preset, fs, seed)))
+                                      truth + bias_in_truth(preset), fs, ("sim", preset, fs, seed)))
         return out
     return make
 
@@ -411,8 +439,8 @@ def turn_records(preset):
         for seed in seeds:
             for k, (label, truth) in enumerate(tr):
                 e = static_error(preset, truth.size, fs, NOISE_SEED_BASE + 100 * seed + k)[:, 0]
-                out.append(Record(f"{label} seed {seed}", quantise(truth + e, lsb), truth, fs,
-                                  ("sim", preset, fs, seed)))
+                out.append(Record(f"{label} seed {seed}", quantise(truth + e, lsb),
+                                  truth + bias_in_truth(preset), fs, ("sim", preset, fs, seed)))
         return out
     return make
 
@@ -495,6 +523,11 @@ DESCRIPTIONS = {
 }
 
 
+DATA_FILES = {"walk_motion": "Gait-Tracking/short_walk.csv and long_walk.csv",
+              "turn_motion": "imucal/example_ferraris_session.csv and _list.json",
+              "real_noise": "fast-foav/gyro2_x.txt", "fusion": "Fusion/sensor_data.csv"}
+
+
 def all_cases(presets, quick):
     cases = []
     for motion in SIM_PROFILES + SYNTH_MOTIONS + REAL_MOTION:
@@ -510,7 +543,7 @@ def all_cases(presets, quick):
                 make, how = turn_records(p), f"+ {p} static error, re-quantised"
             cases.append(Case(f"{motion}/{p}", motion, p, f"{desc}; {how}", make,
                               snr=motion != "static", walking=motion in WALKING,
-                              data_needed=None if motion in SIM_PROFILES + SYNTH_MOTIONS else motion))
+                              data_needed=DATA_FILES.get(motion)))
     for motion in REAL_NOISE_MOTIONS:
         desc = (DESCRIPTIONS[motion].format(static_len="10 min").replace("20 min", "10 min")
                 .replace(", x axis", "").replace(", z (yaw) axis", ", its yaw rate"))
@@ -519,13 +552,15 @@ def all_cases(presets, quick):
         cases.append(Case(f"real_noise/{motion}", motion, None,
                           f"{desc}; + gyro2_x.txt segment, its whole-record mean removed",
                           real_noise_records(motion), snr=motion != "static",
-                          walking=motion in WALKING, data_needed="real_noise"))
+                          walking=motion in WALKING,
+                          data_needed=DATA_FILES["real_noise"] + (", " + DATA_FILES[motion]
+                                                                  if motion in DATA_FILES else "")))
     cases.append(Case("imucal", "still", None,
                       "imucal 6 static poses x 3 axes, 102.4 Hz, truth = segment mean; blind only",
-                      still_records("imucal"), snr=False, data_needed="imucal"))
+                      still_records("imucal"), snr=False, data_needed=DATA_FILES["turn_motion"]))
     cases.append(Case("fusion", "still", None,
                       "Fusion first 5 s x 3 axes, ~100 Hz, truth = segment mean; blind only",
-                      still_records("fusion"), snr=False, data_needed="fusion"))
+                      still_records("fusion"), snr=False, data_needed=DATA_FILES["fusion"]))
     return cases
 
 
@@ -661,6 +696,9 @@ def parse_args(argv):
                     help="comma-separated case names or prefixes (default: all; see --list)")
     ap.add_argument("--noise-model", choices=("blind", "model", "both"), default="both",
                     help="run iemd blind, with the noise model of a separate static record, or both")
+    ap.add_argument("--calibrated", action="store_true",
+                    help="simulated noise: count the preset's constant bias (and, for the simulator "
+                         "profiles, its scale-factor error) as truth, not as error")
     ap.add_argument("--json", metavar="OUT", help="write every number to this JSON file")
     ap.add_argument("--list", action="store_true", help="print the case names and exit")
     a = ap.parse_args(argv)
@@ -716,7 +754,9 @@ BUILD_ID = build_id()  # at import, i.e. the build this process loaded
 
 
 def main(argv=None):
+    global CALIBRATED
     a = parse_args(argv)
+    CALIBRATED = a.calibrated
     wall0 = time.perf_counter()
 
     print("iemd quality benchmark")
@@ -726,6 +766,12 @@ def main(argv=None):
     print(f"  ar_rts with numba: {'yes' if baselines.HAVE_NUMBA else 'NO (pure Python: slow; pip install numba)'}")
     print(f"  seeds {','.join(map(str, a.seeds))}; presets {','.join(a.presets)}; "
           f"{'--quick' if a.quick else 'full'}; runs: {', '.join(a.runs)}")
+    if a.calibrated:
+        print("  --calibrated: simulated-noise truth = (1 + scale factor) motion + constant bias of the preset")
+    else:
+        b = ", ".join(f"{p} {PRESET_CAL[p][0]:.3g} deg/s" for p in a.presets)
+        print(f"  simulated-noise error includes the preset's constant bias ({b}) and, for the")
+        print("  simulator profiles, its scale-factor error: no denoiser removes them (--calibrated: truth)")
 
     nm_form = None
     if "model" in a.runs:
@@ -761,7 +807,7 @@ def main(argv=None):
             skipped.append((case.name, f"{type(e).__name__}: {e}"))
             continue
         if records is None:
-            msg = f"its data ({case.data_needed}) is not under {DATA}"
+            msg = f"needs {case.data_needed} under {DATA}"
             print(f"  skipping {case.name}: {msg}")
             skipped.append((case.name, msg))
             continue
@@ -834,7 +880,7 @@ def main(argv=None):
     print(f"Wall time {wall:.0f} s")
 
     if a.json:
-        out = dict(quick=a.quick, seeds=a.seeds, presets=a.presets, runs=a.runs, methods=methods,
+        out = dict(quick=a.quick, calibrated=a.calibrated, seeds=a.seeds, presets=a.presets, runs=a.runs, methods=methods,
                    peers=list(PEERS), noise_keyword=nm_form,
                    targets=dict(geomean=TARGET_GEOMEAN, worst_record=TARGET_WORST,
                                 walking_blind=TARGET_WALKING, worse_than_raw=0),
@@ -923,12 +969,13 @@ def print_snr_table(cases, methods):
 
 
 def _geomean(v):
+    """Geometric mean of the case ratios, each taken as at least GEOMEAN_FLOOR."""
     v = [x for x in v if x is not None]
     if not v:
         return None
-    if any(not math.isfinite(x) or x <= 0 for x in v):
+    if any(not math.isfinite(x) for x in v):
         return math.inf
-    return float(math.exp(np.mean(np.log(v))))
+    return float(math.exp(np.mean(np.log(np.maximum(v, GEOMEAN_FLOOR)))))
 
 
 def summarise(run, d, cases):
@@ -957,6 +1004,10 @@ def summarise(run, d, cases):
     print(f"  cases where iemd is strictly best (ratio < 1): {len(best)}/{n}"
           + ("" if len(best) == n else "; not: " + ", ".join(c["case"] for c in cases if c["case"] not in best)))
     sub = " (walking cases left out)" if walking else ""
+    floored = [c["case"] for c in cases if c["runs"][d]["ratio"] < GEOMEAN_FLOOR]
+    if floored:
+        print(f"  (case ratios below {GEOMEAN_FLOOR} count as {GEOMEAN_FLOOR} in the geometric mean: "
+              + ", ".join(floored) + ")")
     print(f"  geometric mean of the case ratios{sub}: {fmt(gm, 0, '.3f')}  (target <= {TARGET_GEOMEAN}: "
           f"{ok(gm is not None and gm <= TARGET_GEOMEAN)})" + (f"; over all {n} cases {gm_all:.3f}" if walking else ""))
     if worst:
@@ -972,7 +1023,8 @@ def summarise(run, d, cases):
            and (wv is None or wv <= TARGET_WORST) and not walk_bad)
     print(f"  all targets: {ok(met)}")
     return dict(cases=n, records=n_records, worse_than_raw=worse, strictly_best=best,
-                geomean_ratio=gm, geomean_ratio_all_cases=gm_all,
+                geomean_ratio=gm, geomean_ratio_all_cases=gm_all, geomean_floor=GEOMEAN_FLOOR,
+                geomean_floored_cases=floored,
                 worst_record_ratio=wv, worst_record_case=worst["case"] if worst else None,
                 worst_record_ratio_all_cases=worst_all["runs"][d]["worst_record_ratio"],
                 walking_cases={c["case"]: c["runs"][d]["ratio"] for c in walking},

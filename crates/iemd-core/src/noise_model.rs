@@ -22,6 +22,17 @@
 //!
 //! D = B_s^2 / pi ln(fs T / 2) + K_s^2 / (2 pi^2) (T - 2 / fs).
 //!
+//! Trackable drift variance over a record: the part of D that an estimate
+//! which follows the record's slow wander (any denoiser that keeps what is
+//! predictable from neighbouring samples) can follow at all, the drift power
+//! a Wiener filter against the white floor would pass:
+//!
+//! D_t = 2 int_{1/T}^{fs/2} S_d(f)^2 / (S_d(f) + N_s^2) df,
+//!
+//! S_d the drift PSD; evaluated by the trapezoidal rule on 512 log-spaced
+//! frequencies. Drift far below the white floor (the high-frequency tail of
+//! the flicker) counts for almost nothing: no estimate follows it.
+//!
 //! Accepted files ([`parse`]), all JSON:
 //! * the report of `iemd allan --json` (schema `iemd.allan/1`): one model per
 //!   axis, from each axis's `coefficients`; its `units` must be the report's;
@@ -100,6 +111,30 @@ impl NoiseModel {
         let pi = std::f64::consts::PI;
         let span = (fs * duration / 2.0).max(1.0);
         b * b / pi * span.ln() + k * k / (2.0 * pi * pi) * (duration - 2.0 / fs).max(0.0)
+    }
+
+    /// Trackable drift variance D_t over `duration` seconds at `fs` Hz,
+    /// (deg/s)^2 (module doc). O(1): 512 evaluations.
+    pub fn trackable_drift_variance(&self, duration: f64, fs: f64) -> f64 {
+        let (lo, hi) = (1.0 / duration.max(1e-9), fs / 2.0);
+        if !(hi > lo) {
+            return 0.0;
+        }
+        let white = (self.n_deg_per_sqrt_h / 60.0).powi(2);
+        let points = 512;
+        let (a, b) = (lo.ln(), hi.ln());
+        let step = (b - a) / (points - 1) as f64;
+        // int g(f) df = int g(e^u) e^u du.
+        let g = |u: f64| {
+            let f = u.exp();
+            let sd = self.drift_psd(f);
+            sd * sd / (sd + white) * f
+        };
+        let mut sum = 0.5 * (g(a) + g(b));
+        for i in 1..points - 1 {
+            sum += g(a + i as f64 * step);
+        }
+        2.0 * sum * step
     }
 }
 
@@ -325,6 +360,16 @@ mod tests {
         // B_s = 0.03 deg/s: D = 0.03^2 / pi ln(30000).
         let d = b.drift_variance(600.0, 100.0);
         assert!((d - 0.0009 / std::f64::consts::PI * 30000f64.ln()).abs() < 1e-12);
+        // The trackable part is below D, and near it when the drift is far
+        // above the white floor.
+        let dt = b.trackable_drift_variance(600.0, 100.0);
+        assert!(dt > 0.2 * d && dt < d, "{dt} vs {d}");
+        let loud = NoiseModel {
+            n_deg_per_sqrt_h: 1e-6,
+            ..b
+        };
+        let dl = loud.trackable_drift_variance(600.0, 100.0);
+        assert!((dl - d).abs() < 0.01 * d, "{dl} vs {d}");
         let psd = b.drift_psd(0.1);
         assert!((psd - 0.0009 / (0.2 * std::f64::consts::PI)).abs() < 1e-12);
     }

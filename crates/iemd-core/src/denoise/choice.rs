@@ -16,16 +16,24 @@
 //! neighbouring samples, so the cross-validation keeps it as signal; with a
 //! model it is noise, and a candidate that rejects it (the record's `mean`,
 //! or a `spectral` gate whose noise density holds the model's drift PSD)
-//! pays for that in risk by up to the drift variance D that the model
-//! predicts over the record ([`crate::noise_model`]). Such a drift-rejecting
-//! candidate is taken when its risk exceeds the least risk by no more than D.
+//! pays for that in risk: the held-out samples hold the drift. Such a
+//! drift-rejecting candidate r is taken when its risk exceeds the least risk
+//! (candidate b) by no more than 2 D_t, D_t the drift variance that the model
+//! predicts a tracking estimate can follow over the record
+//! ([`crate::noise_model`], the trackable drift variance).
+//! Why 2 D_t: write the estimates as motion m plus error, b = m + d + e_b (it
+//! follows the drift d), r = m + e_r. The risks hold sigma^2 plus the error
+//! against m + d: risk(r) - risk(b) = |e_r|^2 + |d|^2 - |e_b|^2, while the
+//! errors against the motion alone differ by |e_r|^2 - |e_b|^2 - |d|^2; so r
+//! is the better estimate exactly while the risk excess is below 2 |d|^2,
+//! whose expectation is 2 D_t. Without a model D_t = 0: the least risk.
 //!
 //! Why no motion well above the noise can come out flat: `mean` (or any
 //! near-constant output) is one candidate among the others, never a shortcut.
 //! Its risk exceeds that of a candidate that follows the motion by about the
 //! motion's variance about its mean minus what that candidate gets wrong; so
 //! `mean` is chosen only when the motion's variance is below the best
-//! candidate's error (blind: no allowance) or below it plus D (with a
+//! candidate's error (blind: no allowance) or below it plus 2 D_t (with a
 //! model): motion of a variance well above the noise level and the model's
 //! drift never comes out constant. Steps, ramps, sweeps and bursts are
 //! tested exactly so (`denoise::tests`).
@@ -60,6 +68,10 @@ pub(crate) enum Kind {
     Spectral(usize),
     /// Short-time gate, window length L.
     Stft(usize),
+    /// The slow IMFs and the residue kept as they are (the trailing IMFs whose
+    /// energy exceeds [`SLOW_SNR`] times their noise energy W_k sigma^2), the
+    /// whole-signal gate of half-width h on the rest.
+    SlowSpectral(usize),
     IntervalThreshold,
     ArRts,
     Emd,
@@ -79,7 +91,7 @@ impl Cand {
     fn uses_level(self) -> bool {
         matches!(
             self.kind,
-            Kind::Spectral(_) | Kind::Stft(_) | Kind::IntervalThreshold
+            Kind::Spectral(_) | Kind::Stft(_) | Kind::SlowSpectral(_) | Kind::IntervalThreshold
         )
     }
 
@@ -87,6 +99,7 @@ impl Cand {
         let base = match self.kind {
             Kind::Spectral(h) => format!("spectral_{}", 2 * h + 1),
             Kind::Stft(l) => format!("stft_{l}"),
+            Kind::SlowSpectral(h) => format!("slow+spectral_{}", 2 * h + 1),
             Kind::IntervalThreshold => "interval_threshold".into(),
             Kind::ArRts => "ar_rts".into(),
             Kind::Emd => "emd".into(),
@@ -113,11 +126,11 @@ impl Cand {
     }
 }
 
-/// The candidates: with a model, every level-using one at the model's level;
-/// blind, at both record levels.
+/// The candidates: with a model, every level-using one at the model's level,
+/// with and without its drift spectrum; blind, at both record levels.
 pub(crate) fn candidates(with_model: bool) -> Vec<Cand> {
     let sources: &[Source] = if with_model {
-        &[Source::NoiseModel]
+        &[Source::NoiseModel, Source::NoiseModelWhite]
     } else {
         &[Source::Imf1Median, Source::StillWindows]
     };
@@ -126,6 +139,12 @@ pub(crate) fn candidates(with_model: bool) -> Vec<Cand> {
         for h in SPECTRAL_HALF_WIDTHS {
             out.push(Cand {
                 kind: Kind::Spectral(h),
+                source,
+            });
+        }
+        for h in SPECTRAL_HALF_WIDTHS {
+            out.push(Cand {
+                kind: Kind::SlowSpectral(h),
                 source,
             });
         }
@@ -194,6 +213,13 @@ pub(crate) fn apply(
         // Whole-signal filters drop no IMF.
         Kind::Spectral(h) => whole(spectral::gate(inp.x, &noise, h, planner), Class::Signal),
         Kind::Stft(l) => whole(stft::gate(inp.x, &noise, l, planner), Class::Signal),
+        Kind::SlowSpectral(h) => {
+            let mut y = slow_part(inp.d, inp.cal, sigma)?;
+            let rest: Vec<f64> = inp.x.iter().zip(&y).map(|(a, b)| a - b).collect();
+            let fast = spectral::gate(&rest, &noise, h, planner);
+            y.iter_mut().zip(&fast).for_each(|(a, b)| *a += b);
+            whole(y, Class::Signal)
+        }
         Kind::IntervalThreshold => {
             let (y, classes) = interval::interval_threshold(inp.d, inp.cal, sigma, dc.threshold_c)?;
             Applied {
@@ -239,15 +265,38 @@ pub(crate) fn apply(
     })
 }
 
+/// Energy over noise energy above which a trailing IMF is slow motion.
+pub const SLOW_SNR: f64 = 30.0;
+
+/// The residue plus the trailing IMFs (from the last backwards) whose energy
+/// exceeds `SLOW_SNR` W_k sigma^2.
+fn slow_part(d: &StoredDecomposition, cal: &Calibration, sigma: f64) -> Result<Vec<f64>, Error> {
+    let n = d.residue.len() as f64;
+    let mut energy = Vec::with_capacity(d.n_imfs());
+    d.imfs
+        .for_each(|_, imf| energy.push(imf.iter().map(|v| v * v).sum::<f64>() / n))?;
+    let mut from = energy.len();
+    while from > 0 && energy[from - 1] > SLOW_SNR * cal.energy_of(from - 1) * sigma * sigma {
+        from -= 1;
+    }
+    let mut y = d.residue.clone();
+    d.imfs.for_each(|k, imf| {
+        if k >= from {
+            super::schemes::sum_into(&mut y, imf);
+        }
+    })?;
+    Ok(y)
+}
+
 /// The decision: the chosen candidate's index and every candidate's risk.
 pub(crate) struct Choice {
     pub chosen: usize,
     pub candidates: Vec<Candidate>,
-    /// The drift allowance D used (with a model).
+    /// The drift allowance D_t used (with a model).
     pub drift_variance: Option<f64>,
 }
 
-/// The rule of the module doc, given each candidate's risk.
+/// The rule of the module doc, given each candidate's risk and D_t.
 pub(crate) fn rule(cands: &[Cand], risks: &[f64], drift_variance: Option<f64>) -> usize {
     let argmin = |keep: &dyn Fn(usize) -> bool| {
         (0..cands.len())
@@ -257,7 +306,7 @@ pub(crate) fn rule(cands: &[Cand], risks: &[f64], drift_variance: Option<f64>) -
     let raw = cands.iter().position(|c| c.kind == Kind::Raw).unwrap_or(0);
     let best = argmin(&|_| true).unwrap_or(raw);
     match (drift_variance, argmin(&|i| cands[i].drift_rejecting())) {
-        (Some(d), Some(r)) if risks[r] <= risks[best] + d => r,
+        (Some(d), Some(r)) if risks[r] <= risks[best] + 2.0 * d => r,
         _ => best,
     }
 }
@@ -272,7 +321,7 @@ pub(crate) fn choose(
 ) -> Result<Choice, Error> {
     let cands = candidates(model.is_some());
     let risks = cross_validate(x, fs, &cands, cfg, model, lean)?;
-    let drift_variance = model.map(|m| m.drift_variance(x.len() as f64 / fs, fs));
+    let drift_variance = model.map(|m| m.trackable_drift_variance(x.len() as f64 / fs, fs));
     let chosen = rule(&cands, &risks, drift_variance);
     Ok(Choice {
         chosen,
@@ -338,7 +387,9 @@ fn fold_errors(
         dc.calibration_runs,
         &cfg.emd,
     );
-    let levels = super::record_levels(&d, &cal, model, fs)?;
+    // The halves keep the record's per-sample white level (decimation does
+    // not change it): the model's level is that of the full rate, 2 fs.
+    let levels = super::record_levels(&d, &cal, model, 2.0 * fs)?;
     let inp = Inputs {
         x: train,
         fs,

@@ -14,9 +14,12 @@
 //!   seconds of a walk, stops in a drive) they hold the lowest windows. On
 //!   stationary noise it agrees with `imf1_median`.
 //! * `noise_model`: sigma = N_s sqrt(fs) from the user's model
-//!   ([`crate::noise_model`]); then no level is read from the record.
+//!   ([`crate::noise_model`]) with its drift spectrum (drift is noise), and
+//!   `noise_model_white`: the same sigma without it (drift is kept, as a
+//!   blind estimate keeps it); then no level is read from the record.
 //!
-//! Without a model both record levels become candidates and the
+//! With a model both model sources become candidates; without one both
+//! record levels do, and the
 //! cross-validation decides: an over-estimated level over-smooths, which the
 //! prediction error of the held-out samples sees.
 //!
@@ -41,7 +44,10 @@ pub const QUANTILE: f64 = 0.1;
 pub enum Source {
     Imf1Median,
     StillWindows,
+    /// The model's white level and drift spectrum.
     NoiseModel,
+    /// The model's white level alone: the drift is left in as signal.
+    NoiseModelWhite,
 }
 
 impl Source {
@@ -50,6 +56,7 @@ impl Source {
             Source::Imf1Median => "imf1_median",
             Source::StillWindows => "still_windows",
             Source::NoiseModel => "noise_model",
+            Source::NoiseModelWhite => "noise_model_white",
         }
     }
 }
@@ -68,7 +75,9 @@ impl NoiseEstimates {
         match s {
             Source::Imf1Median => self.imf1_median,
             Source::StillWindows => self.still_windows,
-            Source::NoiseModel => self.noise_model.unwrap_or(self.imf1_median),
+            Source::NoiseModel | Source::NoiseModelWhite => {
+                self.noise_model.unwrap_or(self.imf1_median)
+            }
         }
     }
 }

@@ -48,8 +48,8 @@
 //!   and drift spectrum only. The choice ([`choice`]) is the least even/odd
 //!   cross-validated risk; with a noise model a drift-rejecting candidate
 //!   (`mean`, `spectral` at the model's density) is preferred while its risk
-//!   exceeds the least by no more than the drift variance the model predicts
-//!   over the record. No shortcut decides before the risk estimate, so no
+//!   exceeds the least by no more than twice the drift variance the model
+//!   predicts a tracking estimate could follow over the record. No shortcut decides before the risk estimate, so no
 //!   motion well above the noise comes out flat ([`choice`] says why).
 //!   Screening (j, k, the distances and ACF variances) is computed and
 //!   reported in every scheme as diagnostics.
@@ -179,8 +179,9 @@ pub struct Report {
     /// Every white level estimated (schemes `emd`, `iemd`): from IMF_1's
     /// median, from its stillest windows, and from the noise model.
     pub noise_estimates: Option<NoiseEstimates>,
-    /// `iemd` with a noise model: the drift variance D it predicts over the
-    /// record, the choice's allowance for drift-rejecting candidates.
+    /// `iemd` with a noise model: the trackable drift variance D_t it
+    /// predicts over the record ([`crate::noise_model`]), the choice's
+    /// allowance for drift-rejecting candidates ([`choice`]).
     pub drift_variance: Option<f64>,
     /// `iemd`: the candidates with their cross-validated risks, and the one
     /// chosen.
@@ -303,7 +304,8 @@ fn decompose_and_screen(
     Ok((d, s))
 }
 
-/// The white levels of a decomposed series at `fs` Hz ([`level`]).
+/// The white levels of a decomposed series ([`level`]); `fs` is the rate at
+/// which the model's level is taken (the record's, also for its halves).
 fn record_levels(
     d: &StoredDecomposition,
     cal: &Calibration,

@@ -11,10 +11,15 @@
 //! * Smoothed periodogram P_k = mean of I over the m = 2h + 1 bins
 //!   k - h..k + h (fewer at the ends): under noise alone P_k / N(f_k) ~
 //!   chi^2_m / m, f_k = k fs / 2n.
-//! * Gate: a bin passes only when P_k > t_m N(f_k), t_m the upper
-//!   alpha / n quantile of chi^2_m / m (alpha = [`ALPHA`], a Bonferroni bound
-//!   over the n bins tested: over the whole record, chance passes a bin with
-//!   probability about alpha), so chance peaks do not pass.
+//! * Gate: a bin passes only when P_k > t N(f_k), t the upper alpha / M_k
+//!   quantile of chi^2_m / m (alpha = [`ALPHA`]), M_k the number of bins in
+//!   k's octave [2^j, 2^{j+1}): a Bonferroni bound per octave, so chance
+//!   passes a bin of a given octave with probability about alpha. Per octave
+//!   rather than over all n bins because a chance pass costs one bin's noise
+//!   (sigma^2 / n) while a missed bin of motion costs its whole power: the
+//!   few low-frequency bins, where slow motion lives, get a margin of a few
+//!   times N instead of the ~8 times that n bins would need, and the many
+//!   high-frequency bins, where chance peaks would be many, keep it.
 //! * Gain g_k = 1 - N(f_k) / P_k on a passing bin (Wiener, on the smoothed
 //!   power), 0 elsewhere; the mean (k = 0) is kept. y = inverse of g X,
 //!   first n samples.
@@ -43,6 +48,28 @@ pub(crate) fn gate_threshold(m: f64, tests: usize) -> f64 {
     crate::allan::chi2_quantile(1.0 - p, m) / m
 }
 
+/// Bins in the octave [2^j, 2^{j+1}) that holds bin k >= 1.
+pub(crate) fn octave_size(k: usize) -> usize {
+    1 << k.max(1).ilog2()
+}
+
+/// [`gate_threshold`] for (dof, tests), computed once per pair in use.
+#[derive(Default)]
+pub(crate) struct Thresholds(std::collections::HashMap<(u64, usize), f64>);
+
+impl Thresholds {
+    pub fn get(&mut self, m: usize, tests: usize) -> f64 {
+        self.get_f(m as f64, tests)
+    }
+
+    pub fn get_f(&mut self, m: f64, tests: usize) -> f64 {
+        *self
+            .0
+            .entry((m.to_bits(), tests))
+            .or_insert_with(|| gate_threshold(m, tests))
+    }
+}
+
 /// The gated estimate of `x` (sampled at `noise.fs`) with smoothing
 /// half-width `h` bins.
 pub fn gate(x: &[f64], noise: &Noise, h: usize, planner: &mut RealFftPlanner<f64>) -> Vec<f64> {
@@ -56,16 +83,7 @@ pub fn gate(x: &[f64], noise: &Noise, h: usize, planner: &mut RealFftPlanner<f64
         .expect("buffer lengths match the plan");
     let power: Vec<f64> = spec.iter().map(|c| c.norm_sqr() / l as f64).collect();
     // Bin n is exactly zero for the symmetric extension: the bins tested are 1..n-1.
-    let bins = n.saturating_sub(1);
-    let thresholds: Vec<f64> = (0..=2 * h + 1)
-        .map(|m| {
-            if m == 0 {
-                f64::INFINITY
-            } else {
-                gate_threshold(m as f64, bins)
-            }
-        })
-        .collect();
+    let mut thresholds = Thresholds::default();
     // Running sum over the window [k - h, k + h] within 1..=n-1.
     let mut prefix = vec![0.0; power.len() + 1];
     for (i, p) in power.iter().enumerate() {
@@ -78,7 +96,7 @@ pub fn gate(x: &[f64], noise: &Noise, h: usize, planner: &mut RealFftPlanner<f64
             let m = b + 1 - a;
             let p = (prefix[b + 1] - prefix[a]) / m as f64;
             let nf = noise.density(k as f64 * noise.fs / l as f64);
-            if p > thresholds[m] * nf {
+            if p > thresholds.get(m, octave_size(k)) * nf {
                 1.0 - nf / p
             } else {
                 0.0

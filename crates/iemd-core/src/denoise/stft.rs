@@ -14,8 +14,9 @@
 //!   e^{-2 pi i dk j / L}|^2 / (sum w^2)^2, computed once per L, and the
 //!   smoothed power has nu = 2 M^2 / sum_{a,b} rho^2_ab equivalent degrees of
 //!   freedom (M cells; the variance of a mean of correlated exponentials).
-//! * Gate: P > t E with t the upper alpha / (#cells) quantile of
-//!   chi^2_nu / nu; gain 1 - E / P there, 0 elsewhere. Bin 0 (each frame's
+//! * Gate: P > t E with t the upper alpha / M_k quantile of chi^2_nu / nu,
+//!   M_k = frames x the bins of k's octave (per octave, as in
+//!   [`super::spectral`]); gain 1 - E / P there, 0 elsewhere. Bin 0 (each frame's
 //!   local mean) is kept: the slow part is the whole-signal candidates' and
 //!   the residue's business.
 //! * Overlap-add of the inverse transforms, divided by sum_t w(i - t L/4) = 2
@@ -30,7 +31,7 @@ use realfft::RealFftPlanner;
 use rustfft::num_complex::Complex;
 
 use super::level::Noise;
-use super::spectral::gate_threshold;
+use super::spectral::{Thresholds, octave_size};
 
 /// Window lengths (samples) offered as candidates.
 pub const WINDOWS: [usize; 3] = [64, 256, 1024];
@@ -90,7 +91,10 @@ pub fn gate(x: &[f64], noise: &Noise, l: usize, planner: &mut RealFftPlanner<f64
     let s2: f64 = w.iter().map(|v| v * v).sum();
     let bins = l / 2 + 1;
     let nu = smoothed_dof(&w);
-    let t = gate_threshold(nu, frames * (bins - 1));
+    let mut thresholds = Thresholds::default();
+    let t: Vec<f64> = (0..bins)
+        .map(|k| thresholds.get_f(nu, frames * octave_size(k)))
+        .collect();
     let noise_bin: Vec<f64> = (0..bins)
         .map(|k| s2 * noise.density(k as f64 * noise.fs / l as f64))
         .collect();
@@ -141,7 +145,7 @@ pub fn gate(x: &[f64], noise: &Noise, l: usize, planner: &mut RealFftPlanner<f64
             }
             let pk = sum / cells as f64;
             let e = noise_bin[k];
-            gains[k] = if pk > t * e { 1.0 - e / pk } else { 0.0 };
+            gains[k] = if pk > t[k] * e { 1.0 - e / pk } else { 0.0 };
         }
         let mut y = spec[cur].clone();
         y.iter_mut().zip(&gains).for_each(|(c, g)| *c *= g);

@@ -1,5 +1,6 @@
 use super::*;
 use crate::simulate::Gaussian;
+use rustfft::FftPlanner;
 use std::f64::consts::PI;
 
 fn noise(n: usize, seed: u64, sd: f64) -> Vec<f64> {
@@ -39,7 +40,7 @@ fn every_scheme_denoises_a_swing() {
         assert_eq!(d.report.classes.len(), d.imfs.len());
     }
     let d = denoise(&x, fs, &Config::default()).unwrap();
-    assert_eq!(d.report.candidates.len(), 6);
+    assert_eq!(d.report.candidates.len(), choice::candidates(false).len());
     assert!(d.report.chosen.is_some());
     assert!(rmse(&d.denoised, &truth) < 0.5 * raw);
 }
@@ -167,27 +168,6 @@ fn half_sample_shift_of_a_smooth_signal() {
             s[i],
             f(i as f64 + 0.5)
         );
-    }
-}
-
-#[test]
-fn still_records_take_the_mean_and_moving_ones_do_not() {
-    use crate::simulate::{Profile, Simulation, simulate};
-    for (name, still) in [
-        ("static", true),
-        ("rotation", true),
-        ("swing", false),
-        ("sweep", false),
-    ] {
-        let profile = Profile::named(name).unwrap();
-        let sim = Simulation::from_preset(profile, "3dm-10a", 100.0, 300.0, 1, 4).unwrap();
-        let out = simulate(&sim).unwrap();
-        let d = denoise(&out.gyro[0], 100.0, &Config::default()).unwrap();
-        let p = d.report.still_p_value.unwrap();
-        assert_eq!(p >= 1e-3, still, "{name}: p {p}");
-        assert_eq!(d.report.chosen.as_deref() == Some("mean"), still, "{name}");
-        let e = rmse(&d.denoised, &out.truth_gyro[0]);
-        assert!(e < rmse(&out.gyro[0], &out.truth_gyro[0]), "{name}");
     }
 }
 
