@@ -72,7 +72,7 @@ fn report_finite(name: &str, s: Scheme, r: &iemd_core::Report) {
     vals.extend(r.bhattacharyya.iter().map(|&v| ("bhattacharyya", v)));
     vals.extend(r.acf_variance.iter().map(|&v| ("acf_variance", v)));
     vals.extend(r.noise_sigma.map(|v| ("noise_sigma", v)));
-    vals.extend(r.still_p_value.map(|v| ("still_p_value", v)));
+    vals.extend(r.drift_variance.map(|v| ("drift_variance", v)));
     vals.extend(r.candidates.iter().map(|c| ("cv_risk", c.cv_risk)));
     if let Some(m) = &r.signal_model {
         vals.push(("signal_model.r", m.model.r));

@@ -18,16 +18,18 @@ use crate::progress::Progress;
 /// Denoise gyro rate columns (deg/s or any unit) by interval empirical mode decomposition.
 #[derive(Debug, ClapArgs)]
 #[command(after_help = "\
-Schemes: iemd (default; per-record choice by even/odd cross-validation among EMD interval
-thresholding, a whole-signal AR + RTS smoother, EMD partial reconstruction, the paper scheme,
-the mean and the raw input), paper (the paper's scheme 3 followed literally), emd (scheme 2:
+Schemes: iemd (default; per-record choice by even/odd cross-validation among gated Wiener
+estimators on the whole signal and in short-time Fourier frames, EMD interval thresholding, a
+whole-signal AR + RTS smoother, EMD partial reconstruction, the paper scheme, the mean and the
+raw input, with the noise level from the record's first IMF or from --noise), paper (the paper's scheme 3 followed literally), emd (scheme 2:
 drop the leading noise IMFs), ar (scheme 1: AR model + Kalman smoother on the whole signal).
 
 The output CSV has the input's time column (when it has one) and the denoised columns under
 their input names. The JSON report gives per axis: scheme, n_imfs, j, k, bhattacharyya,
 acf_variance, classes, per-IMF diagnostics, the fitted models (AR phi in the convention
 x_t = sum phi_i x_(t-i) + a_t, innovation variance sigma2 and measurement noise r in the
-input's unit squared), noise_sigma (input unit), the iemd candidates and the one chosen.
+input's unit squared), noise_sigma and noise_level (input unit, and its source), the white
+levels estimated, the iemd candidates with their cross-validated risks and the one chosen.
 
 Units: the output is in the input's unit (deg/s for gyro rates); time in seconds; --fs in Hz.
 Defaults: scheme iemd, RTS smoother, the first column that is not the time column, fs from
@@ -37,6 +39,8 @@ Examples:
   iemd denoise walk.csv --columns 2,3,4 -o clean.csv --json report.json
   iemd denoise log.csv --columns gyro_x,gyro_y,gyro_z --scheme paper -o paper.csv
   iemd denoise walk.csv --columns 2 -o clean.csv --plot denoise.svg
+  iemd allan static.csv --columns 2,3,4 --json static_allan.json
+  iemd denoise drive.csv --columns 2,3,4 --noise static_allan.json -o clean.csv
   zcat log.csv.gz | iemd denoise - --columns gyro_z -o - > clean.csv")]
 pub struct Args {
     #[command(flatten)]
@@ -65,6 +69,13 @@ pub struct Args {
     /// `denoise.fill_gaps` (none: any missing sample is an error).
     #[arg(long, value_name = "N")]
     fill_gaps: Option<usize>,
+    /// The sensor's noise model: the JSON report of `iemd allan --json` on a
+    /// static recording of the same sensor (one axis for all, or one per
+    /// denoised column), or a JSON object with n_deg_per_sqrt_h, b_deg_per_h,
+    /// k_deg_per_h_1p5. With it the white level and the bias drift come from
+    /// the model; a malformed file, or one the record contradicts, is an error.
+    #[arg(long, value_name = "FILE")]
+    noise: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -96,6 +107,7 @@ pub fn run(args: Args) -> Result<()> {
     let table = io::read_table(&input, &req)?;
     io::warn_about_time(&table);
     let axes: Vec<&[f64]> = table.columns.iter().map(|c| c.values.as_slice()).collect();
+    let configs = per_axis_configs(&cfg, args.noise.as_deref(), axes.len())?;
     progress.stage("denoising");
     let t0 = Instant::now();
     // `denoise` per axis through `parallel::map_with_progress` is what
@@ -109,7 +121,7 @@ pub fn run(args: Args) -> Result<()> {
     let results = iemd_core::parallel::map_with_progress(
         !low_memory(n, &cfg),
         &indexed,
-        |&(a, x)| denoise_with(x, table.fs, &cfg, keep_imfs).map_err(|e| on_axis(e, a)),
+        |&(a, x)| denoise_with(x, table.fs, &configs[a], keep_imfs).map_err(|e| on_axis(e, a)),
         &progress.callback(),
     )
     .into_iter()
@@ -170,6 +182,7 @@ pub fn run(args: Args) -> Result<()> {
                 "phi": "1 (x_t = sum phi_i x_(t-i) + a_t)",
             },
             "fill_gaps": cfg.denoise.fill_gaps,
+            "noise_file": args.noise.as_ref().map(|p| p.display().to_string()),
             "low_memory": low_memory(n, &cfg),
             "axes": axes,
         });
@@ -253,8 +266,46 @@ fn figure(table: &Table, results: &[Denoised]) -> Stack {
 }
 
 /// The error of one axis's `denoise`, naming the axis as `denoise_axes` does.
+/// One configuration per axis: the noise model of `--noise FILE` (one for
+/// every axis, or one per axis) in each, or `cfg` itself.
+fn per_axis_configs(
+    cfg: &iemd_core::Config,
+    noise: Option<&std::path::Path>,
+    n_axes: usize,
+) -> Result<Vec<iemd_core::Config>> {
+    let Some(path) = noise else {
+        return Ok(vec![cfg.clone(); n_axes]);
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::input(format!("--noise {}: {e}", path.display())))?;
+    let models = iemd_core::noise_model::parse(&text)
+        .and_then(|m| iemd_core::noise_model::per_axis(&m, n_axes))
+        .map_err(|e| CliError::input(format!("--noise {}: {e}", path.display())))?;
+    Ok(models
+        .into_iter()
+        .map(|m| {
+            let mut c = cfg.clone();
+            c.denoise.noise = Some(vec![m]);
+            c
+        })
+        .collect())
+}
+
 fn on_axis(e: Error, a: usize) -> Error {
     match e {
+        Error::NoiseMismatch {
+            model,
+            record,
+            relation,
+            reason,
+            ..
+        } => Error::NoiseMismatch {
+            axis: Some(a),
+            model,
+            record,
+            relation,
+            reason,
+        },
         Error::Gap {
             start, len, max, ..
         } => Error::Gap {

@@ -84,7 +84,13 @@ fn reconstruction_is_exact_for_every_stop_rule() {
 #[test]
 fn criterion_stopped_imfs_are_proper() {
     for (name, x) in test_signals() {
-        for stop in [StopRule::default(), StopRule::SNumber { s: 4 }] {
+        // The rules that include the proper-IMF condition (Cauchy's does not).
+        let rilling = StopRule::Rilling {
+            theta1: 0.05,
+            theta2: 0.5,
+            alpha: 0.05,
+        };
+        for stop in [rilling, StopRule::SNumber { s: 4 }] {
             let cfg = EmdConfig {
                 stop,
                 ..EmdConfig::default()
