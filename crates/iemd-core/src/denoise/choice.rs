@@ -28,6 +28,17 @@
 //! is the better estimate exactly while the risk excess is below 2 |d|^2,
 //! whose expectation is 2 D_t. Without a model D_t = 0: the least risk.
 //!
+//! A guard on the record itself: the even/odd halves hold only what lies
+//! below fs/4, so motion that fills the finest scale (a walk) looks to the
+//! cross-validation like noise that any candidate may remove, and a level
+//! read from such a record is far too high. So the chosen candidate is
+//! applied to the record and kept only when the part it removed, mean((x -
+//! y)^2), is no more than [`REMOVED_POWER_LIMIT`] = 2 times the noise power
+//! sigma^2 (sigma: the model's level, else the stillest windows' level, which
+//! motion raises least; plus twice D_t with a model); else the next
+//! candidate in order of risk is tried, down to `raw`, which removes nothing.
+//! A denoiser that removes more than the noise holds has removed motion.
+//!
 //! Why no motion well above the noise can come out flat: `mean` (or any
 //! near-constant output) is one candidate among the others, never a shortcut.
 //! Its risk exceeds that of a candidate that follows the motion by about the
@@ -52,10 +63,10 @@ use crate::kalman::NoiseFit;
 use crate::model;
 use crate::noise::{Calibration, calibration};
 use crate::noise_model::NoiseModel;
-use crate::screen::{Class, Screening};
+use crate::screen::Class;
 
 use super::level::{Noise, NoiseEstimates, Source};
-use super::schemes::{ar_scheme, emd_scheme, paper_scheme};
+use super::schemes::{ar_scheme, emd_scheme};
 use super::{Candidate, interval, spectral, stft};
 
 /// Smoothing half-widths of the `spectral` candidates (bins).
@@ -75,7 +86,6 @@ pub(crate) enum Kind {
     IntervalThreshold,
     ArRts,
     Emd,
-    Paper,
     Mean,
     Raw,
 }
@@ -103,7 +113,6 @@ impl Cand {
             Kind::IntervalThreshold => "interval_threshold".into(),
             Kind::ArRts => "ar_rts".into(),
             Kind::Emd => "emd".into(),
-            Kind::Paper => "paper".into(),
             Kind::Mean => "mean".into(),
             Kind::Raw => "raw".into(),
         };
@@ -159,7 +168,7 @@ pub(crate) fn candidates(with_model: bool) -> Vec<Cand> {
             source,
         });
     }
-    for kind in [Kind::ArRts, Kind::Emd, Kind::Paper, Kind::Mean, Kind::Raw] {
+    for kind in [Kind::ArRts, Kind::Emd, Kind::Mean, Kind::Raw] {
         out.push(Cand {
             kind,
             source: Source::Imf1Median,
@@ -180,7 +189,6 @@ pub(crate) struct Inputs<'a> {
     pub x: &'a [f64],
     pub fs: f64,
     pub d: &'a StoredDecomposition,
-    pub screening: &'a Screening,
     pub cal: &'a Calibration,
     pub levels: &'a NoiseEstimates,
     pub model: Option<&'a NoiseModel>,
@@ -252,14 +260,6 @@ pub(crate) fn apply(
                     .collect(),
             }
         }
-        Kind::Paper => {
-            let (y, _) = paper_scheme(inp.d, inp.screening, dc)?;
-            Applied {
-                y,
-                model: None,
-                classes: (0..n_imfs).map(|i| inp.screening.class(i)).collect(),
-            }
-        }
         Kind::Mean => whole(vec![model::mean(inp.x); inp.x.len()], Class::Noise),
         Kind::Raw => whole(inp.x.to_vec(), Class::Signal),
     })
@@ -288,9 +288,10 @@ fn slow_part(d: &StoredDecomposition, cal: &Calibration, sigma: f64) -> Result<V
     Ok(y)
 }
 
-/// The decision: the chosen candidate's index and every candidate's risk.
+/// The decision: the candidates in the rule's order of preference and every
+/// candidate's risk.
 pub(crate) struct Choice {
-    pub chosen: usize,
+    pub order: Vec<usize>,
     pub candidates: Vec<Candidate>,
     /// The drift allowance D_t used (with a model).
     pub drift_variance: Option<f64>,
@@ -311,6 +312,36 @@ pub(crate) fn rule(cands: &[Cand], risks: &[f64], drift_variance: Option<f64>) -
     }
 }
 
+/// The candidates in the order the rule prefers them: the chosen one first,
+/// then by increasing risk (NaN last).
+pub(crate) fn preference(cands: &[Cand], risks: &[f64], drift_variance: Option<f64>) -> Vec<usize> {
+    let first = rule(cands, risks, drift_variance);
+    let mut rest: Vec<usize> = (0..cands.len()).filter(|&i| i != first).collect();
+    rest.sort_by(|&a, &b| {
+        let key = |i: usize| {
+            if risks[i].is_nan() {
+                f64::INFINITY
+            } else {
+                risks[i]
+            }
+        };
+        key(a).total_cmp(&key(b))
+    });
+    std::iter::once(first).chain(rest).collect()
+}
+
+/// Power ratio over the noise level that a candidate's removed part
+/// mean((x - y)^2) may not exceed on the record (module doc).
+pub const REMOVED_POWER_LIMIT: f64 = 2.0;
+
+/// Whether the part `x - y` a candidate removed is no more than noise: its
+/// mean power at most [`REMOVED_POWER_LIMIT`] `sigma^2` plus the drift it may
+/// remove (`drift`, 0 blind).
+pub(crate) fn admissible(x: &[f64], y: &[f64], sigma: f64, drift: f64) -> bool {
+    let removed = x.iter().zip(y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / x.len() as f64;
+    removed <= REMOVED_POWER_LIMIT * sigma * sigma + 2.0 * drift
+}
+
 /// Cross-validates every candidate on `x` (at `fs`) and applies the rule.
 pub(crate) fn choose(
     x: &[f64],
@@ -322,9 +353,9 @@ pub(crate) fn choose(
     let cands = candidates(model.is_some());
     let risks = cross_validate(x, fs, &cands, cfg, model, lean)?;
     let drift_variance = model.map(|m| m.trackable_drift_variance(x.len() as f64 / fs, fs));
-    let chosen = rule(&cands, &risks, drift_variance);
+    let order = preference(&cands, &risks, drift_variance);
     Ok(Choice {
-        chosen,
+        order,
         candidates: cands
             .iter()
             .zip(&risks)
@@ -380,7 +411,8 @@ fn fold_errors(
     lean: bool,
 ) -> Result<Vec<f64>, Error> {
     let dc = &cfg.denoise;
-    let (d, screening) = super::decompose_and_screen(train, cfg, lean)?;
+    // No candidate reads the screening: the halves are only decomposed.
+    let d = crate::emd::decompose_stored(train, &cfg.emd, super::imf_budget(train.len(), lean))?;
     let cal = calibration(
         train.len(),
         dc.calibration_len,
@@ -394,7 +426,6 @@ fn fold_errors(
         x: train,
         fs,
         d: &d,
-        screening: &screening,
         cal: &cal,
         levels: &levels,
         model,

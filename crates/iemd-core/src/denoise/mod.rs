@@ -38,7 +38,10 @@
 //!       L = 64, 256, 1024 samples: drives, bursts, steps, walks;
 //!     - `interval_threshold` ([`interval`]): EMD interval thresholding,
 //!       steps and bursts;
-//!     - `ar_rts` (scheme 1), `emd` (scheme 2), `paper` (scheme 3);
+//!     - `ar_rts` (scheme 1: tones and swings, where its Wiener-like
+//!       smoother keeps the slow wander best) and `emd` (scheme 2); the
+//!       literal `paper` scheme is not a candidate (it removes swings and
+//!       sweeps with Cauchy sifting, and costs an AR fit per mixed IMF);
 //!     - `mean`: the record's mean; `raw`: the input, so the choice is never
 //!       worse than doing nothing by the risk estimate.
 //!
@@ -405,33 +408,51 @@ fn denoise_checked(
             let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
             let levels = record_levels(&d, &cal, model, fs)?;
             check_model(&levels, axis)?;
-            let cand = match side {
-                Side::Choice(c) => {
-                    let cands = choice::candidates(model.is_some());
-                    let chosen = cands[c.chosen];
-                    report.chosen = Some(chosen.name());
-                    report.candidates = c.candidates;
-                    report.drift_variance = c.drift_variance;
-                    chosen
-                }
-                _ => {
-                    debug_assert_eq!(scheme, Scheme::Emd);
-                    choice::Cand {
-                        kind: choice::Kind::Emd,
-                        source: Source::Imf1Median,
-                    }
-                }
-            };
             let inp = choice::Inputs {
                 x,
                 fs,
                 d: &d,
-                screening: &screening,
                 cal: &cal,
                 levels: &levels,
                 model,
             };
-            let r = choice::apply(cand, &inp, cfg, &mut realfft::RealFftPlanner::new())?;
+            let mut planner = realfft::RealFftPlanner::new();
+            let (cand, r) = match side {
+                Side::Choice(c) => {
+                    let cands = choice::candidates(model.is_some());
+                    // The removed part may be no more than noise (choice module doc).
+                    let sigma = levels.noise_model.unwrap_or(levels.still_windows);
+                    let drift = c.drift_variance.unwrap_or(0.0);
+                    let mut picked = None;
+                    for &i in &c.order {
+                        let r = choice::apply(cands[i], &inp, cfg, &mut planner)?;
+                        if choice::admissible(x, &r.y, sigma, drift) {
+                            picked = Some((cands[i], r));
+                            break;
+                        }
+                    }
+                    let raw = choice::Cand {
+                        kind: choice::Kind::Raw,
+                        source: Source::Imf1Median,
+                    };
+                    let (cand, r) = match picked {
+                        Some(p) => p,
+                        None => (raw, choice::apply(raw, &inp, cfg, &mut planner)?),
+                    };
+                    report.chosen = Some(cand.name());
+                    report.candidates = c.candidates;
+                    report.drift_variance = c.drift_variance;
+                    (cand, r)
+                }
+                _ => {
+                    debug_assert_eq!(scheme, Scheme::Emd);
+                    let cand = choice::Cand {
+                        kind: choice::Kind::Emd,
+                        source: Source::Imf1Median,
+                    };
+                    (cand, choice::apply(cand, &inp, cfg, &mut planner)?)
+                }
+            };
             report.classes = r.classes;
             report.signal_model = r.model;
             if let Some(source) = cand.level_source() {
@@ -439,8 +460,9 @@ fn denoise_checked(
                 report.noise_sigma = Some(sigma);
                 report.noise_level = Some(NoiseLevel { sigma, source });
             }
+            let y = r.y;
             report.noise_estimates = Some(levels);
-            r.y
+            y
         }
     };
     let (imfs, residue) = if keep_imfs {
