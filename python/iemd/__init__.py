@@ -324,10 +324,20 @@ class IemdResult:
         With the option ``fill_gaps=n``: each run of NaN/inf input samples
         filled by linear interpolation, as ``{"start": index, "len": samples}``.
     chosen : str or None
-        Scheme "iemd": the candidate chosen ("mean" outright when the
-        still-record test on the Allan deviation passes, ``still_p_value``
-        >= 1e-3; otherwise by cross-validation, ``candidates`` listing each
-        with its risk).
+        Scheme "iemd": the candidate chosen by cross-validation
+        (``candidates`` lists each with its risk), e.g.
+        "stft_256@imf1_median": the short-time gate with 256-sample windows
+        at the white level read from IMF 1.
+    noise_sigma, noise_level : float, dict or None
+        The white level (per sample, input unit) the chosen candidate used,
+        and ``{"sigma": ..., "source": ...}``, source "imf1_median",
+        "still_windows", "noise_model" or "noise_model_white".
+    noise_estimates : dict or None
+        Every white level estimated ("imf1_median", "still_windows",
+        "noise_model").
+    drift_variance : float or None
+        With ``noise=``: the drift variance the model predicts a tracking
+        estimate can follow over the record (input unit squared).
     report : dict
         All of the above (and per-IMF sifting diagnostics) as plain data,
         the same as the CLI's ``--json`` report per axis.
@@ -426,9 +436,10 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
         still-record test; the EMD itself works in samples).
     scheme : {"iemd", "paper", "emd", "ar"}, default "iemd"
         "iemd": the robust default (per-record choice by cross-validation
-        among EMD interval thresholding, a whole-signal AR + RTS smoother,
-        EMD partial reconstruction, the paper scheme, the mean and the raw
-        input); "paper": the paper's scheme 3 followed
+        among gated Wiener estimators on the whole signal and in short-time
+        Fourier frames, EMD interval thresholding, a whole-signal AR + RTS
+        smoother, EMD partial reconstruction, the mean and the raw input);
+        "paper": the paper's scheme 3 followed
         literally; "emd": traditional EMD denoising (scheme 2); "ar": AR
         model + Kalman smoother on the whole signal (scheme 1).
     axis : int, default 0
@@ -442,7 +453,13 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
         ``ValueError`` naming the first one; ``fill_gaps=n`` fills runs of
         up to n of them by linear interpolation, reported in
         :class:`IemdResult` ``gaps_filled``; a longer run raises
-        ``ValueError`` naming it).
+        ``ValueError`` naming it), ``noise=`` the sensor's noise model: the
+        dict :func:`noise_coefficients` returns for a static recording of the
+        same sensor (or a dict with ``n_deg_per_sqrt_h``, ``b_deg_per_h``,
+        ``k_deg_per_h_1p5``; per-axis lists, or a list of dicts, for 2-D
+        input), or the path of an ``iemd allan --json`` report. With it the
+        white level and the bias drift come from the model; a malformed
+        model, or one the record contradicts, raises ``ValueError``.
 
     Returns
     -------

@@ -66,3 +66,6 @@ def denoise_axes(
 
 def ar_fit(x: NDArray[np.float64], order: int, method: str) -> tuple[list[float], float]:
     """AR(order) fit (mean removed): (phi, sigma2), x_t = sum phi_i x_(t-i) + a_t."""
+
+def parse_noise_json(text: str) -> str:
+    """Parses and validates a noise model (JSON text); returns the per-axis models as JSON."""
