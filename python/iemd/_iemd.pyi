@@ -14,6 +14,7 @@ __all__ = [
     "default_config_json",
     "denoise_axes",
     "noise_coefficients_json",
+    "parse_noise_json",
     "simulate",
 ]
 

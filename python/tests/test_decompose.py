@@ -117,7 +117,9 @@ def test_options_map_onto_the_config() -> None:
     np.testing.assert_array_equal(imfs, same)
     default, _ = iemd.decompose(x)
     cauchy, _ = iemd.decompose(x, stop="cauchy")
-    assert not np.array_equal(default[0], cauchy[0])
+    np.testing.assert_array_equal(default[0], cauchy[0])  # Cauchy SD 0.2 is the default
+    rilling, _ = iemd.decompose(x, stop="rilling")
+    assert not np.array_equal(default[0], rilling[0])
     a, _ = iemd.decompose(x, stop={"rule": "s_number", "s": 3})
     b, _ = iemd.decompose(x, stop={"rule": "s_number"})  # S takes its documented default, 4
     c, _ = iemd.decompose(x, stop={"rule": "s_number", "s": 4})

@@ -21,7 +21,7 @@ LONG = RNG.normal(0.0, 1.0, 4_000_000)
 # Calls that take a few tenths of a second or more on a 2-core machine.
 LONG_CALLS: dict[str, Callable[[], Any]] = {
     "denoise": lambda: iemd.denoise(LONG[:60_000], fs=100.0),
-    "iemd": lambda: iemd.iemd(LONG[:60_000], fs=100.0, scheme="paper"),
+    "iemd": lambda: iemd.iemd(LONG[:120_000], fs=100.0),
     "decompose": lambda: iemd.decompose(LONG[:200_000]),
     "decompose_axes": lambda: iemd.decompose_axes(LONG[:200_000].reshape(-1, 2)),
     "allan": lambda: iemd.allan(LONG, fs=100.0, taus=200),
