@@ -74,6 +74,27 @@ pub fn median_abs(x: &[f64]) -> f64 {
     *m
 }
 
+/// Samples per window of the still-windows level.
+pub const WINDOW: usize = 64;
+/// Quantile of the window levels taken as the still level.
+pub const QUANTILE: f64 = 0.1;
+
+/// RMS of each whole window of [`WINDOW`] samples.
+pub fn window_levels(imf1: &[f64]) -> Vec<f64> {
+    imf1.chunks_exact(WINDOW)
+        .map(|w| (w.iter().map(|v| v * v).sum::<f64>() / WINDOW as f64).sqrt())
+        .collect()
+}
+
+/// The [`QUANTILE`] of `v` (lower order statistic); 0 when empty.
+pub fn quantile(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let i = ((v.len() as f64 * QUANTILE) as usize).min(v.len() - 1);
+    *v.select_nth_unstable_by(i, f64::total_cmp).1
+}
+
 fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
     let mut sums: Vec<f64> = Vec::new();
     let mut counts: Vec<usize> = Vec::new();
@@ -93,10 +114,10 @@ fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
             counts[k] += 1;
         }
         mad += d.imfs.first().map_or(1.0, |i1| median_abs(i1) / 0.6745);
-        still += d.imfs.first().map_or(0.0, |i1| {
-            let mut w = crate::denoise::level::window_levels(i1);
-            crate::denoise::level::quantile(&mut w)
-        });
+        still += d
+            .imfs
+            .first()
+            .map_or(0.0, |i1| quantile(&mut window_levels(i1)));
     }
     Calibration {
         len,

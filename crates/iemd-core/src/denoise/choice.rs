@@ -10,7 +10,7 @@
 //! the order of the risks is the order of the errors, over-smoothing and
 //! under-smoothing alike.
 //!
-//! Rule ([`choose`]): the candidate of least risk, with one exception that
+//! Rule (`choose`): the candidate of least risk, with one exception that
 //! only a user's noise model can trigger. Without a model the record's slow
 //! wander (bias instability, rate random walk) is predictable from
 //! neighbouring samples, so the cross-validation keeps it as signal; with a
@@ -291,7 +291,7 @@ fn slow_part(d: &StoredDecomposition, cal: &Calibration, sigma: f64) -> Result<V
 /// The decision: the candidates in the rule's order of preference and every
 /// candidate's risk.
 pub(crate) struct Choice {
-    pub order: Vec<usize>,
+    pub order: Vec<Cand>,
     pub candidates: Vec<Candidate>,
     /// The drift allowance D_t used (with a model).
     pub drift_variance: Option<f64>,
@@ -353,7 +353,10 @@ pub(crate) fn choose(
     let cands = candidates(model.is_some());
     let risks = cross_validate(x, fs, &cands, cfg, model, lean)?;
     let drift_variance = model.map(|m| m.trackable_drift_variance(x.len() as f64 / fs, fs));
-    let order = preference(&cands, &risks, drift_variance);
+    let order = preference(&cands, &risks, drift_variance)
+        .into_iter()
+        .map(|i| cands[i])
+        .collect();
     Ok(Choice {
         order,
         candidates: cands

@@ -8,7 +8,7 @@
 //!   mixing puts into IMF_1. It fails on motion that fills the finest scale
 //!   (a walk): 10-40x too high there.
 //! * `still_windows`: the stillest stretches of the record. IMF_1 is cut into
-//!   windows of [`WINDOW`] samples; sigma = q_0.1(window RMS) / gamma, gamma
+//!   windows of [`crate::noise::WINDOW`] samples; sigma = q_0.1(window RMS) / gamma, gamma
 //!   the same 10% quantile on unit white noise (calibrated, so white noise
 //!   gives sigma back). Where the record has still stretches (the first
 //!   seconds of a walk, stops in a drive) they hold the lowest windows. On
@@ -30,13 +30,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::noise::{Calibration, median_abs, sigma_from_imf1};
+use crate::noise::{Calibration, quantile, sigma_from_imf1, window_levels};
 use crate::noise_model::NoiseModel;
-
-/// Samples per window of the `still_windows` level.
-pub const WINDOW: usize = 64;
-/// Quantile of the window levels taken as the still level.
-pub const QUANTILE: f64 = 0.1;
 
 /// Where a white level came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Hash)]
@@ -89,22 +84,6 @@ pub struct NoiseLevel {
     pub source: Source,
 }
 
-/// RMS of each whole window of `WINDOW` samples.
-pub fn window_levels(imf1: &[f64]) -> Vec<f64> {
-    imf1.chunks_exact(WINDOW)
-        .map(|w| (w.iter().map(|v| v * v).sum::<f64>() / WINDOW as f64).sqrt())
-        .collect()
-}
-
-/// The `QUANTILE` of `v` (lower order statistic); 0 when empty.
-pub fn quantile(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let i = ((v.len() as f64 * QUANTILE) as usize).min(v.len() - 1);
-    *v.select_nth_unstable_by(i, f64::total_cmp).1
-}
-
 /// The record's white levels from its IMF_1, and the model's at `fs`.
 pub fn estimates(
     imf1: &[f64],
@@ -145,9 +124,4 @@ impl Noise<'_> {
             None => white,
         }
     }
-}
-
-/// Median |x| / 0.6745 of a series (exposed for the calibration's tests).
-pub fn mad_sigma(x: &[f64]) -> f64 {
-    median_abs(x) / 0.6745
 }

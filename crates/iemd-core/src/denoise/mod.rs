@@ -200,14 +200,12 @@ pub fn denoise(x: &[f64], fs: f64, cfg: &Config) -> Result<Denoised, Error> {
     denoise_with(x, fs, cfg, true)
 }
 
-/// The noise model of each of `n_axes` axes (`denoise.noise`), checked.
+/// The noise model of each of `n_axes` axes (`denoise.noise`).
 fn models_of(cfg: &Config, n_axes: usize) -> Result<Vec<Option<NoiseModel>>, Error> {
     match &cfg.denoise.noise {
         None => Ok(vec![None; n_axes]),
-        Some(models) => {
-            models.iter().try_for_each(NoiseModel::validate)?;
-            Ok(per_axis(models, n_axes)?.into_iter().map(Some).collect())
-        }
+        // Each model was validated with the configuration (`Config::validate`).
+        Some(models) => Ok(per_axis(models, n_axes)?.into_iter().map(Some).collect()),
     }
 }
 
@@ -419,15 +417,14 @@ fn denoise_checked(
             let mut planner = realfft::RealFftPlanner::new();
             let (cand, r) = match side {
                 Side::Choice(c) => {
-                    let cands = choice::candidates(model.is_some());
                     // The removed part may be no more than noise (choice module doc).
                     let sigma = levels.noise_model.unwrap_or(levels.still_windows);
                     let drift = c.drift_variance.unwrap_or(0.0);
                     let mut picked = None;
-                    for &i in &c.order {
-                        let r = choice::apply(cands[i], &inp, cfg, &mut planner)?;
+                    for &cand in &c.order {
+                        let r = choice::apply(cand, &inp, cfg, &mut planner)?;
                         if choice::admissible(x, &r.y, sigma, drift) {
-                            picked = Some((cands[i], r));
+                            picked = Some((cand, r));
                             break;
                         }
                     }

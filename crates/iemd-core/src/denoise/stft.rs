@@ -104,7 +104,7 @@ pub fn gate(x: &[f64], noise: &Noise, l: usize, planner: &mut RealFftPlanner<f64
     // Ring of three frames' spectra and powers: t-1, t, t+1.
     let mut spec: Vec<Vec<Complex<f64>>> = (0..3).map(|_| fwd.make_output_vec()).collect();
     let mut power: Vec<Vec<f64>> = vec![vec![0.0; bins]; 3];
-    let mut transform = |f: usize, spec: &mut Vec<Complex<f64>>, power: &mut Vec<f64>| {
+    let mut transform = |f: usize, spec: &mut [Complex<f64>], power: &mut [f64]| {
         let s = f * hop;
         seg.iter_mut()
             .zip(&xp[s..s + l])
@@ -120,19 +120,15 @@ pub fn gate(x: &[f64], noise: &Noise, l: usize, planner: &mut RealFftPlanner<f64
     let mut out = vec![0.0; padded_len];
     let mut frame_out = inv.make_output_vec();
     transform(0, &mut spec[0], &mut power[0]);
+    let mut gains = vec![0.0; bins];
+    gains[0] = 1.0;
     for f in 0..frames {
         if f + 1 < frames {
-            let (a, b) = ((f + 1) % 3, (f + 1) % 3);
-            let (mut sp, mut pw) = (std::mem::take(&mut spec[a]), std::mem::take(&mut power[b]));
-            transform(f + 1, &mut sp, &mut pw);
-            spec[a] = sp;
-            power[b] = pw;
+            let next = (f + 1) % 3;
+            transform(f + 1, &mut spec[next], &mut power[next]);
         }
         let lo = f.saturating_sub(1);
         let hi = (f + 1).min(frames - 1);
-        let cur = f % 3;
-        let mut gains = vec![0.0; bins];
-        gains[0] = 1.0;
         for k in 1..bins {
             let (ka, kb) = (k - 1, (k + 1).min(bins - 1));
             let (mut sum, mut cells) = (0.0, 0usize);
@@ -147,13 +143,15 @@ pub fn gate(x: &[f64], noise: &Noise, l: usize, planner: &mut RealFftPlanner<f64
             let e = noise_bin[k];
             gains[k] = if pk > t[k] * e { 1.0 - e / pk } else { 0.0 };
         }
-        let mut y = spec[cur].clone();
+        // Frame f's spectrum is not read again (its powers are kept apart):
+        // gated and inverted in place.
+        let y = &mut spec[f % 3];
         y.iter_mut().zip(&gains).for_each(|(c, g)| *c *= g);
         y[0].im = 0.0;
         if l % 2 == 0 {
             y[bins - 1].im = 0.0;
         }
-        inv.process(&mut y, &mut frame_out)
+        inv.process(y, &mut frame_out)
             .expect("buffer lengths match the plan");
         let s = f * hop;
         out[s..s + l]

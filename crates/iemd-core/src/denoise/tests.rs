@@ -263,7 +263,7 @@ fn moving_records(n: usize) -> Vec<(&'static str, Vec<f64>)> {
     let bursts: Vec<f64> = (0..n)
         .map(|i| {
             let t = i as f64 / fs;
-            let c = [40.0, 90.0, 130.0]
+            [40.0, 90.0, 130.0]
                 .iter()
                 .map(|&c: &f64| {
                     if (t - c).abs() < 1.5 {
@@ -273,8 +273,7 @@ fn moving_records(n: usize) -> Vec<(&'static str, Vec<f64>)> {
                         0.0
                     }
                 })
-                .sum::<f64>();
-            c
+                .sum::<f64>()
         })
         .collect();
     vec![("steps", steps), ("ramp", ramp), ("bursts", bursts)]
