@@ -324,8 +324,9 @@ class IemdResult:
         With the option ``fill_gaps=n``: each run of NaN/inf input samples
         filled by linear interpolation, as ``{"start": index, "len": samples}``.
     chosen : str or None
-        Scheme "iemd": the candidate chosen by cross-validation
-        (``candidates`` lists each with its risk), e.g.
+        Scheme "iemd": the candidate chosen by its risk estimates
+        (``candidates`` lists each with its ``cv_risk`` and, blind, its
+        ``sure_risk``), e.g.
         "stft_256@imf1_median": the short-time gate with 256-sample windows
         at the white level read from IMF 1.
     noise_sigma, noise_level : float, dict or None
@@ -435,8 +436,8 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
         Sampling rate in Hz (sets the time scales of the AR models and of the
         still-record test; the EMD itself works in samples).
     scheme : {"iemd", "paper", "emd", "ar"}, default "iemd"
-        "iemd": the robust default (per-record choice by cross-validation
-        among gated Wiener estimators on the whole signal and in short-time
+        "iemd": the robust default (per-record choice by cross-validation,
+        within a band of Stein unbiased risks when blind, among gated Wiener estimators on the whole signal and in short-time
         Fourier frames, EMD interval thresholding, a whole-signal AR + RTS
         smoother, EMD partial reconstruction, the mean and the raw input);
         "paper": the paper's scheme 3 followed

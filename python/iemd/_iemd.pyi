@@ -9,6 +9,7 @@ __all__ = [
     "__version__",
     "allan",
     "ar_fit",
+    "candidate_outputs",
     "decompose",
     "decompose_axes",
     "default_config_json",
@@ -70,3 +71,8 @@ def ar_fit(x: NDArray[np.float64], order: int, method: str) -> tuple[list[float]
 
 def parse_noise_json(text: str) -> str:
     """Parses and validates a noise model (JSON text); returns the per-axis models as JSON."""
+
+def candidate_outputs(
+    x: NDArray[np.float64], fs: float, config_json: str
+) -> list[tuple[str, NDArray[np.float64]]]:
+    """Every iemd candidate applied to the whole of x (benchmarks, diagnosis): (name, output)."""

@@ -50,8 +50,19 @@ def test_result_object_holds_the_screening_and_choice() -> None:
     assert len(r.classes) == n_imfs and set(r.classes) <= {"noise", "mixed", "signal"}
     assert r.bhattacharyya.shape == (n_imfs,) and r.acf_variance.shape == (n_imfs,)
     assert r.chosen in {c["name"] for c in r.candidates}
-    best = min(r.candidates, key=lambda c: c["cv_risk"])
-    assert r.chosen == best["name"]
+    # Blind rule: the least cross-validated risk among the candidates whose Stein
+    # risk is within 4 sigma^2 sqrt(2 / n) of the least and at most sigma^2 (raw's).
+    sigma = r.report["noise_estimates"]["still_windows"]
+    least = min(c["sure_risk"] for c in r.candidates)
+    limit = min(least + 4.0 * sigma**2 * np.sqrt(2.0 / x.size), sigma**2)
+    chosen = next(c for c in r.candidates if c["name"] == r.chosen)
+    assert chosen["sure_risk"] <= limit
+    in_band = [c for c in r.candidates if c["sure_risk"] <= limit]
+    assert chosen["cv_risk"] <= min(c["cv_risk"] for c in in_band) + 1e-15
+    # What the choice picked among: the chosen candidate's output is the result.
+    outputs = dict(iemd._iemd.candidate_outputs(x, FS, iemd._iemd.default_config_json()))
+    assert set(outputs) == {c["name"] for c in r.candidates}
+    np.testing.assert_array_equal(outputs[r.chosen], r.denoised)
     p = iemd.iemd(x, fs=FS, scheme="paper")
     assert len(p.models) == max(p.k - p.j, 0)
     for m in p.models:

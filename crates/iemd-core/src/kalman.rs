@@ -60,6 +60,14 @@ pub struct SteadyState {
     pub converged: bool,
 }
 
+impl SteadyState {
+    /// The steady-state Kalman gain on the observed component, K_0: how much
+    /// the filtered estimate moves per unit of the current observation.
+    pub fn gain(&self) -> f64 {
+        self.k[0]
+    }
+}
+
 /// F M F' for the companion F with first row `phi` and a symmetric M, in
 /// O(p^2) without allocation: with v = M phi, (F M F')_00 = phi' v, the rest of
 /// row and column 0 is v shifted down by one, and the lower-right block is M

@@ -328,6 +328,26 @@ fn denoise_axes<'py>(
         .collect())
 }
 
+/// Every `iemd` candidate applied to the whole of `x` (benchmarks and
+/// diagnosis): a list of (name, output).
+#[pyfunction]
+fn candidate_outputs<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    fs: f64,
+    config_json: &str,
+) -> PyResult<Vec<(String, Bound<'py, PyArray1<f64>>)>> {
+    let cfg = parse_config(config_json)?;
+    let v = series(x.as_array()).into_owned();
+    let out = py
+        .detach(|| iemd_core::denoise::candidate_outputs(&v, fs, &cfg))
+        .map_err(Error::from)?;
+    Ok(out
+        .into_iter()
+        .map(|(n, y)| (n, PyArray1::from_vec(py, y)))
+        .collect())
+}
+
 /// AR(order) fit of a 1-D float64 series, mean removed: method
 /// "least_squares" (regression over t >= order) or "yule_walker" (biased
 /// autocovariances, Levinson-Durbin). Returns (phi, sigma2) with
@@ -395,5 +415,6 @@ fn _iemd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(denoise_axes, m)?)?;
     m.add_function(wrap_pyfunction!(ar_fit, m)?)?;
     m.add_function(wrap_pyfunction!(parse_noise_json, m)?)?;
+    m.add_function(wrap_pyfunction!(candidate_outputs, m)?)?;
     Ok(())
 }

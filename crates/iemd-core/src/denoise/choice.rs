@@ -10,8 +10,29 @@
 //! the order of the risks is the order of the errors, over-smoothing and
 //! under-smoothing alike.
 //!
-//! Rule (`choose`): the candidate of least risk, with one exception that
-//! only a user's noise model can trigger. Without a model the record's slow
+//! Blind rule ([`pick`]): the cross-validation needs no noise level, but it
+//! cannot see the finest scale, and where the motion changes faster than
+//! the halves resolve (a hand-turned rotation, a walk) its risks differ by
+//! less than their own scatter. So every candidate is also applied to the
+//! record and given Stein's unbiased risk estimate ([`sure`]) at the
+//! stillest windows' level sigma: mean((x - y)^2) - sigma^2 + 2 sigma^2 df / n,
+//! df the trace of the candidate's map with its decisions held fixed
+//! ([`Applied::df`]; exact for `raw` and `mean`, the gains' sum for the
+//! gates, the passed noise share for the IMF-wise ones, the smoother's mean
+//! response for `ar_rts`). The eligible candidates are those whose estimate
+//! is within [`SURE_BAND`] = 4 standard errors, sigma^2 sqrt(2 / n), of the
+//! least and no worse than `raw`'s (sigma^2), and the least
+//! cross-validated risk among them wins. Each measure covers the other's
+//! blind spot: Stein's estimate sees the whole band but trusts sigma (too
+//! high a level favours smoothing) and ignores the jumps of hard gates (it
+//! is optimistic for them); the cross-validation trusts no level. Measured
+//! over `benches/quality.py`'s 219 blind records: least cross-validated
+//! risk alone, 28 records worse than raw; least Stein risk alone, none, but
+//! case ratios geomean 0.93; the band, none and 0.81, flat for bands of 2
+//! to 10 standard errors.
+//!
+//! Rule with a noise model (`choose`): the candidate of least risk, with one
+//! exception that only a user's noise model can trigger. Without a model the record's slow
 //! wander (bias instability, rate random walk) is predictable from
 //! neighbouring samples, so the cross-validation keeps it as signal; with a
 //! model it is noise, and a candidate that rejects it (the record's `mean`,
@@ -26,7 +47,7 @@
 //! against m + d: risk(r) - risk(b) = |e_r|^2 + |d|^2 - |e_b|^2, while the
 //! errors against the motion alone differ by |e_r|^2 - |e_b|^2 - |d|^2; so r
 //! is the better estimate exactly while the risk excess is below 2 |d|^2,
-//! whose expectation is 2 D_t. Without a model D_t = 0: the least risk.
+//! whose expectation is 2 D_t.
 //!
 //! A guard on the record itself: the even/odd halves hold only what lies
 //! below fs/4, so motion that fills the finest scale (a walk) looks to the
@@ -36,7 +57,8 @@
 //! y)^2), is no more than [`REMOVED_POWER_LIMIT`] = 2 times the noise power
 //! sigma^2 (sigma: the model's level, else the stillest windows' level, which
 //! motion raises least; plus twice D_t with a model); else the next
-//! candidate in order of risk is tried, down to `raw`, which removes nothing.
+//! candidate in order of risk is tried, down to `raw`, which removes nothing
+//! (blind, the guard is one more condition of eligibility).
 //! A denoiser that removes more than the noise holds has removed motion.
 //!
 //! Why no motion well above the noise can come out flat: `mean` (or any
@@ -44,9 +66,11 @@
 //! Its risk exceeds that of a candidate that follows the motion by about the
 //! motion's variance about its mean minus what that candidate gets wrong; so
 //! `mean` is chosen only when the motion's variance is below the best
-//! candidate's error (blind: no allowance) or below it plus 2 D_t (with a
-//! model): motion of a variance well above the noise level and the model's
-//! drift never comes out constant. Steps, ramps, sweeps and bursts are
+//! candidate's error (blind: no allowance beyond the band of Stein risks,
+//! a few sigma^2 / sqrt(n), and its own Stein risk, the record's variance less
+//! sigma^2, must be that small too) or below it plus 2 D_t (with a model):
+//! motion of a variance well above the noise level and the model's drift
+//! never comes out constant. Steps, ramps, sweeps and bursts are
 //! tested exactly so (`denoise::tests`).
 //!
 //! Determinism: each fold is sequential code summed in a fixed order; the two
@@ -182,6 +206,10 @@ pub(crate) struct Applied {
     pub y: Vec<f64>,
     pub model: Option<NoiseFit>,
     pub classes: Vec<Class>,
+    /// Degrees of freedom: the trace of d y / d x with the candidate's data-driven
+    /// decisions (gates, kept intervals, fitted model) held fixed; n for `raw`,
+    /// 1 for `mean`. What [`sure`] charges for the noise a candidate passes.
+    pub df: f64,
 }
 
 /// Everything a candidate may read about one series.
@@ -194,6 +222,50 @@ pub(crate) struct Inputs<'a> {
     pub model: Option<&'a NoiseModel>,
 }
 
+/// Share of white noise an IMF-wise estimate passes, when it keeps the share
+/// `kept(k)` of IMF_k and the whole residue: 1 - sum_k W_k (1 - kept(k)), W_k
+/// the share of the noise's variance in IMF_k, within [0, 1].
+fn noise_share(cal: &Calibration, n_imfs: usize, kept: impl Fn(usize) -> f64) -> f64 {
+    let dropped: f64 = (0..n_imfs)
+        .map(|k| cal.energy_of(k) * (1.0 - kept(k)))
+        .sum();
+    (1.0 - dropped).clamp(0.0, 1.0)
+}
+
+/// Degrees of freedom of the AR + white-noise estimate: the smoother's
+/// frequency response S / (S + R) averaged over frequency (S the AR part's
+/// spectrum), or the causal filter's gain on the current sample, times n.
+fn ar_df(fit: Option<&NoiseFit>, n: usize, smoother: bool) -> f64 {
+    let Some(fit) = fit else {
+        return n as f64;
+    };
+    let m = &fit.model;
+    if m.r <= 0.0 {
+        return n as f64;
+    }
+    if !smoother {
+        return n as f64 * m.steady_state().gain();
+    }
+    const GRID: usize = 2048;
+    let mean: f64 = (0..GRID)
+        .map(|i| {
+            let w = std::f64::consts::PI * (i as f64 + 0.5) / GRID as f64;
+            let a =
+                m.ar.phi
+                    .iter()
+                    .enumerate()
+                    .fold(Complex::new(1.0, 0.0), |a, (j, p)| {
+                        let ph = -w * (j + 1) as f64;
+                        a - Complex::new(ph.cos(), ph.sin()) * *p
+                    });
+            let spec = m.ar.sigma2 / a.norm_sqr();
+            spec / (spec + m.r)
+        })
+        .sum::<f64>()
+        / GRID as f64;
+    n as f64 * mean
+}
+
 pub(crate) fn apply(
     c: Cand,
     inp: &Inputs,
@@ -202,6 +274,7 @@ pub(crate) fn apply(
 ) -> Result<Applied, Error> {
     let dc = &cfg.denoise;
     let n_imfs = inp.d.n_imfs();
+    let n = inp.x.len() as f64;
     let sigma = inp.levels.of(c.source);
     let noise = Noise {
         sigma,
@@ -212,36 +285,42 @@ pub(crate) fn apply(
         },
         fs: inp.fs,
     };
-    let whole = |y: Vec<f64>, class: Class| Applied {
+    let whole = |(y, df): (Vec<f64>, f64), class: Class| Applied {
         y,
         model: None,
         classes: vec![class; n_imfs],
+        df,
     };
     Ok(match c.kind {
         // Whole-signal filters drop no IMF.
         Kind::Spectral(h) => whole(spectral::gate(inp.x, &noise, h, planner), Class::Signal),
         Kind::Stft(l) => whole(stft::gate(inp.x, &noise, l, planner), Class::Signal),
         Kind::SlowSpectral(h) => {
-            let mut y = slow_part(inp.d, inp.cal, sigma)?;
+            let (mut y, from) = slow_part(inp.d, inp.cal, sigma)?;
             let rest: Vec<f64> = inp.x.iter().zip(&y).map(|(a, b)| a - b).collect();
-            let fast = spectral::gate(&rest, &noise, h, planner);
+            let (fast, fast_df) = spectral::gate(&rest, &noise, h, planner);
             y.iter_mut().zip(&fast).for_each(|(a, b)| *a += b);
-            whole(y, Class::Signal)
+            // The slow IMFs pass their noise whole; the gate, its share of the rest.
+            let slow = 1.0 - noise_share(inp.cal, n_imfs, |k| if k < from { 1.0 } else { 0.0 });
+            whole((y, n * slow + fast_df * (1.0 - slow)), Class::Signal)
         }
         Kind::IntervalThreshold => {
-            let (y, classes) = interval::interval_threshold(inp.d, inp.cal, sigma, dc.threshold_c)?;
+            let t = interval::interval_threshold(inp.d, inp.cal, sigma, dc.threshold_c)?;
             Applied {
-                y,
+                df: n * noise_share(inp.cal, n_imfs, |k| t.kept_share[k]),
+                y: t.y,
                 model: None,
-                classes,
+                classes: t.classes,
             }
         }
         Kind::ArRts => {
             let (y, model) = ar_scheme(inp.x, dc);
+            let df = ar_df(model.as_ref(), inp.x.len(), dc.smoother);
             Applied {
                 y,
                 model,
                 classes: vec![Class::Signal; n_imfs],
+                df,
             }
         }
         Kind::Emd => {
@@ -258,10 +337,11 @@ pub(crate) fn apply(
                         }
                     })
                     .collect(),
+                df: n * noise_share(inp.cal, n_imfs, |k| if k < keep_from { 0.0 } else { 1.0 }),
             }
         }
-        Kind::Mean => whole(vec![model::mean(inp.x); inp.x.len()], Class::Noise),
-        Kind::Raw => whole(inp.x.to_vec(), Class::Signal),
+        Kind::Mean => whole((vec![model::mean(inp.x); inp.x.len()], 1.0), Class::Noise),
+        Kind::Raw => whole((inp.x.to_vec(), n), Class::Signal),
     })
 }
 
@@ -269,8 +349,12 @@ pub(crate) fn apply(
 pub const SLOW_SNR: f64 = 30.0;
 
 /// The residue plus the trailing IMFs (from the last backwards) whose energy
-/// exceeds `SLOW_SNR` W_k sigma^2.
-fn slow_part(d: &StoredDecomposition, cal: &Calibration, sigma: f64) -> Result<Vec<f64>, Error> {
+/// exceeds `SLOW_SNR` W_k sigma^2, and the index of the first IMF kept.
+fn slow_part(
+    d: &StoredDecomposition,
+    cal: &Calibration,
+    sigma: f64,
+) -> Result<(Vec<f64>, usize), Error> {
     let n = d.residue.len() as f64;
     let mut energy = Vec::with_capacity(d.n_imfs());
     d.imfs
@@ -285,14 +369,16 @@ fn slow_part(d: &StoredDecomposition, cal: &Calibration, sigma: f64) -> Result<V
             super::schemes::sum_into(&mut y, imf);
         }
     })?;
-    Ok(y)
+    Ok((y, from))
 }
 
 /// The decision: the candidates in the rule's order of preference and every
 /// candidate's risk.
 pub(crate) struct Choice {
     pub order: Vec<Cand>,
-    pub candidates: Vec<Candidate>,
+    pub cands: Vec<Cand>,
+    /// Cross-validated risk of each of `cands`.
+    pub risks: Vec<f64>,
     /// The drift allowance D_t used (with a model).
     pub drift_variance: Option<f64>,
 }
@@ -359,16 +445,107 @@ pub(crate) fn choose(
         .collect();
     Ok(Choice {
         order,
-        candidates: cands
-            .iter()
-            .zip(&risks)
-            .map(|(c, &r)| Candidate {
-                name: c.name(),
-                cv_risk: r,
-            })
-            .collect(),
+        cands,
+        risks,
         drift_variance,
     })
+}
+
+/// Stein's unbiased estimate of the mean squared error of an estimate y of x's
+/// signal, for white noise of variance sigma^2 and y with `df` degrees of
+/// freedom: mean((x - y)^2) - sigma^2 + 2 sigma^2 df / n.
+pub(crate) fn sure(x: &[f64], y: &[f64], df: f64, sigma: f64) -> f64 {
+    let n = x.len() as f64;
+    let rss = x.iter().zip(y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / n;
+    rss - sigma * sigma + 2.0 * sigma * sigma * df / n
+}
+
+/// Width of the band of Stein risks, in standard errors sigma^2 sqrt(2 / n),
+/// within which the cross-validation ranks (module doc).
+pub const SURE_BAND: f64 = 4.0;
+
+/// The blind rule of [`pick`] on the candidates' Stein risks, eligibility
+/// (`ok`, the guard) and cross-validated risks: the least cross-validated
+/// risk among those eligible whose Stein risk is within [`SURE_BAND`]
+/// sigma^2 sqrt(2 / n) of the least and at most sigma^2; None if there is none.
+pub(crate) fn band_rule(
+    sure_risk: &[Option<f64>],
+    ok: &[bool],
+    cv: &[f64],
+    sigma: f64,
+    n: usize,
+) -> Option<usize> {
+    let least = sure_risk
+        .iter()
+        .flatten()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    let var = sigma * sigma;
+    let limit = (least + SURE_BAND * var * (2.0 / n as f64).sqrt()).min(var);
+    (0..cv.len())
+        .filter(|&i| ok[i] && sure_risk[i].is_some_and(|s| s <= limit) && cv[i].is_finite())
+        .min_by(|&a, &b| cv[a].total_cmp(&cv[b]))
+}
+
+/// The candidate the record gets, applied to it, and the report's candidate list.
+///
+/// With a model: the first of `order` that [`admissible`] accepts, else `raw`.
+/// Blind: every candidate is applied to the record and given its [`sure`]
+/// (at the stillest windows' level sigma); the eligible ones are those within
+/// [`SURE_BAND`] sigma^2 sqrt(2 / n) of the least, no worse than `raw` by
+/// that estimate (sigma^2) and [`admissible`]; of those the least
+/// cross-validated risk wins; `raw` if none.
+pub(crate) fn pick(
+    c: Choice,
+    inp: &Inputs,
+    cfg: &Config,
+    planner: &mut RealFftPlanner<f64>,
+) -> Result<(Cand, Applied, Vec<Candidate>), Error> {
+    let x = inp.x;
+    let sigma = inp.levels.noise_model.unwrap_or(inp.levels.still_windows);
+    let drift = c.drift_variance.unwrap_or(0.0);
+    let raw = Cand {
+        kind: Kind::Raw,
+        source: Source::Imf1Median,
+    };
+    let mut sure_risk = vec![None; c.cands.len()];
+    let mut picked: Option<(Cand, Applied)> = None;
+    if inp.model.is_some() {
+        for &cand in &c.order {
+            let r = apply(cand, inp, cfg, planner)?;
+            if admissible(x, &r.y, sigma, drift) {
+                picked = Some((cand, r));
+                break;
+            }
+        }
+    } else {
+        // One candidate's output at a time: the winner is applied again.
+        let mut ok = vec![false; c.cands.len()];
+        for (i, &cand) in c.cands.iter().enumerate() {
+            let r = apply(cand, inp, cfg, planner)?;
+            sure_risk[i] = Some(sure(x, &r.y, r.df, sigma));
+            ok[i] = admissible(x, &r.y, sigma, 0.0);
+        }
+        if let Some(i) = band_rule(&sure_risk, &ok, &c.risks, sigma, x.len()) {
+            picked = Some((c.cands[i], apply(c.cands[i], inp, cfg, planner)?));
+        }
+    }
+    let (cand, r) = match picked {
+        Some((cand, r)) => (cand, r),
+        None => (raw, apply(raw, inp, cfg, planner)?),
+    };
+    let list = c
+        .cands
+        .iter()
+        .zip(&c.risks)
+        .zip(&sure_risk)
+        .map(|((k, &cv), &s)| Candidate {
+            name: k.name(),
+            cv_risk: cv,
+            sure_risk: s,
+        })
+        .collect();
+    Ok((cand, r, list))
 }
 
 /// Even/odd two-fold cross-validated risk of each candidate; the two folds run

@@ -15,21 +15,32 @@ use crate::screen::Class;
 
 use super::schemes::sum_into;
 
-/// The estimate, and the class of each IMF as it was used: noise when no
-/// interval was kept, signal when all were, mixed otherwise.
+/// What interval thresholding gives.
+pub(crate) struct Thresholded {
+    pub y: Vec<f64>,
+    /// The class of each IMF as it was used: noise when no interval was kept,
+    /// signal when all were, mixed otherwise.
+    pub classes: Vec<Class>,
+    /// The share of each IMF's samples that were kept.
+    pub kept_share: Vec<f64>,
+}
+
+/// The estimate of the module doc.
 pub(crate) fn interval_threshold(
     d: &StoredDecomposition,
     cal: &Calibration,
     sigma: f64,
     c: f64,
-) -> Result<(Vec<f64>, Vec<Class>), Error> {
+) -> Result<Thresholded, Error> {
     let n = d.residue.len();
     let ln_n = (n as f64).ln();
     let mut y = d.residue.clone();
     let mut classes = Vec::with_capacity(d.n_imfs());
+    let mut kept_share = Vec::with_capacity(d.n_imfs());
     d.imfs.for_each(|k, imf| {
         let t = c * (2.0 * cal.energy_of(k) * sigma * sigma * ln_n).sqrt();
         let mut kept = 0usize;
+        let mut kept_samples = 0usize;
         let mut intervals = 0usize;
         let mut start = 0usize;
         // Intervals run between sign changes; each is kept or zeroed whole.
@@ -38,6 +49,7 @@ pub(crate) fn interval_threshold(
             intervals += 1;
             if peak > t {
                 kept += 1;
+                kept_samples += b - a;
                 sum_into(&mut y[a..b], &imf[a..b]);
             }
         };
@@ -48,11 +60,16 @@ pub(crate) fn interval_threshold(
             }
         }
         flush(start, n, &mut y);
+        kept_share.push(kept_samples as f64 / n as f64);
         classes.push(match kept {
             0 => Class::Noise,
             k if k == intervals => Class::Signal,
             _ => Class::Mixed,
         });
     })?;
-    Ok((y, classes))
+    Ok(Thresholded {
+        y,
+        classes,
+        kept_share,
+    })
 }

@@ -48,8 +48,10 @@
 //!   Each gate-based candidate runs at each white level available
 //!   ([`level`]): blind, the median of |IMF_1| and the stillest windows of
 //!   IMF_1 (a walk's first seconds); with a sensor noise model, its level
-//!   and drift spectrum only. The choice ([`choice`]) is the least even/odd
-//!   cross-validated risk; with a noise model a drift-rejecting candidate
+//!   and drift spectrum only. The choice ([`choice`]), blind: the least
+//!   even/odd cross-validated risk among the candidates whose Stein unbiased
+//!   risk on the record is within a few standard errors of the least; with a
+//!   noise model the least cross-validated risk, and a drift-rejecting candidate
 //!   (`mean`, `spectral` at the model's density) is preferred while its risk
 //!   exceeds the least by no more than twice the drift variance the model
 //!   predicts a tracking estimate could follow over the record. No shortcut decides before the risk estimate, so no
@@ -64,7 +66,9 @@
 //! sensor, rate or unit); either is an error, never a silent fallback.
 //!
 //! Cost: one EMD of the record plus, for `iemd`, one EMD of each half and the
-//! white-noise calibration (cached); the gates are O(N log N) each, the AR
+//! white-noise calibration (cached), and blind every candidate applied to
+//! the record for its Stein risk (the winner once more); the gates are
+//! O(N log N) each, the AR
 //! fits O(N_fit p_max^2 grid) with N_fit <= `ml_max_samples`. What does not
 //! need the record's decomposition (the cross-validation) runs beside it, and
 //! the two cross-validation halves run side by side
@@ -133,6 +137,9 @@ pub struct Candidate {
     pub name: String,
     /// Even/odd cross-validated mean squared prediction error.
     pub cv_risk: f64,
+    /// Stein's unbiased estimate of the mean squared error on the record, at
+    /// the stillest windows' white level (blind only).
+    pub sure_risk: Option<f64>,
 }
 
 /// Everything the denoiser computed for one axis: the series and the report.
@@ -233,6 +240,37 @@ pub fn denoise_with(x: &[f64], fs: f64, cfg: &Config, keep_imfs: bool) -> Result
     let mut d = denoise_checked(&x, fs, cfg, model.as_ref(), None, keep_imfs)?;
     d.report.gaps_filled = gaps;
     Ok(d)
+}
+
+/// Every `iemd` candidate applied to the whole record `x` (each by name), for
+/// benchmarks and diagnosis: what the choice picks among. Blind unless
+/// `denoise.noise` holds a model (the first one).
+#[doc(hidden)]
+pub fn candidate_outputs(
+    x: &[f64],
+    fs: f64,
+    cfg: &Config,
+) -> Result<Vec<(String, Vec<f64>)>, Error> {
+    cfg.validate()?;
+    let model = models_of(cfg, 1)?.remove(0);
+    let lean = low_memory(x.len(), cfg);
+    let (d, _) = decompose_and_screen(x, cfg, lean)?;
+    let dc = &cfg.denoise;
+    let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
+    let levels = record_levels(&d, &cal, model.as_ref(), fs)?;
+    let inp = choice::Inputs {
+        x,
+        fs,
+        d: &d,
+        cal: &cal,
+        levels: &levels,
+        model: model.as_ref(),
+    };
+    let mut planner = realfft::RealFftPlanner::new();
+    choice::candidates(model.is_some())
+        .into_iter()
+        .map(|c| Ok((c.name(), choice::apply(c, &inp, cfg, &mut planner)?.y)))
+        .collect()
 }
 
 /// Denoises each axis, in parallel across axes (one after another for a long
@@ -417,28 +455,10 @@ fn denoise_checked(
             let mut planner = realfft::RealFftPlanner::new();
             let (cand, r) = match side {
                 Side::Choice(c) => {
-                    // The removed part may be no more than noise (choice module doc).
-                    let sigma = levels.noise_model.unwrap_or(levels.still_windows);
-                    let drift = c.drift_variance.unwrap_or(0.0);
-                    let mut picked = None;
-                    for &cand in &c.order {
-                        let r = choice::apply(cand, &inp, cfg, &mut planner)?;
-                        if choice::admissible(x, &r.y, sigma, drift) {
-                            picked = Some((cand, r));
-                            break;
-                        }
-                    }
-                    let raw = choice::Cand {
-                        kind: choice::Kind::Raw,
-                        source: Source::Imf1Median,
-                    };
-                    let (cand, r) = match picked {
-                        Some(p) => p,
-                        None => (raw, choice::apply(raw, &inp, cfg, &mut planner)?),
-                    };
-                    report.chosen = Some(cand.name());
-                    report.candidates = c.candidates;
                     report.drift_variance = c.drift_variance;
+                    let (cand, r, list) = choice::pick(c, &inp, cfg, &mut planner)?;
+                    report.chosen = Some(cand.name());
+                    report.candidates = list;
                     (cand, r)
                 }
                 _ => {

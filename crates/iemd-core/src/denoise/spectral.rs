@@ -71,8 +71,15 @@ impl Thresholds {
 }
 
 /// The gated estimate of `x` (sampled at `noise.fs`) with smoothing
-/// half-width `h` bins.
-pub fn gate(x: &[f64], noise: &Noise, h: usize, planner: &mut RealFftPlanner<f64>) -> Vec<f64> {
+/// half-width `h` bins, and its degrees of freedom sum_k g_k over the DCT
+/// bins k = 0..n-1 (the trace of the gain applied as fixed: the operator is
+/// the DCT-II, the gains, the inverse DCT).
+pub fn gate(
+    x: &[f64],
+    noise: &Noise,
+    h: usize,
+    planner: &mut RealFftPlanner<f64>,
+) -> (Vec<f64>, f64) {
     let n = x.len();
     let l = 2 * n;
     let fwd = planner.plan_fft_forward(l);
@@ -89,6 +96,7 @@ pub fn gate(x: &[f64], noise: &Noise, h: usize, planner: &mut RealFftPlanner<f64
     for (i, p) in power.iter().enumerate() {
         prefix[i + 1] = prefix[i] + p;
     }
+    let mut df = 1.0;
     for k in 1..spec.len() {
         let g = if k < n {
             let a = k.saturating_sub(h).max(1);
@@ -104,6 +112,7 @@ pub fn gate(x: &[f64], noise: &Noise, h: usize, planner: &mut RealFftPlanner<f64
         } else {
             0.0
         };
+        df += g;
         spec[k] *= g;
     }
     // realfft's inverse needs real DC and Nyquist bins; the gain is real.
@@ -116,5 +125,5 @@ pub fn gate(x: &[f64], noise: &Noise, h: usize, planner: &mut RealFftPlanner<f64
     let scale = 1.0 / l as f64;
     buf.truncate(n);
     buf.iter_mut().for_each(|v| *v *= scale);
-    buf
+    (buf, df)
 }

@@ -74,11 +74,21 @@ fn reflect(i: i64, n: i64) -> usize {
 }
 
 /// The gated estimate of `x` (at `noise.fs`) with windows of `l` samples; `x`
-/// itself when the record is shorter than two windows.
-pub fn gate(x: &[f64], noise: &Noise, l: usize, planner: &mut RealFftPlanner<f64>) -> Vec<f64> {
+/// itself when the record is shorter than two windows. Also its degrees of
+/// freedom, the trace of the gains applied as fixed: frame t maps its input
+/// by IFFT diag(g_t) FFT diag(w), whose diagonal is w_j mean_f g_{t,f} (a
+/// circulant's diagonal is the mean of its spectrum, over all L bins), so
+/// the trace over the record is sum_t mean_f g_{t,f} sum_j w_j / 2, j over
+/// the frame's samples inside the record (the overlap-add divides by 2).
+pub fn gate(
+    x: &[f64],
+    noise: &Noise,
+    l: usize,
+    planner: &mut RealFftPlanner<f64>,
+) -> (Vec<f64>, f64) {
     let n = x.len();
     if n < 2 * l || l < 8 {
-        return x.to_vec();
+        return (x.to_vec(), n as f64);
     }
     let hop = l / 4;
     let pad = l;
@@ -122,6 +132,13 @@ pub fn gate(x: &[f64], noise: &Noise, l: usize, planner: &mut RealFftPlanner<f64
     transform(0, &mut spec[0], &mut power[0]);
     let mut gains = vec![0.0; bins];
     gains[0] = 1.0;
+    // Window sum over the part of each frame inside the record [pad, pad + n).
+    let inside = |s: usize| -> f64 {
+        let a = pad.saturating_sub(s).min(l);
+        let b = (pad + n).saturating_sub(s).min(l);
+        w[a.min(b)..b].iter().sum()
+    };
+    let mut df = 0.0;
     for f in 0..frames {
         if f + 1 < frames {
             let next = (f + 1) % 3;
@@ -143,6 +160,10 @@ pub fn gate(x: &[f64], noise: &Noise, l: usize, planner: &mut RealFftPlanner<f64
             let e = noise_bin[k];
             gains[k] = if pk > t[k] * e { 1.0 - e / pk } else { 0.0 };
         }
+        // Mean gain over all L bins: 0 and (L even) L/2 once, the others twice.
+        let twice: f64 = gains[1..bins - 1 + (l % 2)].iter().sum();
+        let last = if l % 2 == 0 { gains[bins - 1] } else { 0.0 };
+        df += (gains[0] + 2.0 * twice + last) / l as f64 * inside(f * hop) / 2.0;
         // Frame f's spectrum is not read again (its powers are kept apart):
         // gated and inverted in place.
         let y = &mut spec[f % 3];
@@ -161,7 +182,7 @@ pub fn gate(x: &[f64], noise: &Noise, l: usize, planner: &mut RealFftPlanner<f64
     }
     // Inverse FFT scale 1/L, window sum 2.
     let scale = 1.0 / (2.0 * l as f64);
-    out[pad..pad + n].iter().map(|v| v * scale).collect()
+    (out[pad..pad + n].iter().map(|v| v * scale).collect(), df)
 }
 
 #[cfg(test)]
@@ -179,7 +200,12 @@ mod tests {
         };
         let mut planner = RealFftPlanner::new();
         for l in WINDOWS {
-            let y = gate(&x, &noise, l, &mut planner);
+            let (y, df) = gate(&x, &noise, l, &mut planner);
+            // Gain 1 everywhere: the identity, n degrees of freedom.
+            assert!(
+                (df - x.len() as f64).abs() < 1e-6 * x.len() as f64,
+                "window {l}: df {df}"
+            );
             let err = x
                 .iter()
                 .zip(&y)

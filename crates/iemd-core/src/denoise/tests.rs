@@ -348,6 +348,99 @@ fn the_rule_takes_the_least_risk_and_drift_rejection_only_within_twice_d() {
 }
 
 #[test]
+fn the_blind_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
+    use choice::band_rule;
+    // sigma = 1, n = 200: the band is 4 sqrt(2 / 200) = 0.4 wide.
+    let (sigma, n) = (1.0, 200);
+    let cv = [5.0, 3.0, 4.0, 1.0];
+    let sure = [Some(0.2), Some(0.5), Some(0.61), Some(1.0)];
+    let ok = [true; 4];
+    // 0 and 1 are within 0.4 of the least (0.2); 1 has the lesser CV risk.
+    assert_eq!(band_rule(&sure, &ok, &cv, sigma, n), Some(1));
+    // Outside the band the CV risk does not count, however low (3, 2).
+    let sure2 = [Some(0.2), Some(0.7), Some(0.61), Some(1.0)];
+    assert_eq!(band_rule(&sure2, &ok, &cv, sigma, n), Some(0));
+    // The guard removes a candidate; none left -> None (raw).
+    assert_eq!(
+        band_rule(&sure, &[false, false, true, true], &cv, sigma, n),
+        None
+    );
+    // Never a candidate whose Stein risk exceeds raw's (sigma^2), even in the band.
+    let sure3 = [Some(0.9), Some(1.1), None, None];
+    assert_eq!(band_rule(&sure3, &ok, &cv, sigma, n), Some(0));
+    // A NaN cross-validated risk never wins.
+    assert_eq!(
+        band_rule(&sure, &ok, &[5.0, f64::NAN, 4.0, 1.0], sigma, n),
+        Some(0)
+    );
+}
+
+#[test]
+fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
+    // A tone plus a slow swing in white noise: for the candidates whose
+    // decisions barely move with the noise (raw, mean, gates, the AR
+    // smoother), the Stein estimate at the true level matches the error
+    // against the truth within a few of its standard errors plus 15%.
+    let fs = 100.0;
+    let n = 20000;
+    let sd = 0.3;
+    let truth: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 / fs;
+            4.0 * (2.0 * PI * 0.3 * t).sin() + 1.5 * (2.0 * PI * 3.1 * t).sin()
+        })
+        .collect();
+    let x: Vec<f64> = truth
+        .iter()
+        .zip(noise(n, 21, sd))
+        .map(|(a, b)| a + b)
+        .collect();
+    let cfg = Config::default();
+    let outs = candidate_outputs(&x, fs, &cfg).unwrap();
+    let d = decompose_stored(&x, &cfg.emd, usize::MAX).unwrap();
+    let dc = &cfg.denoise;
+    let cal = calibration(n, dc.calibration_len, dc.calibration_runs, &cfg.emd);
+    let levels = record_levels(&d, &cal, None, fs).unwrap();
+    let inp = choice::Inputs {
+        x: &x,
+        fs,
+        d: &d,
+        cal: &cal,
+        levels: &levels,
+        model: None,
+    };
+    let mut planner = realfft::RealFftPlanner::new();
+    let se = sd * sd * (2.0 / n as f64).sqrt();
+    let mut checked = 0;
+    for cand in choice::candidates(false) {
+        let name = cand.name();
+        if !(name.starts_with("spectral")
+            || name.starts_with("stft")
+            || name == "ar_rts"
+            || name == "raw"
+            || name == "mean")
+        {
+            continue;
+        }
+        let r = choice::apply(cand, &inp, &cfg, &mut planner).unwrap();
+        let y = &outs.iter().find(|(k, _)| *k == name).unwrap().1;
+        assert_eq!(
+            &r.y, y,
+            "{name}: candidate_outputs applies the same candidate"
+        );
+        let est = choice::sure(&x, &r.y, r.df, sd);
+        let truth_mse = rmse(&r.y, &truth).powi(2);
+        assert!(
+            (est - truth_mse).abs() <= 4.0 * se + 0.15 * truth_mse,
+            "{name}: Stein {est} vs true {truth_mse} (df {})",
+            r.df
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 2 * 2 + 2 * 3 + 3);
+}
+
+#[test]
 fn a_model_the_record_contradicts_is_an_error() {
     let n = 6000;
     let x = sensor(&vec![0.0; n], 2);
@@ -423,7 +516,7 @@ fn the_spectral_gate_passes_a_tone_and_not_chance_peaks() {
     let mut planner = realfft::RealFftPlanner::new();
     for h in choice::SPECTRAL_HALF_WIDTHS {
         // Pure noise: almost nothing passes (the output is about the mean).
-        let y = spectral::gate(&white, &noise_only, h, &mut planner);
+        let (y, _) = spectral::gate(&white, &noise_only, h, &mut planner);
         let m = model::mean(&white);
         let left = rmse(&y, &vec![m; n]);
         assert!(left < 0.05, "h {h}: {left}");
@@ -432,7 +525,7 @@ fn the_spectral_gate_passes_a_tone_and_not_chance_peaks() {
             .map(|i| 3.0 * (2.0 * PI * 1.3 * i as f64 / fs).sin())
             .collect();
         let x: Vec<f64> = tone.iter().zip(&white).map(|(a, b)| a + b).collect();
-        let y = spectral::gate(&x, &noise_only, h, &mut planner);
+        let (y, _) = spectral::gate(&x, &noise_only, h, &mut planner);
         assert!(rmse(&y, &tone) < 0.2, "h {h}: {}", rmse(&y, &tone));
     }
 }
