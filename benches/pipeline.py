@@ -1,11 +1,23 @@
-"""Time of the whole denoising pipeline on one hour of 3-axis 100 Hz gyro data.
+"""Cost of the denoising pipeline, in units of one EMD of the same record.
 
-Simulates a 1 h swinging-table recording (3dm-10a noise, 3 axes, seed 1) and
-times iemd.denoise for each scheme on all three axes at once (axes run in
-parallel) and on one axis. Target for the default scheme: under 1 s for the
-three axes on 2 cores.
+Simulates a swinging-table recording (3dm-10a noise, 100 Hz, seed 1; 1 h by
+default) and times, on one axis, each best of ``--repeat`` runs:
 
-    python benches/pipeline.py [--seconds 3600] [--schemes iemd,paper,emd,ar]
+  emd        ``iemd.decompose``: one EMD of the record (the unit)
+  scheme     ``iemd.denoise`` for each scheme (``--schemes``)
+  record     every ``iemd`` candidate applied to the record once, with the
+             record's EMD, levels and calibration (``_iemd.candidate_outputs``):
+             what the default spends beside its cross-validation
+  cv         the default minus ``record`` minus one more application of the
+             winner: the cross-validation's share (two half-length EMDs and
+             every candidate on each half; it runs beside the record's EMD on a
+             second core, so on 2 cores its wall time partly hides)
+
+and then the default on all three axes at once (axes in parallel). Printed:
+seconds and the ratio to one EMD. Target (issue "Speed"): the default at
+most 3 EMDs of the same record.
+
+    python benches/pipeline.py [--seconds 3600] [--schemes iemd,paper,emd,ar] [--repeat 2]
 """
 
 from __future__ import annotations
@@ -13,30 +25,56 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 import iemd
+from iemd import _iemd
+
+
+def best_of(k: int, f: Callable[[], Any]) -> tuple[float, Any]:
+    best, out = float("inf"), None
+    for _ in range(k):
+        t0 = time.perf_counter()
+        out = f()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=3600.0)
     ap.add_argument("--schemes", default="iemd,paper,emd,ar")
+    ap.add_argument("--repeat", type=int, default=2, help="runs per timing; the best is kept")
     args = ap.parse_args()
     sim = iemd.simulate("swing", preset="3dm-10a", duration=args.seconds, fs=100.0, seed=1, axes=3)
     x = np.asarray(sim["gyro"])
     truth = np.asarray(sim["truth"])
-    print(f"{x.shape[0]} samples x {x.shape[1]} axes at 100 Hz, {os.cpu_count()} CPUs")
+    x0 = np.ascontiguousarray(x[:, 0])
+    print(f"{x.shape[0]} samples x {x.shape[1]} axes at 100 Hz, {os.cpu_count()} CPUs; "
+          f"best of {args.repeat}")
+    t_emd, (imfs, _) = best_of(args.repeat, lambda: iemd.decompose(x0))
+    print(f"{'one EMD (1 axis)':34s} {t_emd:7.2f} s   1.00 EMD   ({imfs.shape[0]} IMFs)")
+    cfg = _iemd.default_config_json()
+    t_rec, _ = best_of(args.repeat, lambda: _iemd.candidate_outputs(x0, 100.0, cfg))
+    print(f"{'record: EMD + every candidate':34s} {t_rec:7.2f} s   {t_rec / t_emd:4.2f} EMD")
     for scheme in args.schemes.split(","):
-        t0 = time.perf_counter()
-        y = iemd.denoise(x, fs=100.0, scheme=scheme)
-        t3 = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        iemd.denoise(x[:, 0], fs=100.0, scheme=scheme)
-        t1 = time.perf_counter() - t0
+        t1, r = best_of(args.repeat, lambda: iemd.iemd(x0, fs=100.0, scheme=scheme))
+        rmse = float(np.sqrt(np.mean((r.denoised - truth[:, 0]) ** 2)))
+        extra = f", chose {r.chosen}" if scheme == "iemd" else ""
+        print(f"{'scheme ' + scheme + ' (1 axis)':34s} {t1:7.2f} s   {t1 / t_emd:4.2f} EMD   "
+              f"RMSE {rmse:.4f}{extra}")
+        if scheme == "iemd":
+            cv = t1 - t_rec
+            print(f"{'  of which beside the record':34s} {cv:7.2f} s   {cv / t_emd:4.2f} EMD   "
+                  "(cross-validation not hidden by the second core, the winner applied again)")
+    for scheme in args.schemes.split(","):
+        t3, y = best_of(1, lambda: iemd.denoise(x, fs=100.0, scheme=scheme))
         rmse = np.sqrt(np.mean((y - truth) ** 2, axis=0))
-        print(f"{scheme:6s} 3 axes {t3:7.2f} s, 1 axis {t1:7.2f} s; RMSE x,y,z "
+        print(f"{'scheme ' + scheme + ' (3 axes at once)':34s} {t3:7.2f} s   "
+              f"{t3 / t_emd:4.2f} EMD of one axis; RMSE x,y,z "
               + ", ".join(f"{v:.4f}" for v in rmse))
 
 

@@ -19,7 +19,7 @@ use crate::progress::Progress;
 #[derive(Debug, ClapArgs)]
 #[command(after_help = "\
 Schemes: iemd (default; per-record choice by even/odd cross-validation, within a band of Stein
-unbiased risks on the whole record when blind, among gated Wiener
+unbiased risks on the whole record, among gated Wiener
 estimators on the whole signal and in short-time Fourier frames, EMD interval thresholding, a
 whole-signal AR + RTS smoother, EMD partial reconstruction, the mean and the raw input, with the noise level from the record's first IMF or from --noise), paper (the paper's scheme 3 followed literally), emd (scheme 2:
 drop the leading noise IMFs), ar (scheme 1: AR model + Kalman smoother on the whole signal).
@@ -29,7 +29,7 @@ their input names. The JSON report gives per axis: scheme, n_imfs, j, k, bhattac
 acf_variance, classes, per-IMF diagnostics, the fitted models (AR phi in the convention
 x_t = sum phi_i x_(t-i) + a_t, innovation variance sigma2 and measurement noise r in the
 input's unit squared), noise_sigma and noise_level (input unit, and its source), the white
-levels estimated, the iemd candidates with their cross-validated and (blind) Stein risks and
+levels estimated, the iemd candidates with their cross-validated and Stein risks and
 the one chosen.
 
 Units: the output is in the input's unit (deg/s for gyro rates); time in seconds; --fs in Hz.

@@ -10,36 +10,39 @@
 //! the order of the risks is the order of the errors, over-smoothing and
 //! under-smoothing alike.
 //!
-//! Blind rule ([`pick`]): the cross-validation needs no noise level, but it
+//! Rule ([`decide`]): the cross-validation needs no noise level, but it
 //! cannot see the finest scale, and where the motion changes faster than
 //! the halves resolve (a hand-turned rotation, a walk) its risks differ by
 //! less than their own scatter. So every candidate is also applied to the
-//! record and given Stein's unbiased risk estimate ([`sure`]) at the
-//! stillest windows' level sigma: mean((x - y)^2) - sigma^2 + 2 sigma^2 df / n,
-//! df the trace of the candidate's map with its decisions held fixed
-//! ([`Applied::df`]; exact for `raw` and `mean`, the gains' sum for the
-//! gates, the passed noise share for the IMF-wise ones, the smoother's mean
-//! response for `ar_rts`). The eligible candidates are those whose estimate
-//! is within [`SURE_BAND`] = 4 standard errors, sigma^2 sqrt(2 / n), of the
-//! least and no worse than `raw`'s (sigma^2), and the least
-//! cross-validated risk among them wins. Each measure covers the other's
+//! record and given Stein's unbiased risk estimate ([`sure`]) at the white
+//! level sigma (the model's, else the stillest windows'): mean((x - y)^2) -
+//! sigma^2 + 2 sigma^2 df / n, df the trace of the candidate's map with its
+//! decisions held fixed ([`Applied::df`]; exact for `raw` and `mean`, the
+//! gains' sum for the gates, the passed noise share for the IMF-wise ones,
+//! the smoother's mean response for `ar_rts`). The eligible candidates are
+//! those whose estimate is within [`SURE_BAND`] = 4 standard errors,
+//! sigma^2 sqrt(2 / n), of the least and no worse than `raw`'s (sigma^2),
+//! and that pass the guard below; the least cross-validated risk among them
+//! wins (b), `raw` if none is eligible. Each measure covers the other's
 //! blind spot: Stein's estimate sees the whole band but trusts sigma (too
 //! high a level favours smoothing) and ignores the jumps of hard gates (it
 //! is optimistic for them); the cross-validation trusts no level. Measured
 //! over `benches/quality.py`'s 219 blind records: least cross-validated
 //! risk alone, 28 records worse than raw; least Stein risk alone, none, but
-//! case ratios geomean 0.93; the band, none and 0.81, flat for bands of 2
-//! to 10 standard errors.
+//! case ratios geomean 0.93; the band, none and 0.80, flat for bands of 2
+//! to 10 standard errors. With the noise model (198 records): the former
+//! rule (least cross-validated risk, guard, drift preference on that risk
+//! alone) 5 worse than raw and 0.87; this one none and 0.85.
 //!
-//! Rule with a noise model (`choose`): the candidate of least risk, with one
-//! exception that only a user's noise model can trigger. Without a model the record's slow
-//! wander (bias instability, rate random walk) is predictable from
-//! neighbouring samples, so the cross-validation keeps it as signal; with a
-//! model it is noise, and a candidate that rejects it (the record's `mean`,
-//! or a `spectral` gate whose noise density holds the model's drift PSD)
-//! pays for that in risk: the held-out samples hold the drift. Such a
-//! drift-rejecting candidate r is taken when its risk exceeds the least risk
-//! (candidate b) by no more than 2 D_t, D_t the drift variance that the model
+//! The one exception, which only a user's noise model can trigger: without
+//! a model the record's slow wander (bias instability, rate random walk) is
+//! predictable from neighbouring samples and smooth, so both risks keep it
+//! as signal; with a model it is noise, and a candidate that rejects it (the
+//! record's `mean`, or a `spectral` gate whose noise density holds the
+//! model's drift PSD) pays for that in risk: the held-out samples and the
+//! record hold the drift. The eligible drift-rejecting candidate r of least
+//! cross-validated risk is taken instead of b when each of its two risks
+//! exceeds b's by no more than 2 D_t, D_t the drift variance that the model
 //! predicts a tracking estimate can follow over the record
 //! ([`crate::noise_model`], the trackable drift variance).
 //! Why 2 D_t: write the estimates as motion m plus error, b = m + d + e_b (it
@@ -49,17 +52,14 @@
 //! is the better estimate exactly while the risk excess is below 2 |d|^2,
 //! whose expectation is 2 D_t.
 //!
-//! A guard on the record itself: the even/odd halves hold only what lies
+//! The guard, on the record itself: the even/odd halves hold only what lies
 //! below fs/4, so motion that fills the finest scale (a walk) looks to the
 //! cross-validation like noise that any candidate may remove, and a level
-//! read from such a record is far too high. So the chosen candidate is
-//! applied to the record and kept only when the part it removed, mean((x -
-//! y)^2), is no more than [`REMOVED_POWER_LIMIT`] = 2 times the noise power
-//! sigma^2 (sigma: the model's level, else the stillest windows' level, which
-//! motion raises least; plus twice D_t with a model); else the next
-//! candidate in order of risk is tried, down to `raw`, which removes nothing
-//! (blind, the guard is one more condition of eligibility).
-//! A denoiser that removes more than the noise holds has removed motion.
+//! read from such a record is far too high. So a candidate is eligible only
+//! when the part it removed from the record, mean((x - y)^2), is no more
+//! than [`REMOVED_POWER_LIMIT`] = 2 times the noise power sigma^2 (plus
+//! twice D_t with a model): a denoiser that removes more than the noise
+//! holds has removed motion.
 //!
 //! Why no motion well above the noise can come out flat: `mean` (or any
 //! near-constant output) is one candidate among the others, never a shortcut.
@@ -68,7 +68,8 @@
 //! `mean` is chosen only when the motion's variance is below the best
 //! candidate's error (blind: no allowance beyond the band of Stein risks,
 //! a few sigma^2 / sqrt(n), and its own Stein risk, the record's variance less
-//! sigma^2, must be that small too) or below it plus 2 D_t (with a model):
+//! sigma^2, must be that small too) or below it plus 2 D_t on both risks
+//! (with a model):
 //! motion of a variance well above the noise level and the model's drift
 //! never comes out constant. Steps, ramps, sweeps and bursts are
 //! tested exactly so (`denoise::tests`).
@@ -372,48 +373,13 @@ fn slow_part(
     Ok((y, from))
 }
 
-/// The decision: the candidates in the rule's order of preference and every
-/// candidate's risk.
+/// What the cross-validation gives: every candidate and its risk.
 pub(crate) struct Choice {
-    pub order: Vec<Cand>,
     pub cands: Vec<Cand>,
     /// Cross-validated risk of each of `cands`.
     pub risks: Vec<f64>,
-    /// The drift allowance D_t used (with a model).
+    /// The drift allowance D_t (with a model).
     pub drift_variance: Option<f64>,
-}
-
-/// The rule of the module doc, given each candidate's risk and D_t.
-pub(crate) fn rule(cands: &[Cand], risks: &[f64], drift_variance: Option<f64>) -> usize {
-    let argmin = |keep: &dyn Fn(usize) -> bool| {
-        (0..cands.len())
-            .filter(|&i| keep(i) && risks[i].is_finite())
-            .min_by(|&a, &b| risks[a].total_cmp(&risks[b]))
-    };
-    let raw = cands.iter().position(|c| c.kind == Kind::Raw).unwrap_or(0);
-    let best = argmin(&|_| true).unwrap_or(raw);
-    match (drift_variance, argmin(&|i| cands[i].drift_rejecting())) {
-        (Some(d), Some(r)) if risks[r] <= risks[best] + 2.0 * d => r,
-        _ => best,
-    }
-}
-
-/// The candidates in the order the rule prefers them: the chosen one first,
-/// then by increasing risk (NaN last).
-pub(crate) fn preference(cands: &[Cand], risks: &[f64], drift_variance: Option<f64>) -> Vec<usize> {
-    let first = rule(cands, risks, drift_variance);
-    let mut rest: Vec<usize> = (0..cands.len()).filter(|&i| i != first).collect();
-    rest.sort_by(|&a, &b| {
-        let key = |i: usize| {
-            if risks[i].is_nan() {
-                f64::INFINITY
-            } else {
-                risks[i]
-            }
-        };
-        key(a).total_cmp(&key(b))
-    });
-    std::iter::once(first).chain(rest).collect()
 }
 
 /// Power ratio over the noise level that a candidate's removed part
@@ -428,7 +394,7 @@ pub(crate) fn admissible(x: &[f64], y: &[f64], sigma: f64, drift: f64) -> bool {
     removed <= REMOVED_POWER_LIMIT * sigma * sigma + 2.0 * drift
 }
 
-/// Cross-validates every candidate on `x` (at `fs`) and applies the rule.
+/// Cross-validates every candidate on `x` (at `fs`).
 pub(crate) fn choose(
     x: &[f64],
     fs: f64,
@@ -439,12 +405,7 @@ pub(crate) fn choose(
     let cands = candidates(model.is_some());
     let risks = cross_validate(x, fs, &cands, cfg, model, lean)?;
     let drift_variance = model.map(|m| m.trackable_drift_variance(x.len() as f64 / fs, fs));
-    let order = preference(&cands, &risks, drift_variance)
-        .into_iter()
-        .map(|i| cands[i])
-        .collect();
     Ok(Choice {
-        order,
         cands,
         risks,
         drift_variance,
@@ -464,16 +425,21 @@ pub(crate) fn sure(x: &[f64], y: &[f64], df: f64, sigma: f64) -> f64 {
 /// within which the cross-validation ranks (module doc).
 pub const SURE_BAND: f64 = 4.0;
 
-/// The blind rule of [`pick`] on the candidates' Stein risks, eligibility
-/// (`ok`, the guard) and cross-validated risks: the least cross-validated
-/// risk among those eligible whose Stein risk is within [`SURE_BAND`]
-/// sigma^2 sqrt(2 / n) of the least and at most sigma^2; None if there is none.
-pub(crate) fn band_rule(
+/// The rule of the module doc on the candidates' Stein risks, eligibility
+/// (`ok`, the guard) and cross-validated risks `cv`: the least
+/// cross-validated risk among those eligible whose Stein risk is within
+/// [`SURE_BAND`] sigma^2 sqrt(2 / n) of the least and at most sigma^2 (b);
+/// with a drift allowance D_t > 0, the drift-rejecting eligible candidate of
+/// least cross-validated risk (r) instead when both its risks exceed b's by
+/// no more than 2 D_t. None (raw) if no candidate is eligible.
+pub(crate) fn decide(
+    cands: &[Cand],
     sure_risk: &[Option<f64>],
     ok: &[bool],
     cv: &[f64],
     sigma: f64,
     n: usize,
+    drift_variance: Option<f64>,
 ) -> Option<usize> {
     let least = sure_risk
         .iter()
@@ -482,19 +448,27 @@ pub(crate) fn band_rule(
         .fold(f64::INFINITY, f64::min);
     let var = sigma * sigma;
     let limit = (least + SURE_BAND * var * (2.0 / n as f64).sqrt()).min(var);
-    (0..cv.len())
-        .filter(|&i| ok[i] && sure_risk[i].is_some_and(|s| s <= limit) && cv[i].is_finite())
-        .min_by(|&a, &b| cv[a].total_cmp(&cv[b]))
+    let argmin_cv = |keep: &dyn Fn(usize) -> bool| {
+        (0..cv.len())
+            .filter(|&i| ok[i] && sure_risk[i].is_some() && cv[i].is_finite() && keep(i))
+            .min_by(|&a, &b| cv[a].total_cmp(&cv[b]))
+    };
+    let b = argmin_cv(&|i| sure_risk[i].is_some_and(|s| s <= limit))?;
+    let Some(d) = drift_variance.filter(|&d| d > 0.0) else {
+        return Some(b);
+    };
+    let allowance = 2.0 * d;
+    let sure_of = |i: usize| sure_risk[i].unwrap_or(f64::INFINITY);
+    match argmin_cv(&|i| cands[i].drift_rejecting()) {
+        Some(r) if cv[r] <= cv[b] + allowance && sure_of(r) <= sure_of(b) + allowance => Some(r),
+        _ => Some(b),
+    }
 }
 
-/// The candidate the record gets, applied to it, and the report's candidate list.
-///
-/// With a model: the first of `order` that [`admissible`] accepts, else `raw`.
-/// Blind: every candidate is applied to the record and given its [`sure`]
-/// (at the stillest windows' level sigma); the eligible ones are those within
-/// [`SURE_BAND`] sigma^2 sqrt(2 / n) of the least, no worse than `raw` by
-/// that estimate (sigma^2) and [`admissible`]; of those the least
-/// cross-validated risk wins; `raw` if none.
+/// The candidate the record gets, applied to it, and the report's candidate
+/// list: every candidate is applied to the record and given its [`sure`] at
+/// the white level sigma (the model's, else the stillest windows') and the
+/// guard [`admissible`]; [`decide`] picks; `raw` if it picks none.
 pub(crate) fn pick(
     c: Choice,
     inp: &Inputs,
@@ -510,25 +484,25 @@ pub(crate) fn pick(
     };
     let mut sure_risk = vec![None; c.cands.len()];
     let mut picked: Option<(Cand, Applied)> = None;
-    if inp.model.is_some() {
-        for &cand in &c.order {
-            let r = apply(cand, inp, cfg, planner)?;
-            if admissible(x, &r.y, sigma, drift) {
-                picked = Some((cand, r));
-                break;
-            }
-        }
-    } else {
-        // One candidate's output at a time: the winner is applied again.
-        let mut ok = vec![false; c.cands.len()];
-        for (i, &cand) in c.cands.iter().enumerate() {
-            let r = apply(cand, inp, cfg, planner)?;
-            sure_risk[i] = Some(sure(x, &r.y, r.df, sigma));
-            ok[i] = admissible(x, &r.y, sigma, 0.0);
-        }
-        if let Some(i) = band_rule(&sure_risk, &ok, &c.risks, sigma, x.len()) {
-            picked = Some((c.cands[i], apply(c.cands[i], inp, cfg, planner)?));
-        }
+    // Every candidate on the record, one output at a time: its Stein risk at
+    // the white level, and the guard; the winner is applied again.
+    let mut ok = vec![false; c.cands.len()];
+    for (i, &cand) in c.cands.iter().enumerate() {
+        let r = apply(cand, inp, cfg, planner)?;
+        sure_risk[i] = Some(sure(x, &r.y, r.df, sigma));
+        ok[i] = admissible(x, &r.y, sigma, drift);
+    }
+    let winner = decide(
+        &c.cands,
+        &sure_risk,
+        &ok,
+        &c.risks,
+        sigma,
+        x.len(),
+        c.drift_variance,
+    );
+    if let Some(i) = winner {
+        picked = Some((c.cands[i], apply(c.cands[i], inp, cfg, planner)?));
     }
     let (cand, r) = match picked {
         Some((cand, r)) => (cand, r),

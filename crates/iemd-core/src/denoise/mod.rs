@@ -48,14 +48,15 @@
 //!   Each gate-based candidate runs at each white level available
 //!   ([`level`]): blind, the median of |IMF_1| and the stillest windows of
 //!   IMF_1 (a walk's first seconds); with a sensor noise model, its level
-//!   and drift spectrum only. The choice ([`choice`]), blind: the least
-//!   even/odd cross-validated risk among the candidates whose Stein unbiased
-//!   risk on the record is within a few standard errors of the least; with a
-//!   noise model the least cross-validated risk, and a drift-rejecting candidate
-//!   (`mean`, `spectral` at the model's density) is preferred while its risk
-//!   exceeds the least by no more than twice the drift variance the model
-//!   predicts a tracking estimate could follow over the record. No shortcut decides before the risk estimate, so no
-//!   motion well above the noise comes out flat ([`choice`] says why).
+//!   and drift spectrum only. The choice ([`choice`]): the least even/odd
+//!   cross-validated risk among the candidates whose Stein unbiased risk on
+//!   the record is within a few standard errors of the least; with a noise
+//!   model a drift-rejecting candidate (`mean`, `spectral` at the model's
+//!   density) is preferred while both its risks exceed those of that choice
+//!   by no more than twice the drift variance the model predicts a tracking
+//!   estimate could follow over the record. No shortcut decides before the
+//!   risk estimates, so no motion well above the noise comes out flat
+//!   ([`choice`] says why).
 //!   Screening (j, k, the distances and ACF variances) is computed and
 //!   reported in every scheme as diagnostics.
 //!
@@ -66,8 +67,8 @@
 //! sensor, rate or unit); either is an error, never a silent fallback.
 //!
 //! Cost: one EMD of the record plus, for `iemd`, one EMD of each half and the
-//! white-noise calibration (cached), and blind every candidate applied to
-//! the record for its Stein risk (the winner once more); the gates are
+//! white-noise calibration (cached), and every candidate applied to the
+//! record for its Stein risk (the winner once more); the gates are
 //! O(N log N) each, the AR
 //! fits O(N_fit p_max^2 grid) with N_fit <= `ml_max_samples`. What does not
 //! need the record's decomposition (the cross-validation) runs beside it, and
@@ -138,7 +139,7 @@ pub struct Candidate {
     /// Even/odd cross-validated mean squared prediction error.
     pub cv_risk: f64,
     /// Stein's unbiased estimate of the mean squared error on the record, at
-    /// the stillest windows' white level (blind only).
+    /// the white level (the model's, else the stillest windows').
     pub sure_risk: Option<f64>,
 }
 

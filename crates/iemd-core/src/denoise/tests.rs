@@ -327,8 +327,38 @@ fn with_a_noise_model_a_still_record_comes_out_near_constant() {
 }
 
 #[test]
-fn the_rule_takes_the_least_risk_and_drift_rejection_only_within_twice_d() {
-    use choice::{Cand, Kind, rule};
+fn the_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
+    use choice::{Cand, Kind, decide};
+    let c = |kind, source| Cand { kind, source };
+    let cands = [
+        c(Kind::Stft(256), Source::StillWindows),
+        c(Kind::Spectral(2), Source::StillWindows),
+        c(Kind::Spectral(16), Source::StillWindows),
+        c(Kind::Raw, Source::Imf1Median),
+    ];
+    let rule = |sure: &[Option<f64>], ok: &[bool], cv: &[f64]| {
+        decide(&cands, sure, ok, cv, 1.0, 200, None)
+    };
+    // sigma = 1, n = 200: the band is 4 sqrt(2 / 200) = 0.4 wide.
+    let cv = [5.0, 3.0, 4.0, 1.0];
+    let sure = [Some(0.2), Some(0.5), Some(0.61), Some(1.0)];
+    let ok = [true; 4];
+    // 0 and 1 are within 0.4 of the least (0.2); 1 has the lesser CV risk.
+    assert_eq!(rule(&sure, &ok, &cv), Some(1));
+    // Outside the band the CV risk does not count, however low (2, 3).
+    let sure2 = [Some(0.2), Some(0.7), Some(0.61), Some(1.0)];
+    assert_eq!(rule(&sure2, &ok, &cv), Some(0));
+    // The guard removes a candidate; none left -> None (raw).
+    assert_eq!(rule(&sure, &[false, false, true, true], &cv), None);
+    // Never a candidate whose Stein risk exceeds raw's (sigma^2), even in the band.
+    assert_eq!(rule(&[Some(0.9), Some(1.1), None, None], &ok, &cv), Some(0));
+    // A NaN cross-validated risk never wins.
+    assert_eq!(rule(&sure, &ok, &[5.0, f64::NAN, 4.0, 1.0]), Some(0));
+}
+
+#[test]
+fn with_a_model_drift_rejection_wins_only_within_twice_d_on_both_risks() {
+    use choice::{Cand, Kind, decide};
     let c = |kind, source| Cand { kind, source };
     let cands = [
         c(Kind::Stft(256), Source::NoiseModelWhite),
@@ -336,43 +366,20 @@ fn the_rule_takes_the_least_risk_and_drift_rejection_only_within_twice_d() {
         c(Kind::Mean, Source::Imf1Median),
         c(Kind::Raw, Source::Imf1Median),
     ];
-    let risks = [1.0, 1.3, 1.2, 2.0];
-    // Blind (no allowance): the least risk, even against a constant.
-    assert_eq!(rule(&cands, &risks, None), 0);
-    assert_eq!(rule(&cands, &risks, Some(0.0)), 0);
-    // Within 2 D of the least: the best drift-rejecting candidate (mean here).
-    assert_eq!(rule(&cands, &risks, Some(0.1)), 2);
-    assert_eq!(rule(&cands, &risks, Some(0.099)), 0);
-    // A NaN risk never wins.
-    assert_eq!(rule(&cands, &[f64::NAN, 1.3, 1.2, 2.0], None), 2);
-}
-
-#[test]
-fn the_blind_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
-    use choice::band_rule;
-    // sigma = 1, n = 200: the band is 4 sqrt(2 / 200) = 0.4 wide.
-    let (sigma, n) = (1.0, 200);
-    let cv = [5.0, 3.0, 4.0, 1.0];
-    let sure = [Some(0.2), Some(0.5), Some(0.61), Some(1.0)];
+    let cv = [1.0, 1.3, 1.2, 2.0];
+    let sure = [Some(0.10), Some(0.25), Some(0.15), Some(1.0)];
     let ok = [true; 4];
-    // 0 and 1 are within 0.4 of the least (0.2); 1 has the lesser CV risk.
-    assert_eq!(band_rule(&sure, &ok, &cv, sigma, n), Some(1));
-    // Outside the band the CV risk does not count, however low (3, 2).
-    let sure2 = [Some(0.2), Some(0.7), Some(0.61), Some(1.0)];
-    assert_eq!(band_rule(&sure2, &ok, &cv, sigma, n), Some(0));
-    // The guard removes a candidate; none left -> None (raw).
-    assert_eq!(
-        band_rule(&sure, &[false, false, true, true], &cv, sigma, n),
-        None
-    );
-    // Never a candidate whose Stein risk exceeds raw's (sigma^2), even in the band.
-    let sure3 = [Some(0.9), Some(1.1), None, None];
-    assert_eq!(band_rule(&sure3, &ok, &cv, sigma, n), Some(0));
-    // A NaN cross-validated risk never wins.
-    assert_eq!(
-        band_rule(&sure, &ok, &[5.0, f64::NAN, 4.0, 1.0], sigma, n),
-        Some(0)
-    );
+    let rule = |d: Option<f64>, sure: &[Option<f64>]| decide(&cands, sure, &ok, &cv, 1.0, 200, d);
+    // No allowance (blind, or D = 0): the band's least CV risk, even against a constant.
+    assert_eq!(rule(None, &sure), Some(0));
+    assert_eq!(rule(Some(0.0), &sure), Some(0));
+    // Within 2 D of the chosen on both risks: the drift-rejecting candidate of
+    // least CV risk (mean: CV 1.2 vs 1.0, Stein 0.15 vs 0.10).
+    assert_eq!(rule(Some(0.1), &sure), Some(2));
+    assert_eq!(rule(Some(0.099), &sure), Some(0));
+    // Its Stein risk too far above (0.35 vs 0.10 with 2 D = 0.2): not taken.
+    let far = [Some(0.10), Some(0.25), Some(0.35), Some(1.0)];
+    assert_eq!(rule(Some(0.1), &far), Some(0));
 }
 
 #[test]
