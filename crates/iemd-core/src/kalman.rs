@@ -569,10 +569,33 @@ fn loglik_at(y: &[f64], gamma: &[f64], r: f64, p: usize) -> Option<(f64, ArModel
     f.loglik.is_finite().then_some((f.loglik, ar))
 }
 
+/// Grid of alpha = R / R_max: dense in log(1 - alpha) near 1, where the
+/// likelihood peak is sharp (a nearly deterministic signal part: q falls
+/// steeply as R approaches the true noise variance). `coarse`: 13 points,
+/// half a decade apart near 1; else 29, a fifth of a decade apart.
+fn alpha_grid(coarse: bool) -> Vec<f64> {
+    if coarse {
+        let mut g = vec![1e-3, 0.1, 0.3, 0.5, 0.7];
+        g.extend((0..=7).map(|i| 1.0 - 10f64.powf(-(0.6 + 0.5 * i as f64))));
+        g
+    } else {
+        let mut g = vec![1e-6, 1e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
+        g.extend((0..=17).map(|i| 1.0 - 10f64.powf(-(0.6 + 0.2 * i as f64))));
+        g
+    }
+}
+
 /// Fits y = AR(p) + white(R) by maximum likelihood for p = pmin..=pmax and keeps
-/// the order with the smallest state-space BIC. The likelihood is evaluated on
-/// at most `fit_len` samples (the start of the record), the autocovariances on
-/// all of it. Cost: O(pmax * grid * fit_len * p).
+/// the order with the smallest state-space BIC, -2 ll + (p + 2) ln N. Every
+/// order is profiled over R on a coarse grid of alpha = R / R_max (the BIC is
+/// not unimodal in p: a swing in real noise measured p = 3 best over 4..6 and
+/// p = 10 best overall, RMSE 0.060 against 0.038 deg/s, so no early stop);
+/// the two orders of least coarse BIC are then profiled on the fine grid and
+/// refined by golden-section search, and the better of those two is kept.
+/// The likelihood is evaluated on at most `fit_len` samples (the start of the
+/// record), the autocovariances on all of it. `bic` holds each order's coarse
+/// value, the refined one for the two refined. Cost: O(grid * fit_len * p)
+/// per order, 13 grid points per order plus 2 x (29 + 12).
 pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) -> Option<NoiseFit> {
     let mu = mean(y);
     let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
@@ -582,89 +605,96 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
     }
     let yfit = &yc[..yc.len().min(fit_len.max(1))];
     let nfit = yfit.len() as f64;
-    let mut best: Option<(f64, usize, f64, f64, ArModel)> = None;
-    let mut bics = Vec::new();
     let pmax = pmax.min(yc.len().saturating_sub(1) / 4).max(1);
-    for p in pmin.clamp(1, pmax)..=pmax {
+    let bic_of = |ll: f64, p: usize| -2.0 * ll + (p as f64 + 2.0) * nfit.ln();
+    // The profile likelihood of order p: (max log-likelihood, alpha, R_max).
+    let profile = |p: usize, fine: bool| -> Option<(f64, f64, f64)> {
         let rmax = noise_bound(&gamma[..=p]);
         if !(rmax > 0.0) {
-            continue;
+            return None;
         }
-        // R = alpha R_max. The likelihood peak is sharp near alpha = 1 (a nearly
-        // deterministic signal part: q falls steeply as R approaches the true
-        // noise variance), so the grid is dense in log(1 - alpha) there.
-        let mut grid: Vec<f64> = vec![1e-6, 1e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
-        grid.extend((0..=17).map(|i| 1.0 - 10f64.powf(-(0.6 + 0.2 * i as f64))));
-        let eval = |a: f64| loglik_at(yfit, &gamma, a * rmax, p);
-        let vals: Vec<f64> = grid
-            .iter()
-            .map(|&a| eval(a).map_or(f64::NEG_INFINITY, |v| v.0))
-            .collect();
+        let grid = alpha_grid(!fine);
+        let eval = |a: f64| loglik_at(yfit, &gamma, a * rmax, p).map_or(f64::NEG_INFINITY, |v| v.0);
+        let vals: Vec<f64> = grid.iter().map(|&a| eval(a)).collect();
         let ib = (0..grid.len())
             .max_by(|&a, &b| vals[a].total_cmp(&vals[b]))
             .unwrap_or(0);
         if !vals[ib].is_finite() {
-            continue;
+            return None;
         }
-        // Golden-section refinement between the grid neighbours, in
-        // u = -log10(1 - alpha), which spreads the points near 1.
-        let to_u = |a: f64| -(1.0 - a).max(1e-15).log10();
-        let to_a = |u: f64| 1.0 - 10f64.powf(-u);
-        let (mut lo, mut hi) = (
-            to_u(if ib > 0 { grid[ib - 1] } else { 0.0 }),
-            to_u(if ib + 1 < grid.len() {
-                grid[ib + 1]
-            } else {
-                1.0 - 1e-6
-            }),
-        );
         let (mut ba, mut bl) = (grid[ib], vals[ib]);
-        // Each step keeps one interior point (g^2 = 1 - g) and evaluates one new one.
-        let g = 0.618_033_988_749_895;
-        let ll = |u: f64| eval(to_a(u)).map_or(f64::NEG_INFINITY, |v| v.0);
-        let (mut c, mut d) = (hi - g * (hi - lo), lo + g * (hi - lo));
-        let (mut fc, mut fd) = (ll(c), ll(d));
-        for (u, f) in [(c, fc), (d, fd)] {
-            if f > bl {
-                (ba, bl) = (to_a(u), f);
+        if fine {
+            // Golden-section refinement between the grid neighbours, in
+            // u = -log10(1 - alpha), which spreads the points near 1.
+            let to_u = |a: f64| -(1.0 - a).max(1e-15).log10();
+            let to_a = |u: f64| 1.0 - 10f64.powf(-u);
+            let (mut lo, mut hi) = (
+                to_u(if ib > 0 { grid[ib - 1] } else { 0.0 }),
+                to_u(if ib + 1 < grid.len() {
+                    grid[ib + 1]
+                } else {
+                    1.0 - 1e-6
+                }),
+            );
+            // Each step keeps one interior point (g^2 = 1 - g) and evaluates one new one.
+            let g = 0.618_033_988_749_895;
+            let ll = |u: f64| eval(to_a(u));
+            let (mut c, mut d) = (hi - g * (hi - lo), lo + g * (hi - lo));
+            let (mut fc, mut fd) = (ll(c), ll(d));
+            for (u, f) in [(c, fc), (d, fd)] {
+                if f > bl {
+                    (ba, bl) = (to_a(u), f);
+                }
+            }
+            for _ in 0..10 {
+                let (u, f) = if fc > fd {
+                    (hi, d, fd) = (d, c, fc);
+                    c = hi - g * (hi - lo);
+                    fc = ll(c);
+                    (c, fc)
+                } else {
+                    (lo, c, fc) = (c, d, fd);
+                    d = lo + g * (hi - lo);
+                    fd = ll(d);
+                    (d, fd)
+                };
+                if f > bl {
+                    (ba, bl) = (to_a(u), f);
+                }
             }
         }
-        for _ in 0..10 {
-            let (u, f) = if fc > fd {
-                (hi, d, fd) = (d, c, fc);
-                c = hi - g * (hi - lo);
-                fc = ll(c);
-                (c, fc)
-            } else {
-                (lo, c, fc) = (c, d, fd);
-                d = lo + g * (hi - lo);
-                fd = ll(d);
-                (d, fd)
-            };
-            if f > bl {
-                (ba, bl) = (to_a(u), f);
-            }
-        }
-        // The AR part at the best R (the likelihood there is known already).
-        let Some(bar) = nc_yule_walker(&gamma, ba * rmax, p) else {
+        Some((bl, ba, rmax))
+    };
+    let orders: Vec<usize> = (pmin.clamp(1, pmax)..=pmax).collect();
+    let mut bics: Vec<f64> = orders
+        .iter()
+        .map(|&p| profile(p, false).map_or(f64::NAN, |(ll, _, _)| bic_of(ll, p)))
+        .collect();
+    let mut ranked: Vec<usize> = (0..orders.len()).filter(|&i| bics[i].is_finite()).collect();
+    ranked.sort_by(|&a, &b| bics[a].total_cmp(&bics[b]));
+    let mut best: Option<(f64, f64, f64, ArModel)> = None;
+    for &i in ranked.iter().take(2) {
+        let p = orders[i];
+        let Some((ll, alpha, rmax)) = profile(p, true) else {
             continue;
         };
-        let bic = -2.0 * bl + (p as f64 + 2.0) * nfit.ln();
-        bics.push(bic);
+        // The AR part at the best R (the likelihood there is known already).
+        let Some(ar) = nc_yule_walker(&gamma, alpha * rmax, p) else {
+            continue;
+        };
+        let bic = bic_of(ll, p);
+        bics[i] = bic;
         if best.as_ref().is_none_or(|b| bic < b.0) {
-            best = Some((bic, p, ba * rmax, bl, bar));
-        } else if best.as_ref().is_some_and(|b| p >= b.1 + 3) {
-            // Three orders past the best without improvement: the BIC's
-            // penalty only grows from here.
-            break;
+            best = Some((bic, alpha * rmax, ll, ar));
         }
     }
-    let (_, _, r, ll, ar) = best?;
+    let (_, r, ll, ar) = best?;
     Some(NoiseFit {
         model: StateSpace { ar, r },
         mean: mu,
         loglik: ll,
-        bic: bics,
+        // Orders whose autocovariances leave no room for noise are not tried.
+        bic: bics.into_iter().filter(|b| b.is_finite()).collect(),
     })
 }
 

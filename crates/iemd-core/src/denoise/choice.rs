@@ -23,10 +23,18 @@
 //! those whose estimate is within [`SURE_BAND`] = 4 standard errors,
 //! sigma^2 sqrt(2 / n), of the least and no worse than `raw`'s (sigma^2),
 //! and that pass the guard below; the least cross-validated risk among them
-//! wins (b), `raw` if none is eligible. Each measure covers the other's
-//! blind spot: Stein's estimate sees the whole band but trusts sigma (too
-//! high a level favours smoothing) and ignores the jumps of hard gates (it
-//! is optimistic for them); the cross-validation trusts no level. Measured
+//! wins (b), `raw` if none is eligible. The least that sets the band is
+//! taken over the candidates without hard decisions (gates, `ar_rts`,
+//! `mean`, `raw`): a kept interval, a dropped IMF or the slow IMFs' cut can
+//! flip wholesale with the noise, the degrees of freedom leave those jumps
+//! out, and in coloured noise (a consumer gyro's bias wander) the IMF-wise
+//! share of passed noise is too low too, so their estimates are optimistic;
+//! they may join the band, never set it (with the simulator's constant bias
+//! counted as truth, `quality.py --calibrated`, this took the blind geomean
+//! from 0.77 to 0.75 and a swing from 4.1 to 1.0 times the best peer). Each
+//! measure covers the other's blind spot: Stein's estimate sees the whole
+//! band but trusts sigma (too high a level favours smoothing); the
+//! cross-validation trusts no level. Measured
 //! over `benches/quality.py`'s 219 blind records: least cross-validated
 //! risk alone, 28 records worse than raw; least Stein risk alone, none, but
 //! case ratios geomean 0.93; the band, none and 0.80, flat for bands of 2
@@ -151,6 +159,17 @@ impl Cand {
     /// The white level it used, if any.
     pub fn level_source(self) -> Option<Source> {
         (self.uses_level() || self.kind == Kind::Emd).then_some(self.source)
+    }
+
+    /// Whether its Stein risk is trustworthy enough to set the band (module
+    /// doc): no hard decision that the noise can flip wholesale (a kept
+    /// interval, a dropped IMF, the slow IMFs' cut), whose jumps the
+    /// degrees of freedom leave out.
+    fn sets_the_band(self) -> bool {
+        matches!(
+            self.kind,
+            Kind::Spectral(_) | Kind::Stft(_) | Kind::ArRts | Kind::Mean | Kind::Raw
+        )
     }
 
     /// Rejects the model's drift as noise (module doc).
@@ -428,7 +447,8 @@ pub const SURE_BAND: f64 = 4.0;
 /// The rule of the module doc on the candidates' Stein risks, eligibility
 /// (`ok`, the guard) and cross-validated risks `cv`: the least
 /// cross-validated risk among those eligible whose Stein risk is within
-/// [`SURE_BAND`] sigma^2 sqrt(2 / n) of the least and at most sigma^2 (b);
+/// [`SURE_BAND`] sigma^2 sqrt(2 / n) of the least of those that set the band
+/// and at most sigma^2 (b);
 /// with a drift allowance D_t > 0, the drift-rejecting eligible candidate of
 /// least cross-validated risk (r) instead when both its risks exceed b's by
 /// no more than 2 D_t. None (raw) if no candidate is eligible.
@@ -441,10 +461,9 @@ pub(crate) fn decide(
     n: usize,
     drift_variance: Option<f64>,
 ) -> Option<usize> {
-    let least = sure_risk
-        .iter()
-        .flatten()
-        .copied()
+    let least = (0..cands.len())
+        .filter(|&i| cands[i].sets_the_band())
+        .filter_map(|i| sure_risk[i])
         .fold(f64::INFINITY, f64::min);
     let var = sigma * sigma;
     let limit = (least + SURE_BAND * var * (2.0 / n as f64).sqrt()).min(var);
