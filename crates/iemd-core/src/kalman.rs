@@ -569,33 +569,81 @@ fn loglik_at(y: &[f64], gamma: &[f64], r: f64, p: usize) -> Option<(f64, ArModel
     f.loglik.is_finite().then_some((f.loglik, ar))
 }
 
-/// Grid of alpha = R / R_max: dense in log(1 - alpha) near 1, where the
-/// likelihood peak is sharp (a nearly deterministic signal part: q falls
-/// steeply as R approaches the true noise variance). `coarse`: 13 points,
-/// half a decade apart near 1; else 29, a fifth of a decade apart.
-fn alpha_grid(coarse: bool) -> Vec<f64> {
-    if coarse {
-        let mut g = vec![1e-3, 0.1, 0.3, 0.5, 0.7];
-        g.extend((0..=7).map(|i| 1.0 - 10f64.powf(-(0.6 + 0.5 * i as f64))));
-        g
-    } else {
-        let mut g = vec![1e-6, 1e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
-        g.extend((0..=17).map(|i| 1.0 - 10f64.powf(-(0.6 + 0.2 * i as f64))));
-        g
+/// Whittle's approximation to the Gaussian log-likelihood of an AR(p) +
+/// white(R) series from its periodogram: -sum_k [ln S(w_k) + I_k / S(w_k)]
+/// over the Fourier frequencies 0 < w_k < pi, S(w) = q / |1 - sum phi_j
+/// e^{-i w j}|^2 + R, I_k = |FFT(y)_k|^2 / n (same scale as the exact
+/// log-likelihood up to a constant: the sum over all n frequencies is twice
+/// that over half). Cost O(n p) per evaluation after one O(n log n) FFT,
+/// against O(n p^2) for an exact pass.
+struct Whittle {
+    /// (cos w_k, sin w_k, I_k), k = 1..n/2 - 1.
+    bins: Vec<(f64, f64, f64)>,
+}
+
+impl Whittle {
+    fn new(y: &[f64]) -> Self {
+        let n = y.len();
+        let mut planner = realfft::RealFftPlanner::<f64>::new();
+        let fft = planner.plan_fft_forward(n);
+        let mut input = y.to_vec();
+        let mut spec = fft.make_output_vec();
+        fft.process(&mut input, &mut spec)
+            .expect("buffer lengths match the plan");
+        let bins = (1..n.div_ceil(2))
+            .map(|k| {
+                let w = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+                (w.cos(), w.sin(), spec[k].norm_sqr() / n as f64)
+            })
+            .collect();
+        Whittle { bins }
+    }
+
+    fn loglik(&self, ar: &ArModel, r: f64) -> f64 {
+        let mut sum = 0.0;
+        for &(c, s, i) in &self.bins {
+            // A(e^{-iw}) = 1 - sum phi_j e^{-i w j}, the powers by rotation.
+            let (mut zr, mut zi) = (1.0, 0.0);
+            let (mut ar_re, mut ar_im) = (1.0, 0.0);
+            for &phi in &ar.phi {
+                (zr, zi) = (zr * c + zi * s, zi * c - zr * s);
+                ar_re -= phi * zr;
+                ar_im -= phi * zi;
+            }
+            let spec = ar.sigma2 / (ar_re * ar_re + ar_im * ar_im) + r;
+            sum += spec.ln() + i / spec;
+        }
+        -sum
     }
 }
 
+/// Grid of alpha = R / R_max of the order scan: dense in log(1 - alpha) near
+/// 1, where the likelihood peak is sharp (a nearly deterministic signal
+/// part: q falls steeply as R approaches the true noise variance); 13
+/// points, half a decade apart near 1.
+fn alpha_grid() -> Vec<f64> {
+    let mut g = vec![1e-3, 0.1, 0.3, 0.5, 0.7];
+    g.extend((0..=7).map(|i| 1.0 - 10f64.powf(-(0.6 + 0.5 * i as f64))));
+    g
+}
+
+/// Golden-section steps of the exact refinement: 0.618^14 of a decade in
+/// log10(1 - alpha), under 0.2% of R near R_max.
+const GOLDEN_STEPS: usize = 14;
+
 /// Fits y = AR(p) + white(R) by maximum likelihood for p = pmin..=pmax and keeps
 /// the order with the smallest state-space BIC, -2 ll + (p + 2) ln N. Every
-/// order is profiled over R on a coarse grid of alpha = R / R_max (the BIC is
-/// not unimodal in p: a swing in real noise measured p = 3 best over 4..6 and
-/// p = 10 best overall, RMSE 0.060 against 0.038 deg/s, so no early stop);
-/// the two orders of least coarse BIC are then profiled on the fine grid and
-/// refined by golden-section search, and the better of those two is kept.
-/// The likelihood is evaluated on at most `fit_len` samples (the start of the
-/// record), the autocovariances on all of it. `bic` holds each order's coarse
-/// value, the refined one for the two refined. Cost: O(grid * fit_len * p)
-/// per order, 13 grid points per order plus 2 x (29 + 12).
+/// order is profiled over R on a coarse grid of alpha = R / R_max with
+/// Whittle's likelihood ([`Whittle`]; the BIC is not unimodal in p: a swing
+/// in real noise measured p = 3 best over 4..6 and p = 10 best overall, RMSE
+/// 0.060 against 0.038 deg/s, so no early stop); the two orders of least
+/// coarse BIC are then profiled with the exact likelihood by golden-section
+/// search between the coarse optimum's grid neighbours, and the better of
+/// those two is kept. The likelihood is evaluated on at most `fit_len` samples (the start
+/// of the record), the autocovariances on all of it. `bic` holds each
+/// order's coarse (Whittle) value, the exact one for the two refined. Cost:
+/// one FFT, 13 Whittle evaluations of O(fit_len p) per order, and 2 x 17
+/// exact passes of O(fit_len p^2).
 pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) -> Option<NoiseFit> {
     let mu = mean(y);
     let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
@@ -607,75 +655,84 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
     let nfit = yfit.len() as f64;
     let pmax = pmax.min(yc.len().saturating_sub(1) / 4).max(1);
     let bic_of = |ll: f64, p: usize| -2.0 * ll + (p as f64 + 2.0) * nfit.ln();
-    // The profile likelihood of order p: (max log-likelihood, alpha, R_max).
-    let profile = |p: usize, fine: bool| -> Option<(f64, f64, f64)> {
+    let whittle = Whittle::new(yfit);
+    let grid = alpha_grid();
+    // The coarse profile of order p with Whittle's likelihood: (ll, index of
+    // the best alpha on the grid, R_max).
+    let coarse = |p: usize| -> Option<(f64, usize, f64)> {
         let rmax = noise_bound(&gamma[..=p]);
         if !(rmax > 0.0) {
             return None;
         }
-        let grid = alpha_grid(!fine);
+        grid.iter()
+            .enumerate()
+            .filter_map(|(i, &a)| {
+                let ar = nc_yule_walker(&gamma, a * rmax, p)?;
+                let ll = whittle.loglik(&ar, a * rmax);
+                ll.is_finite().then_some((ll, i, rmax))
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+    };
+    // The exact profile of order p: golden-section search of the exact
+    // log-likelihood between the coarse optimum's grid neighbours, in u =
+    // -log10(1 - alpha), which spreads the points near 1: (ll, alpha).
+    let exact = |p: usize, ic: usize, rmax: f64| -> Option<(f64, f64)> {
         let eval = |a: f64| loglik_at(yfit, &gamma, a * rmax, p).map_or(f64::NEG_INFINITY, |v| v.0);
-        let vals: Vec<f64> = grid.iter().map(|&a| eval(a)).collect();
-        let ib = (0..grid.len())
-            .max_by(|&a, &b| vals[a].total_cmp(&vals[b]))
-            .unwrap_or(0);
-        if !vals[ib].is_finite() {
-            return None;
-        }
-        let (mut ba, mut bl) = (grid[ib], vals[ib]);
-        if fine {
-            // Golden-section refinement between the grid neighbours, in
-            // u = -log10(1 - alpha), which spreads the points near 1.
-            let to_u = |a: f64| -(1.0 - a).max(1e-15).log10();
-            let to_a = |u: f64| 1.0 - 10f64.powf(-u);
-            let (mut lo, mut hi) = (
-                to_u(if ib > 0 { grid[ib - 1] } else { 0.0 }),
-                to_u(if ib + 1 < grid.len() {
-                    grid[ib + 1]
-                } else {
-                    1.0 - 1e-6
-                }),
-            );
-            // Each step keeps one interior point (g^2 = 1 - g) and evaluates one new one.
-            let g = 0.618_033_988_749_895;
-            let ll = |u: f64| eval(to_a(u));
-            let (mut c, mut d) = (hi - g * (hi - lo), lo + g * (hi - lo));
-            let (mut fc, mut fd) = (ll(c), ll(d));
-            for (u, f) in [(c, fc), (d, fd)] {
-                if f > bl {
-                    (ba, bl) = (to_a(u), f);
-                }
-            }
-            for _ in 0..10 {
-                let (u, f) = if fc > fd {
-                    (hi, d, fd) = (d, c, fc);
-                    c = hi - g * (hi - lo);
-                    fc = ll(c);
-                    (c, fc)
-                } else {
-                    (lo, c, fc) = (c, d, fd);
-                    d = lo + g * (hi - lo);
-                    fd = ll(d);
-                    (d, fd)
-                };
-                if f > bl {
-                    (ba, bl) = (to_a(u), f);
-                }
+        let to_u = |a: f64| -(1.0 - a).max(1e-15).log10();
+        let to_a = |u: f64| 1.0 - 10f64.powf(-u);
+        let (mut lo, mut hi) = (
+            to_u(if ic > 0 { grid[ic - 1] } else { 0.0 }),
+            to_u(if ic + 1 < grid.len() {
+                grid[ic + 1]
+            } else {
+                1.0 - 1e-6
+            }),
+        );
+        let (mut ba, mut bl) = (grid[ic], eval(grid[ic]));
+        // Each step keeps one interior point (g^2 = 1 - g) and evaluates one new one.
+        let g = 0.618_033_988_749_895;
+        let ll = |u: f64| eval(to_a(u));
+        let (mut c, mut d) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        let (mut fc, mut fd) = (ll(c), ll(d));
+        for (u, f) in [(c, fc), (d, fd)] {
+            if f > bl {
+                (ba, bl) = (to_a(u), f);
             }
         }
-        Some((bl, ba, rmax))
+        for _ in 0..GOLDEN_STEPS {
+            let (u, f) = if fc > fd {
+                (hi, d, fd) = (d, c, fc);
+                c = hi - g * (hi - lo);
+                fc = ll(c);
+                (c, fc)
+            } else {
+                (lo, c, fc) = (c, d, fd);
+                d = lo + g * (hi - lo);
+                fd = ll(d);
+                (d, fd)
+            };
+            if f > bl {
+                (ba, bl) = (to_a(u), f);
+            }
+        }
+        bl.is_finite().then_some((bl, ba))
     };
     let orders: Vec<usize> = (pmin.clamp(1, pmax)..=pmax).collect();
+    let scans: Vec<Option<(f64, usize, f64)>> = orders.iter().map(|&p| coarse(p)).collect();
     let mut bics: Vec<f64> = orders
         .iter()
-        .map(|&p| profile(p, false).map_or(f64::NAN, |(ll, _, _)| bic_of(ll, p)))
+        .zip(&scans)
+        .map(|(&p, sc)| sc.map_or(f64::NAN, |(ll, _, _)| bic_of(ll, p)))
         .collect();
     let mut ranked: Vec<usize> = (0..orders.len()).filter(|&i| bics[i].is_finite()).collect();
     ranked.sort_by(|&a, &b| bics[a].total_cmp(&bics[b]));
     let mut best: Option<(f64, f64, f64, ArModel)> = None;
     for &i in ranked.iter().take(2) {
         let p = orders[i];
-        let Some((ll, alpha, rmax)) = profile(p, true) else {
+        let Some((_, ic, rmax)) = scans[i] else {
+            continue;
+        };
+        let Some((ll, alpha)) = exact(p, ic, rmax) else {
             continue;
         };
         // The AR part at the best R (the likelihood there is known already).
@@ -855,6 +912,38 @@ mod tests {
         let raw = (y.iter().zip(&x).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / n as f64).sqrt();
         let (rf, rs) = (rmse(&out.filtered), rmse(out.smoothed.as_ref().unwrap()));
         assert!(rs < rf && rf < raw, "raw {raw} filter {rf} smoother {rs}");
+    }
+
+    #[test]
+    fn whittle_ranks_like_the_exact_likelihood() {
+        // Differences of Whittle's log-likelihood between models match those
+        // of the exact one (the constants differ), for models near and far
+        // from the truth, to within 2% plus 5 nats on 20000 samples.
+        let n = 20000;
+        let (_, y) = noisy_ar2(n, 9);
+        let mu = mean(&y);
+        let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
+        let gamma = autocovariance(&yc, 4);
+        let w = Whittle::new(&yc);
+        let models: Vec<(ArModel, f64)> = [(2, 0.3), (2, 0.5), (2, 0.9), (1, 0.5), (4, 0.7)]
+            .iter()
+            .map(|&(p, alpha)| {
+                let r = alpha * noise_bound(&gamma[..=p]);
+                (nc_yule_walker(&gamma, r, p).unwrap(), r)
+            })
+            .collect();
+        let exact: Vec<f64> = models
+            .iter()
+            .map(|(ar, r)| loglik_at(&yc, &gamma, *r, ar.order()).unwrap().0)
+            .collect();
+        let whit: Vec<f64> = models.iter().map(|(ar, r)| w.loglik(ar, *r)).collect();
+        for i in 1..models.len() {
+            let (de, dw) = (exact[i] - exact[0], whit[i] - whit[0]);
+            assert!(
+                (de - dw).abs() <= 0.02 * de.abs() + 5.0,
+                "model {i}: exact difference {de}, Whittle {dw}"
+            );
+        }
     }
 }
 
