@@ -8,10 +8,9 @@ default) and times, on one axis, each best of ``--repeat`` runs:
   record     every ``iemd`` candidate applied to the record once, with the
              record's EMD, levels and calibration (``_iemd.candidate_outputs``):
              what the default spends beside its cross-validation
-  cv         the default minus ``record`` minus one more application of the
-             winner: the cross-validation's share (two half-length EMDs and
-             every candidate on each half; it runs beside the record's EMD on a
-             second core, so on 2 cores its wall time partly hides)
+  cv         the default minus ``record``: the cross-validation's share (two
+             half-length EMDs, which run beside the record's EMD on a second
+             core, and the band's candidates on each half)
 
 and then the default on all three axes at once (axes in parallel). Printed:
 seconds and the ratio to one EMD. Target (issue "Speed"): the default at
@@ -69,7 +68,7 @@ def main() -> None:
         if scheme == "iemd":
             cv = t1 - t_rec
             print(f"{'  of which beside the record':34s} {cv:7.2f} s   {cv / t_emd:4.2f} EMD   "
-                  "(cross-validation not hidden by the second core, the winner applied again)")
+                  "(cross-validation of the band not hidden by the second core)")
     for scheme in args.schemes.split(","):
         t3, y = best_of(1, lambda: iemd.denoise(x, fs=100.0, scheme=scheme))
         rmse = np.sqrt(np.mean((y - truth) ** 2, axis=0))

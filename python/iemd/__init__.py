@@ -325,7 +325,8 @@ class IemdResult:
         filled by linear interpolation, as ``{"start": index, "len": samples}``.
     chosen : str or None
         Scheme "iemd": the candidate chosen by its risk estimates
-        (``candidates`` lists each with its ``cv_risk`` and
+        (``candidates`` lists each with its ``cv_risk``, None where it
+        was not cross-validated, and
         ``sure_risk``), e.g.
         "stft_256@imf1_median": the short-time gate with 256-sample windows
         at the white level read from IMF 1.

@@ -51,14 +51,21 @@ def test_result_object_holds_the_screening_and_choice() -> None:
     assert r.bhattacharyya.shape == (n_imfs,) and r.acf_variance.shape == (n_imfs,)
     assert r.chosen in {c["name"] for c in r.candidates}
     # Blind rule: the least cross-validated risk among the candidates whose Stein
-    # risk is within 4 sigma^2 sqrt(2 / n) of the least and at most sigma^2 (raw's).
+    # risk is within 4 sigma^2 sqrt(2 / n) of the least of those without hard
+    # decisions (gates, ar_rts, mean, raw) and at most sigma^2 (raw's); only
+    # those (past the guard) are cross-validated.
     sigma = r.report["noise_estimates"]["still_windows"]
-    least = min(c["sure_risk"] for c in r.candidates)
+
+    def sets_band(name: str) -> bool:
+        return name.startswith(("spectral", "stft")) or name in ("ar_rts", "mean", "raw")
+
+    least = min(c["sure_risk"] for c in r.candidates if sets_band(c["name"]))
     limit = min(least + 4.0 * sigma**2 * np.sqrt(2.0 / x.size), sigma**2)
     chosen = next(c for c in r.candidates if c["name"] == r.chosen)
     assert chosen["sure_risk"] <= limit
-    in_band = [c for c in r.candidates if c["sure_risk"] <= limit]
-    assert chosen["cv_risk"] <= min(c["cv_risk"] for c in in_band) + 1e-15
+    validated = [c for c in r.candidates if c["cv_risk"] is not None]
+    assert chosen in validated and all(c["sure_risk"] <= limit for c in validated)
+    assert chosen["cv_risk"] == min(c["cv_risk"] for c in validated)
     # What the choice picked among: the chosen candidate's output is the result.
     outputs = dict(iemd._iemd.candidate_outputs(x, FS, iemd._iemd.default_config_json()))
     assert set(outputs) == {c["name"] for c in r.candidates}

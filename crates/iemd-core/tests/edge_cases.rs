@@ -73,7 +73,16 @@ fn report_finite(name: &str, s: Scheme, r: &iemd_core::Report) {
     vals.extend(r.acf_variance.iter().map(|&v| ("acf_variance", v)));
     vals.extend(r.noise_sigma.map(|v| ("noise_sigma", v)));
     vals.extend(r.drift_variance.map(|v| ("drift_variance", v)));
-    vals.extend(r.candidates.iter().map(|c| ("cv_risk", c.cv_risk)));
+    vals.extend(
+        r.candidates
+            .iter()
+            .filter_map(|c| c.cv_risk.map(|v| ("cv_risk", v))),
+    );
+    vals.extend(
+        r.candidates
+            .iter()
+            .filter_map(|c| c.sure_risk.map(|v| ("sure_risk", v))),
+    );
     if let Some(m) = &r.signal_model {
         vals.push(("signal_model.r", m.model.r));
         vals.push(("signal_model.sigma2", m.model.ar.sigma2));

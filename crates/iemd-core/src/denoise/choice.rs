@@ -1,14 +1,18 @@
 //! The `iemd` choice: which candidate denoises this record, decided by a risk
 //! estimate that never sees the truth.
 //!
-//! Risk: even/odd two-fold cross-validation. Each candidate denoises the even
+//! Risk: even/odd two-fold cross-validation. A candidate denoises the even
 //! samples (a record at fs/2, with its own decomposition, noise levels and
 //! calibration) and predicts the odd ones by band-limited half-sample
 //! interpolation ([`fractional_shift`]), and vice versa; its risk is the
 //! mean squared prediction error over both folds. For noise of variance
 //! sigma^2 the risk is about sigma^2 + the estimate's mean squared error, so
 //! the order of the risks is the order of the errors, over-smoothing and
-//! under-smoothing alike.
+//! under-smoothing alike. Only the candidates the rule below may pick are
+//! cross-validated (the band's eligible members, and with a model the
+//! eligible drift-rejecting ones); the halves are decomposed beside the
+//! record's decomposition, the candidates run on them after the record's
+//! Stein pass.
 //!
 //! Rule ([`decide`]): the cross-validation needs no noise level, but it
 //! cannot see the finest scale, and where the motion changes faster than
@@ -392,13 +396,67 @@ fn slow_part(
     Ok((y, from))
 }
 
-/// What the cross-validation gives: every candidate and its risk.
-pub(crate) struct Choice {
-    pub cands: Vec<Cand>,
-    /// Cross-validated risk of each of `cands`.
-    pub risks: Vec<f64>,
-    /// The drift allowance D_t (with a model).
-    pub drift_variance: Option<f64>,
+/// One fold of the cross-validation: a half of the record, decomposed, with
+/// its calibration and levels, and the other half it predicts.
+pub(crate) struct Fold {
+    train: Vec<f64>,
+    test: Vec<f64>,
+    /// Where the test samples sit, in train samples (+1/2 or -1/2).
+    shift: f64,
+    d: StoredDecomposition,
+    cal: std::sync::Arc<Calibration>,
+    levels: NoiseEstimates,
+}
+
+/// The two folds of the even/odd cross-validation (the record at fs/2).
+pub(crate) struct Halves {
+    folds: [Fold; 2],
+    fs: f64,
+}
+
+/// Decomposes the even and the odd half of `x` (at `fs`), side by side unless
+/// `lean`. No candidate reads the screening: the halves are only decomposed.
+pub(crate) fn halves(
+    x: &[f64],
+    fs: f64,
+    cfg: &Config,
+    model: Option<&NoiseModel>,
+    lean: bool,
+) -> Result<Halves, Error> {
+    let even: Vec<f64> = x.iter().step_by(2).copied().collect();
+    let odd: Vec<f64> = x.iter().skip(1).step_by(2).copied().collect();
+    let fold = |train: Vec<f64>, test: Vec<f64>, shift: f64| -> Result<Fold, Error> {
+        let dc = &cfg.denoise;
+        let d =
+            crate::emd::decompose_stored(&train, &cfg.emd, super::imf_budget(train.len(), lean))?;
+        let cal = calibration(
+            train.len(),
+            dc.calibration_len,
+            dc.calibration_runs,
+            &cfg.emd,
+        );
+        // The halves keep the record's per-sample white level (decimation does
+        // not change it): the model's level is that of the full rate, fs.
+        let levels = super::record_levels(&d, &cal, model, fs)?;
+        Ok(Fold {
+            train,
+            test,
+            shift,
+            d,
+            cal,
+            levels,
+        })
+    };
+    // Fold 1: fit on even, predict odd at +1/2; fold 2: fit on odd, predict even at -1/2.
+    let (f1, f2) = crate::parallel::join_if(
+        !lean,
+        || fold(even.clone(), odd.clone(), 0.5),
+        || fold(odd.clone(), even.clone(), -0.5),
+    );
+    Ok(Halves {
+        folds: [f1?, f2?],
+        fs: fs / 2.0,
+    })
 }
 
 /// Power ratio over the noise level that a candidate's removed part
@@ -413,24 +471,6 @@ pub(crate) fn admissible(x: &[f64], y: &[f64], sigma: f64, drift: f64) -> bool {
     removed <= REMOVED_POWER_LIMIT * sigma * sigma + 2.0 * drift
 }
 
-/// Cross-validates every candidate on `x` (at `fs`).
-pub(crate) fn choose(
-    x: &[f64],
-    fs: f64,
-    cfg: &Config,
-    model: Option<&NoiseModel>,
-    lean: bool,
-) -> Result<Choice, Error> {
-    let cands = candidates(model.is_some());
-    let risks = cross_validate(x, fs, &cands, cfg, model, lean)?;
-    let drift_variance = model.map(|m| m.trackable_drift_variance(x.len() as f64 / fs, fs));
-    Ok(Choice {
-        cands,
-        risks,
-        drift_variance,
-    })
-}
-
 /// Stein's unbiased estimate of the mean squared error of an estimate y of x's
 /// signal, for white noise of variance sigma^2 and y with `df` degrees of
 /// freedom: mean((x - y)^2) - sigma^2 + 2 sigma^2 df / n.
@@ -443,6 +483,17 @@ pub(crate) fn sure(x: &[f64], y: &[f64], df: f64, sigma: f64) -> f64 {
 /// Width of the band of Stein risks, in standard errors sigma^2 sqrt(2 / n),
 /// within which the cross-validation ranks (module doc).
 pub const SURE_BAND: f64 = 4.0;
+
+/// The band's upper limit: [`SURE_BAND`] sigma^2 sqrt(2 / n) above the least
+/// Stein risk of the candidates that set the band, and at most sigma^2.
+fn band_limit(cands: &[Cand], sure_risk: &[Option<f64>], sigma: f64, n: usize) -> f64 {
+    let least = (0..cands.len())
+        .filter(|&i| cands[i].sets_the_band())
+        .filter_map(|i| sure_risk[i])
+        .fold(f64::INFINITY, f64::min);
+    let var = sigma * sigma;
+    (least + SURE_BAND * var * (2.0 / n as f64).sqrt()).min(var)
+}
 
 /// The rule of the module doc on the candidates' Stein risks, eligibility
 /// (`ok`, the guard) and cross-validated risks `cv`: the least
@@ -461,12 +512,7 @@ pub(crate) fn decide(
     n: usize,
     drift_variance: Option<f64>,
 ) -> Option<usize> {
-    let least = (0..cands.len())
-        .filter(|&i| cands[i].sets_the_band())
-        .filter_map(|i| sure_risk[i])
-        .fold(f64::INFINITY, f64::min);
-    let var = sigma * sigma;
-    let limit = (least + SURE_BAND * var * (2.0 / n as f64).sqrt()).min(var);
+    let limit = band_limit(cands, sure_risk, sigma, n);
     let argmin_cv = |keep: &dyn Fn(usize) -> bool| {
         (0..cv.len())
             .filter(|&i| ok[i] && sure_risk[i].is_some() && cv[i].is_finite() && keep(i))
@@ -485,122 +531,138 @@ pub(crate) fn decide(
 }
 
 /// The candidate the record gets, applied to it, and the report's candidate
-/// list: every candidate is applied to the record and given its [`sure`] at
+/// list. Every candidate is applied to the record and given its [`sure`] at
 /// the white level sigma (the model's, else the stillest windows') and the
-/// guard [`admissible`]; [`decide`] picks; `raw` if it picks none.
+/// guard [`admissible`]; only the eligible members of the band (and, with a
+/// model, the eligible drift-rejecting candidates) are cross-validated on
+/// the halves; [`decide`] picks; `raw` if it picks none.
 pub(crate) fn pick(
-    c: Choice,
+    h: &Halves,
     inp: &Inputs,
     cfg: &Config,
+    lean: bool,
     planner: &mut RealFftPlanner<f64>,
-) -> Result<(Cand, Applied, Vec<Candidate>), Error> {
+) -> Result<(Cand, Applied, Vec<Candidate>, Option<f64>), Error> {
     let x = inp.x;
+    let cands = candidates(inp.model.is_some());
+    let drift_variance = inp
+        .model
+        .map(|m| m.trackable_drift_variance(x.len() as f64 / inp.fs, inp.fs));
     let sigma = inp.levels.noise_model.unwrap_or(inp.levels.still_windows);
-    let drift = c.drift_variance.unwrap_or(0.0);
+    let drift = drift_variance.unwrap_or(0.0);
     let raw = Cand {
         kind: Kind::Raw,
         source: Source::Imf1Median,
     };
-    let mut sure_risk = vec![None; c.cands.len()];
-    let mut picked: Option<(Cand, Applied)> = None;
+    let mut sure_risk = vec![None; cands.len()];
     // Every candidate on the record, one output at a time: its Stein risk at
-    // the white level, and the guard; the winner is applied again.
-    let mut ok = vec![false; c.cands.len()];
-    for (i, &cand) in c.cands.iter().enumerate() {
+    // the white level, and the guard. The outputs that may still win are
+    // kept: the band's limit only falls as candidates come in, so one
+    // outside it never returns (in the low-memory way none is kept and the
+    // winner is applied again).
+    let mut ok = vec![false; cands.len()];
+    let mut kept: Vec<Option<Applied>> = (0..cands.len()).map(|_| None).collect();
+    for (i, &cand) in cands.iter().enumerate() {
         let r = apply(cand, inp, cfg, planner)?;
         sure_risk[i] = Some(sure(x, &r.y, r.df, sigma));
         ok[i] = admissible(x, &r.y, sigma, drift);
+        if !lean {
+            let limit = band_limit(&cands[..=i], &sure_risk[..=i], sigma, x.len());
+            if ok[i] && sure_risk[i].is_some_and(|s| s <= limit) {
+                kept[i] = Some(r);
+            }
+            for (j, slot) in kept.iter_mut().enumerate().take(i) {
+                if slot.is_some() && !sure_risk[j].is_some_and(|s| s <= limit) {
+                    *slot = None;
+                }
+            }
+        }
+    }
+    // The cross-validation ranks only what the rule may pick.
+    let limit = band_limit(&cands, &sure_risk, sigma, x.len());
+    let ranked: Vec<usize> = (0..cands.len())
+        .filter(|&i| {
+            ok[i]
+                && (sure_risk[i].is_some_and(|s| s <= limit)
+                    || drift_variance.is_some() && cands[i].drift_rejecting())
+        })
+        .collect();
+    let subset: Vec<Cand> = ranked.iter().map(|&i| cands[i]).collect();
+    let mut risks = vec![f64::NAN; cands.len()];
+    for (&i, r) in ranked
+        .iter()
+        .zip(cross_validate(h, &subset, cfg, inp.model, lean)?)
+    {
+        risks[i] = r;
     }
     let winner = decide(
-        &c.cands,
+        &cands,
         &sure_risk,
         &ok,
-        &c.risks,
+        &risks,
         sigma,
         x.len(),
-        c.drift_variance,
+        drift_variance,
     );
-    if let Some(i) = winner {
-        picked = Some((c.cands[i], apply(c.cands[i], inp, cfg, planner)?));
-    }
-    let (cand, r) = match picked {
-        Some((cand, r)) => (cand, r),
+    let (cand, r) = match winner {
+        Some(i) => match kept[i].take() {
+            Some(r) => (cands[i], r),
+            None => (cands[i], apply(cands[i], inp, cfg, planner)?),
+        },
         None => (raw, apply(raw, inp, cfg, planner)?),
     };
-    let list = c
-        .cands
+    let list = cands
         .iter()
-        .zip(&c.risks)
+        .zip(&risks)
         .zip(&sure_risk)
         .map(|((k, &cv), &s)| Candidate {
             name: k.name(),
-            cv_risk: cv,
+            cv_risk: cv.is_finite().then_some(cv),
             sure_risk: s,
         })
         .collect();
-    Ok((cand, r, list))
+    Ok((cand, r, list, drift_variance))
 }
 
-/// Even/odd two-fold cross-validated risk of each candidate; the two folds run
-/// in parallel, each summed in a fixed order.
+/// Even/odd two-fold cross-validated risk of each of `cands`: the mean
+/// squared error of predicting each half from the other half denoised; the
+/// two folds run in parallel (unless `lean`), each summed in a fixed order.
 fn cross_validate(
-    x: &[f64],
-    fs: f64,
+    h: &Halves,
     cands: &[Cand],
     cfg: &Config,
     model: Option<&NoiseModel>,
     lean: bool,
 ) -> Result<Vec<f64>, Error> {
-    let even: Vec<f64> = x.iter().step_by(2).copied().collect();
-    let odd: Vec<f64> = x.iter().skip(1).step_by(2).copied().collect();
-    // Fold 1: fit on even, predict odd at +1/2; fold 2: fit on odd, predict even at -1/2.
-    // One after the other for a long record: side by side, with their
-    // screening and prediction buffers, they measured 2.2 GB at 1e7 samples
-    // (benches/memory.sh), against 1.5 GB.
+    if cands.is_empty() {
+        return Ok(Vec::new());
+    }
+    let [f1, f2] = &h.folds;
     let (r1, r2) = crate::parallel::join_if(
         !lean,
-        || fold_errors(&even, &odd, 0.5, fs / 2.0, cands, cfg, model, lean),
-        || fold_errors(&odd, &even, -0.5, fs / 2.0, cands, cfg, model, lean),
+        || fold_errors(f1, h.fs, cands, cfg, model),
+        || fold_errors(f2, h.fs, cands, cfg, model),
     );
     let (r1, r2) = (r1?, r2?);
-    Ok(r1
-        .iter()
-        .zip(&r2)
-        .map(|(a, b)| (a + b) / x.len() as f64)
-        .collect())
+    let n = (f1.test.len() + f2.test.len()) as f64;
+    Ok(r1.iter().zip(&r2).map(|(a, b)| (a + b) / n).collect())
 }
 
-/// Sum of squared prediction errors of each candidate fitted on `train` (at
-/// `fs` Hz) and shifted by `shift` samples onto `test`.
-#[allow(clippy::too_many_arguments)]
+/// Sum of squared prediction errors of each candidate fitted on the fold's
+/// half (at `fs` Hz) and shifted onto its test half.
 fn fold_errors(
-    train: &[f64],
-    test: &[f64],
-    shift: f64,
+    f: &Fold,
     fs: f64,
     cands: &[Cand],
     cfg: &Config,
     model: Option<&NoiseModel>,
-    lean: bool,
 ) -> Result<Vec<f64>, Error> {
-    let dc = &cfg.denoise;
-    // No candidate reads the screening: the halves are only decomposed.
-    let d = crate::emd::decompose_stored(train, &cfg.emd, super::imf_budget(train.len(), lean))?;
-    let cal = calibration(
-        train.len(),
-        dc.calibration_len,
-        dc.calibration_runs,
-        &cfg.emd,
-    );
-    // The halves keep the record's per-sample white level (decimation does
-    // not change it): the model's level is that of the full rate, 2 fs.
-    let levels = super::record_levels(&d, &cal, model, 2.0 * fs)?;
     let inp = Inputs {
-        x: train,
+        x: &f.train,
         fs,
-        d: &d,
-        cal: &cal,
-        levels: &levels,
+        d: &f.d,
+        cal: &f.cal,
+        levels: &f.levels,
         model,
     };
     let mut planner = FftPlanner::new();
@@ -609,8 +671,8 @@ fn fold_errors(
         .iter()
         .map(|&c| {
             let est = apply(c, &inp, cfg, &mut real)?.y;
-            let pred = fractional_shift(&est, shift, test.len(), &mut planner);
-            Ok(test
+            let pred = fractional_shift(&est, f.shift, f.test.len(), &mut planner);
+            Ok(f.test
                 .iter()
                 .zip(&pred)
                 .map(|(a, b)| (a - b) * (a - b))

@@ -67,22 +67,24 @@
 //! sensor, rate or unit); either is an error, never a silent fallback.
 //!
 //! Cost: one EMD of the record plus, for `iemd`, one EMD of each half and the
-//! white-noise calibration (cached), and every candidate applied to the
-//! record for its Stein risk (the winner once more); the gates are
-//! O(N log N) each, the AR
-//! fits O(N_fit p_max^2 grid) with N_fit <= `ml_max_samples`. What does not
-//! need the record's decomposition (the cross-validation) runs beside it, and
-//! the two cross-validation halves run side by side
-//! ([`crate::parallel::join`]); each is sequential code, so the result does not
-//! depend on the number of threads. Memory: the record's IMFs (n_imfs N) and,
-//! while the cross-validation runs, those of both halves, plus each running
-//! decomposition's buffers (about 10 N). A record of more than
+//! white-noise calibration (cached), every candidate applied to the record
+//! for its Stein risk (the band's outputs kept, so the winner is not
+//! recomputed), and the few candidates the rule may pick applied to each
+//! half; the gates are O(N log N) each, the AR fits one FFT plus a Whittle
+//! scan and a few exact passes of O(N_fit p^2), N_fit <= `ml_max_samples`.
+//! The halves are decomposed beside the record's decomposition, side by side
+//! ([`crate::parallel::join`]), and their two folds run side by side; each is
+//! sequential code, so the result does not depend on the number of threads.
+//! Memory: the IMFs of the record and of both halves (2 n_imfs N), the kept
+//! outputs of the band (a few N), plus each running decomposition's buffers
+//! (about 10 N). A record of more than
 //! `denoise.low_memory_above` samples (default 2^21) is denoised in the
 //! low-memory way ([`low_memory`]): every decomposition keeps IMF_1 in memory
 //! and the other IMFs in an anonymous temporary file ([`crate::emd::store`]),
 //! which each stage reads back one IMF at a time, and the parts above (and the
 //! axes in [`denoise_axes`]) run one after another, so one decomposition runs
-//! at a time. The arithmetic is the same, so is the output, bit for bit; the
+//! at a time, and no output is kept (the winner is applied again). The
+//! arithmetic is the same, so is the output, bit for bit; the
 //! price is the lost parallelism and a few sequential reads of the file.
 
 pub mod choice;
@@ -136,8 +138,10 @@ pub struct MixedModel {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Candidate {
     pub name: String,
-    /// Even/odd cross-validated mean squared prediction error.
-    pub cv_risk: f64,
+    /// Even/odd cross-validated mean squared prediction error; only for the
+    /// candidates the rule may pick (the band's eligible members and, with a
+    /// model, the eligible drift-rejecting ones), else None.
+    pub cv_risk: Option<f64>,
     /// Stein's unbiased estimate of the mean squared error on the record, at
     /// the white level (the model's, else the stillest windows').
     pub sure_risk: Option<f64>,
@@ -405,7 +409,7 @@ fn denoise_checked(
         || decompose_and_screen(x, cfg, lean),
         || match dc.scheme {
             Scheme::Ar => Ok(Side::Ar(schemes::ar_scheme(x, dc))),
-            Scheme::Iemd => choice::choose(x, fs, cfg, model, lean).map(Side::Choice),
+            Scheme::Iemd => choice::halves(x, fs, cfg, model, lean).map(Side::Halves),
             Scheme::Paper | Scheme::Emd => Ok(Side::None),
         },
     );
@@ -455,9 +459,9 @@ fn denoise_checked(
             };
             let mut planner = realfft::RealFftPlanner::new();
             let (cand, r) = match side {
-                Side::Choice(c) => {
-                    report.drift_variance = c.drift_variance;
-                    let (cand, r, list) = choice::pick(c, &inp, cfg, &mut planner)?;
+                Side::Halves(h) => {
+                    let (cand, r, list, drift) = choice::pick(&h, &inp, cfg, lean, &mut planner)?;
+                    report.drift_variance = drift;
                     report.chosen = Some(cand.name());
                     report.candidates = list;
                     (cand, r)
@@ -501,8 +505,8 @@ enum Side {
     None,
     /// Scheme `ar`: the estimate and the model.
     Ar((Vec<f64>, Option<NoiseFit>)),
-    /// Scheme `iemd`: the choice.
-    Choice(choice::Choice),
+    /// Scheme `iemd`: the cross-validation's halves, decomposed.
+    Halves(choice::Halves),
 }
 
 #[cfg(test)]

@@ -498,7 +498,7 @@ fn every_candidate_is_deterministic_across_thread_counts() {
             d.report
                 .candidates
                 .iter()
-                .map(|c| c.cv_risk.to_bits())
+                .map(|c| c.cv_risk.map(f64::to_bits))
                 .collect::<Vec<_>>()
         };
         assert_eq!(risks(&a), risks(&b));
