@@ -408,14 +408,54 @@ pub(crate) struct Fold {
     levels: NoiseEstimates,
 }
 
-/// The two folds of the even/odd cross-validation (the record at fs/2).
+/// The two folds of the even/odd cross-validation (the record at fs/2):
+/// decomposed beside the record's decomposition, or, in the low-memory way,
+/// built one at a time when the cross-validation needs them and dropped after.
 pub(crate) struct Halves {
-    folds: [Fold; 2],
-    fs: f64,
+    folds: Option<[Fold; 2]>,
 }
 
-/// Decomposes the even and the odd half of `x` (at `fs`), side by side unless
-/// `lean`. No candidate reads the screening: the halves are only decomposed.
+/// Fold `which` of `x` (at `fs`): 0 fits on the even samples and predicts the
+/// odd ones at +1/2, 1 fits on the odd and predicts the even at -1/2. No
+/// candidate reads the screening: the half is only decomposed.
+fn fold(
+    x: &[f64],
+    which: usize,
+    fs: f64,
+    cfg: &Config,
+    model: Option<&NoiseModel>,
+    lean: bool,
+) -> Result<Fold, Error> {
+    let even = || x.iter().step_by(2).copied().collect::<Vec<f64>>();
+    let odd = || x.iter().skip(1).step_by(2).copied().collect::<Vec<f64>>();
+    let (train, test, shift) = if which == 0 {
+        (even(), odd(), 0.5)
+    } else {
+        (odd(), even(), -0.5)
+    };
+    let dc = &cfg.denoise;
+    let d = crate::emd::decompose_stored(&train, &cfg.emd, super::imf_budget(train.len(), lean))?;
+    let cal = calibration(
+        train.len(),
+        dc.calibration_len,
+        dc.calibration_runs,
+        &cfg.emd,
+    );
+    // The halves keep the record's per-sample white level (decimation does
+    // not change it): the model's level is that of the full rate, fs.
+    let levels = super::record_levels(&d, &cal, model, fs)?;
+    Ok(Fold {
+        train,
+        test,
+        shift,
+        d,
+        cal,
+        levels,
+    })
+}
+
+/// The halves of `x` (at `fs`), both decomposed side by side; in the
+/// low-memory way (`lean`) none yet ([`Halves`]).
 pub(crate) fn halves(
     x: &[f64],
     fs: f64,
@@ -423,39 +463,15 @@ pub(crate) fn halves(
     model: Option<&NoiseModel>,
     lean: bool,
 ) -> Result<Halves, Error> {
-    let even: Vec<f64> = x.iter().step_by(2).copied().collect();
-    let odd: Vec<f64> = x.iter().skip(1).step_by(2).copied().collect();
-    let fold = |train: Vec<f64>, test: Vec<f64>, shift: f64| -> Result<Fold, Error> {
-        let dc = &cfg.denoise;
-        let d =
-            crate::emd::decompose_stored(&train, &cfg.emd, super::imf_budget(train.len(), lean))?;
-        let cal = calibration(
-            train.len(),
-            dc.calibration_len,
-            dc.calibration_runs,
-            &cfg.emd,
-        );
-        // The halves keep the record's per-sample white level (decimation does
-        // not change it): the model's level is that of the full rate, fs.
-        let levels = super::record_levels(&d, &cal, model, fs)?;
-        Ok(Fold {
-            train,
-            test,
-            shift,
-            d,
-            cal,
-            levels,
-        })
-    };
-    // Fold 1: fit on even, predict odd at +1/2; fold 2: fit on odd, predict even at -1/2.
-    let (f1, f2) = crate::parallel::join_if(
-        !lean,
-        || fold(even.clone(), odd.clone(), 0.5),
-        || fold(odd.clone(), even.clone(), -0.5),
+    if lean {
+        return Ok(Halves { folds: None });
+    }
+    let (f1, f2) = crate::parallel::join(
+        || fold(x, 0, fs, cfg, model, lean),
+        || fold(x, 1, fs, cfg, model, lean),
     );
     Ok(Halves {
-        folds: [f1?, f2?],
-        fs: fs / 2.0,
+        folds: Some([f1?, f2?]),
     })
 }
 
@@ -591,7 +607,7 @@ pub(crate) fn pick(
     let mut risks = vec![f64::NAN; cands.len()];
     for (&i, r) in ranked
         .iter()
-        .zip(cross_validate(h, &subset, cfg, inp.model, lean)?)
+        .zip(cross_validate(h, inp, &subset, cfg, lean)?)
     {
         risks[i] = r;
     }
@@ -624,28 +640,42 @@ pub(crate) fn pick(
     Ok((cand, r, list, drift_variance))
 }
 
-/// Even/odd two-fold cross-validated risk of each of `cands`: the mean
-/// squared error of predicting each half from the other half denoised; the
-/// two folds run in parallel (unless `lean`), each summed in a fixed order.
+/// Even/odd two-fold cross-validated risk of each of `cands` on `x` (at
+/// `fs`): the mean squared error of predicting each half from the other half
+/// denoised. The two folds run in parallel, or (low-memory way) one after the
+/// other, each built and dropped in turn; each is summed in a fixed order.
 fn cross_validate(
     h: &Halves,
+    inp: &Inputs,
     cands: &[Cand],
     cfg: &Config,
-    model: Option<&NoiseModel>,
     lean: bool,
 ) -> Result<Vec<f64>, Error> {
     if cands.is_empty() {
         return Ok(Vec::new());
     }
-    let [f1, f2] = &h.folds;
-    let (r1, r2) = crate::parallel::join_if(
-        !lean,
-        || fold_errors(f1, h.fs, cands, cfg, model),
-        || fold_errors(f2, h.fs, cands, cfg, model),
-    );
-    let (r1, r2) = (r1?, r2?);
-    let n = (f1.test.len() + f2.test.len()) as f64;
-    Ok(r1.iter().zip(&r2).map(|(a, b)| (a + b) / n).collect())
+    let (x, fs, model) = (inp.x, inp.fs, inp.model);
+    let (r1, r2) = match &h.folds {
+        Some([f1, f2]) => {
+            let (r1, r2) = crate::parallel::join(
+                || fold_errors(f1, fs / 2.0, cands, cfg, model),
+                || fold_errors(f2, fs / 2.0, cands, cfg, model),
+            );
+            (r1?, r2?)
+        }
+        None => {
+            let one = |which: usize| -> Result<Vec<f64>, Error> {
+                let f = fold(x, which, fs, cfg, model, lean)?;
+                fold_errors(&f, fs / 2.0, cands, cfg, model)
+            };
+            (one(0)?, one(1)?)
+        }
+    };
+    Ok(r1
+        .iter()
+        .zip(&r2)
+        .map(|(a, b)| (a + b) / x.len() as f64)
+        .collect())
 }
 
 /// Sum of squared prediction errors of each candidate fitted on the fold's
