@@ -88,13 +88,13 @@ pub fn gate(
     let mut spec = fwd.make_output_vec();
     fwd.process(&mut buf, &mut spec)
         .expect("buffer lengths match the plan");
-    let power: Vec<f64> = spec.iter().map(|c| c.norm_sqr() / l as f64).collect();
     // Bin n is exactly zero for the symmetric extension: the bins tested are 1..n-1.
     let mut thresholds = Thresholds::default();
-    // Running sum over the window [k - h, k + h] within 1..=n-1.
-    let mut prefix = vec![0.0; power.len() + 1];
-    for (i, p) in power.iter().enumerate() {
-        prefix[i + 1] = prefix[i] + p;
+    // Running sum of the periodogram |X_k|^2 / 2n, for means over the window
+    // [k - h, k + h] within 1..=n-1.
+    let mut prefix = vec![0.0; spec.len() + 1];
+    for (i, c) in spec.iter().enumerate() {
+        prefix[i + 1] = prefix[i] + c.norm_sqr() / l as f64;
     }
     let mut df = 1.0;
     for k in 1..spec.len() {
@@ -124,6 +124,8 @@ pub fn gate(
         .expect("buffer lengths match the plan");
     let scale = 1.0 / l as f64;
     buf.truncate(n);
+    // The extension's half is not kept with the output.
+    buf.shrink_to_fit();
     buf.iter_mut().for_each(|v| *v *= scale);
     (buf, df)
 }
