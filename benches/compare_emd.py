@@ -5,7 +5,9 @@ One seeded, one-hour, 100 Hz gyro-like signal (360,000 samples): white noise
 of 0.5 deg/s, an 8 deg/s swing at 0.4 Hz and a slow drift. Each package runs
 with its own defaults. iemd and emd.sift are timed best of 3, PyEMD once (it
 takes about a minute); ``--skip-pyemd`` leaves it out. iemd is also timed on
-three such axes at once, a (360000, 3) array through ``iemd.decompose_axes``.
+three such axes at once, a (360000, 3) array through ``iemd.decompose_axes``,
+once with Rilling's stop rule (the default before Cauchy's SD at 0.2), and
+all three packages with exactly ``--fixed`` siftings per IMF.
 
     python benches/compare_emd.py [--skip-pyemd] [--seconds 3600]
 """
@@ -96,11 +98,18 @@ def main() -> None:
     ratios.append(f"emd/iemd {t_sift / t_iemd:.2f}")
     print(", ".join(parts) + "; ratio " + ", ".join(ratios))
 
+    # Rilling's rule, iemd's default before Cauchy's SD at 0.2: it rarely holds on
+    # a long noisy record, so most of its IMFs run to the 50-sifting cap. Kept as
+    # a row so the cost of each rule stays visible.
+    rilling = {"rule": "rilling", "theta1": 0.05, "theta2": 0.5, "alpha": 0.05}
+    t_ril, (imfs_r, _) = best_of(1, lambda: iemd.decompose(x, stop=rilling))
+    print(f"iemd, Rilling's rule (theta 0.05/0.5, alpha 0.05): {t_ril:.3g} s "
+          f"({imfs_r.shape[0]} IMFs), once; {t_ril / t_iemd:.1f}x the default rule")
+
     # Like for like: the same stop rule everywhere, exactly 10 siftings per IMF
     # (iemd "fixed", emd.sift stop_method="fixed", PyEMD FIXE=10), so the ratio
-    # measures the cost of a sifting and not the choice of stop rule. iemd's
-    # default (Rilling's criterion) rarely holds on a long noisy record, so most
-    # of its IMFs run to the 50-sifting cap; emd.sift's default is an SD rule.
+    # measures the cost of a sifting and not the choice of stop rule (iemd's
+    # default is Cauchy's SD at 0.2, emd.sift's an SD rule at 0.1).
     fixed = {"rule": "fixed", "siftings": args.fixed}
     t_if, (imfs_f, _) = best_of(args.repeat, lambda: iemd.decompose(x, stop=fixed))
     with warnings.catch_warnings():
