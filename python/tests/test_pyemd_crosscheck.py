@@ -81,3 +81,27 @@ def test_fixed_siftings_agree_to_rounding(name: str) -> None:
     imfs, _ = iemd.decompose(x, stop={"rule": "fixed", "siftings": 10}, max_siftings=1000)
     assert imfs.shape == ref.shape
     np.testing.assert_allclose(imfs, ref, rtol=0, atol=1e-9 * np.max(np.abs(x)))
+
+
+# The default stop rule, Cauchy's SD at 0.2 (sum (h_prev - h)^2 / sum h_prev^2 <
+# 0.2), is the same metric as the `emd` package's ``stop_method="sd"``
+# (``emd.sift.stop_imf_sd``; emd 0.8.1 pinned). The envelopes are not the same
+# (emd pads and interpolates its own way), so the IMFs agree only where the
+# scales separate cleanly. Measured on the three signals: IMF counts 3/4, 7/7,
+# 8/8; IMF_1 correlation 1.000 (two tones), 0.916 (chirp in noise), 0.985
+# (noise); both reconstruct the signal to 1e-15.
+@pytest.mark.parametrize("name", list(signals()))
+def test_cauchy_rule_against_emd_sd_rule(name: str) -> None:
+    emd = pytest.importorskip("emd")
+    import warnings
+
+    x = signals()[name]
+    imfs, residue = iemd.decompose(x, stop={"rule": "cauchy", "sd": 0.2})
+    with warnings.catch_warnings():
+        # emd 0.8 warns about its own use of np.log10(where=...).
+        warnings.simplefilter("ignore", UserWarning)
+        ref = emd.sift.sift(x, imf_opts={"stop_method": "sd", "sd_thresh": 0.2}).T
+    assert abs(imfs.shape[0] - ref.shape[0]) <= 1, (imfs.shape[0], ref.shape[0])
+    np.testing.assert_allclose(imfs.sum(axis=0) + residue, x, rtol=0, atol=1e-12)
+    corr = np.corrcoef(imfs[0], ref[0])[0, 1]
+    assert corr >= 0.9, f"IMF_1 correlation {corr:.4f}"
