@@ -579,7 +579,14 @@ pub(crate) fn pick(
     let mut ok = vec![false; cands.len()];
     let mut kept: Vec<Option<Applied>> = (0..cands.len()).map(|_| None).collect();
     for (i, &cand) in cands.iter().enumerate() {
-        let r = apply(cand, inp, cfg, planner)?;
+        // In the low-memory way each candidate plans its FFTs afresh: a plan of
+        // the record's length holds twiddles of about its size, and a planner
+        // keeps every plan it made.
+        let r = if lean {
+            apply(cand, inp, cfg, &mut RealFftPlanner::new())?
+        } else {
+            apply(cand, inp, cfg, planner)?
+        };
         sure_risk[i] = Some(sure(x, &r.y, r.df, sigma));
         ok[i] = admissible(x, &r.y, sigma, drift);
         if !lean {

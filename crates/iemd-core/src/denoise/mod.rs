@@ -83,7 +83,9 @@
 //! and the other IMFs in an anonymous temporary file ([`crate::emd::store`]),
 //! which each stage reads back one IMF at a time, and the parts above (and the
 //! axes in [`denoise_axes`]) run one after another, so one decomposition runs
-//! at a time, and no output is kept (the winner is applied again). The
+//! at a time, no candidate's output is kept (the winner is applied again)
+//! and each candidate plans its FFTs afresh (a planner keeps every plan, and
+//! a plan of the record's length holds about its size in twiddles). The
 //! arithmetic is the same, so is the output, bit for bit; the
 //! price is the lost parallelism and a few sequential reads of the file.
 
