@@ -411,7 +411,9 @@ fn denoise_checked(
         || decompose_and_screen(x, cfg, lean),
         || match dc.scheme {
             Scheme::Ar => Ok(Side::Ar(schemes::ar_scheme(x, dc))),
-            Scheme::Iemd => choice::halves(x, fs, cfg, model, lean).map(Side::Halves),
+            Scheme::Iemd => {
+                choice::halves(x, fs, cfg, model, lean).map(|h| Side::Halves(Box::new(h)))
+            }
             Scheme::Paper | Scheme::Emd => Ok(Side::None),
         },
     );
@@ -507,8 +509,9 @@ enum Side {
     None,
     /// Scheme `ar`: the estimate and the model.
     Ar((Vec<f64>, Option<NoiseFit>)),
-    /// Scheme `iemd`: the cross-validation's halves, decomposed.
-    Halves(choice::Halves),
+    /// Scheme `iemd`: the cross-validation's halves, decomposed (boxed: two
+    /// decompositions beside a pointer-sized alternative).
+    Halves(Box<choice::Halves>),
 }
 
 #[cfg(test)]
