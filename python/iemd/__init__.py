@@ -326,8 +326,7 @@ class IemdResult:
     chosen : str or None
         Scheme "iemd": the candidate chosen by its risk estimates
         (``candidates`` lists each with its ``cv_risk``, None where it
-        was not cross-validated, and
-        ``sure_risk``), e.g.
+        was not cross-validated, and its ``sure_risk``), e.g.
         "stft_256@imf1_median": the short-time gate with 256-sample windows
         at the white level read from IMF 1.
     noise_sigma, noise_level : float, dict or None
@@ -438,8 +437,8 @@ def denoise(x: ArrayLike, fs: float = 100.0, scheme: str = "iemd", axis: int = 0
         still-record test; the EMD itself works in samples).
     scheme : {"iemd", "paper", "emd", "ar"}, default "iemd"
         "iemd": the robust default (per-record choice by cross-validation,
-        within a band of Stein unbiased risks, among gated Wiener estimators on the whole signal and in short-time
-        Fourier frames, EMD interval thresholding, a whole-signal AR + RTS
+        within a band of Stein unbiased risks, among gated Wiener estimators
+        on the whole signal and in short-time Fourier frames, EMD interval thresholding, a whole-signal AR + RTS
         smoother, EMD partial reconstruction, the mean and the raw input);
         "paper": the paper's scheme 3 followed
         literally; "emd": traditional EMD denoising (scheme 2); "ar": AR

@@ -19,9 +19,10 @@ use crate::progress::Progress;
 #[derive(Debug, ClapArgs)]
 #[command(after_help = "\
 Schemes: iemd (default; per-record choice by even/odd cross-validation, within a band of Stein
-unbiased risks on the whole record, among gated Wiener
-estimators on the whole signal and in short-time Fourier frames, EMD interval thresholding, a
-whole-signal AR + RTS smoother, EMD partial reconstruction, the mean and the raw input, with the noise level from the record's first IMF or from --noise), paper (the paper's scheme 3 followed literally), emd (scheme 2:
+unbiased risks on the whole record, among gated Wiener estimators on the whole signal and in
+short-time Fourier frames, EMD interval thresholding, a whole-signal AR + RTS smoother, EMD
+partial reconstruction, the mean and the raw input, with the noise level from the record's
+first IMF or from --noise), paper (the paper's scheme 3 followed literally), emd (scheme 2:
 drop the leading noise IMFs), ar (scheme 1: AR model + Kalman smoother on the whole signal).
 
 The output CSV has the input's time column (when it has one) and the denoised columns under
