@@ -23,23 +23,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
 import iemd
+from compare_emd import best_of  # benches/ is on the path when a bench runs
 from iemd import _iemd
-
-
-def best_of(k: int, f: Callable[[], Any]) -> tuple[float, Any]:
-    best, out = float("inf"), None
-    for _ in range(k):
-        t0 = time.perf_counter()
-        out = f()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def main() -> None:

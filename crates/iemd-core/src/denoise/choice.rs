@@ -98,7 +98,7 @@ use crate::emd::store::StoredDecomposition;
 use crate::error::Error;
 use crate::kalman::NoiseFit;
 use crate::model;
-use crate::noise::{Calibration, calibration};
+use crate::noise::Calibration;
 use crate::noise_model::NoiseModel;
 use crate::screen::Class;
 
@@ -433,17 +433,10 @@ fn fold(
     } else {
         (odd(), even(), -0.5)
     };
-    let dc = &cfg.denoise;
     let d = crate::emd::decompose_stored(&train, &cfg.emd, super::imf_budget(train.len(), lean))?;
-    let cal = calibration(
-        train.len(),
-        dc.calibration_len,
-        dc.calibration_runs,
-        &cfg.emd,
-    );
     // The halves keep the record's per-sample white level (decimation does
     // not change it): the model's level is that of the full rate, fs.
-    let levels = super::record_levels(&d, &cal, model, fs)?;
+    let (cal, levels) = super::record_levels(&d, cfg, model, fs)?;
     Ok(Fold {
         train,
         test,
@@ -479,21 +472,25 @@ pub(crate) fn halves(
 /// mean((x - y)^2) may not exceed on the record (module doc).
 pub const REMOVED_POWER_LIMIT: f64 = 2.0;
 
-/// Whether the part `x - y` a candidate removed is no more than noise: its
-/// mean power at most [`REMOVED_POWER_LIMIT`] `sigma^2` plus the drift it may
+/// The mean power of the part `x - y` a candidate removed, mean((x - y)^2):
+/// what both the guard and Stein's estimate read.
+pub(crate) fn removed_power(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / x.len() as f64
+}
+
+/// Whether the part a candidate removed (mean power `removed`) is no more
+/// than noise: at most [`REMOVED_POWER_LIMIT`] `sigma^2` plus the drift it may
 /// remove (`drift`, 0 blind).
-pub(crate) fn admissible(x: &[f64], y: &[f64], sigma: f64, drift: f64) -> bool {
-    let removed = x.iter().zip(y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / x.len() as f64;
+pub(crate) fn admissible(removed: f64, sigma: f64, drift: f64) -> bool {
     removed <= REMOVED_POWER_LIMIT * sigma * sigma + 2.0 * drift
 }
 
-/// Stein's unbiased estimate of the mean squared error of an estimate y of x's
-/// signal, for white noise of variance sigma^2 and y with `df` degrees of
-/// freedom: mean((x - y)^2) - sigma^2 + 2 sigma^2 df / n.
-pub(crate) fn sure(x: &[f64], y: &[f64], df: f64, sigma: f64) -> f64 {
-    let n = x.len() as f64;
-    let rss = x.iter().zip(y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / n;
-    rss - sigma * sigma + 2.0 * sigma * sigma * df / n
+/// Stein's unbiased estimate of the mean squared error of an estimate y of a
+/// record's signal, for white noise of variance sigma^2 and y with `df`
+/// degrees of freedom over `n` samples, `removed` = mean((x - y)^2):
+/// removed - sigma^2 + 2 sigma^2 df / n.
+pub(crate) fn sure(removed: f64, df: f64, sigma: f64, n: usize) -> f64 {
+    removed - sigma * sigma + 2.0 * sigma * sigma * df / n as f64
 }
 
 /// Width of the band of Stein risks, in standard errors sigma^2 sqrt(2 / n),
@@ -587,8 +584,9 @@ pub(crate) fn pick(
         } else {
             apply(cand, inp, cfg, planner)?
         };
-        sure_risk[i] = Some(sure(x, &r.y, r.df, sigma));
-        ok[i] = admissible(x, &r.y, sigma, drift);
+        let removed = removed_power(x, &r.y);
+        sure_risk[i] = Some(sure(removed, r.df, sigma, x.len()));
+        ok[i] = admissible(removed, sigma, drift);
         if !lean {
             let limit = band_limit(&cands[..=i], &sure_risk[..=i], sigma, x.len());
             if ok[i] && sure_risk[i].is_some_and(|s| s <= limit) {

@@ -105,6 +105,8 @@ use crate::error::Error;
 use crate::gaps::Gap;
 use crate::kalman::NoiseFit;
 use crate::model::{ArModel, Checks, Family, Whiteness};
+use std::sync::Arc;
+
 use crate::noise::{Calibration, calibration};
 use crate::noise_model::{NoiseModel, per_axis};
 use crate::screen::{Class, Screening, screen_stored};
@@ -262,9 +264,7 @@ pub fn candidate_outputs(
     let model = models_of(cfg, 1)?.remove(0);
     let lean = low_memory(x.len(), cfg);
     let (d, _) = decompose_and_screen(x, cfg, lean)?;
-    let dc = &cfg.denoise;
-    let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
-    let levels = record_levels(&d, &cal, model.as_ref(), fs)?;
+    let (cal, levels) = record_levels(&d, cfg, model.as_ref(), fs)?;
     let inp = choice::Inputs {
         x,
         fs,
@@ -350,22 +350,32 @@ fn decompose_and_screen(
     Ok((d, s))
 }
 
-/// The white levels of a decomposed series ([`level`]); `fs` is the rate at
-/// which the model's level is taken (the record's, also for its halves).
+/// The white-noise calibration for a decomposed series' length and its white
+/// levels ([`level`]); `fs` is the rate at which the model's level is taken
+/// (the record's, also for its halves).
 fn record_levels(
     d: &StoredDecomposition,
-    cal: &Calibration,
+    cfg: &Config,
     model: Option<&NoiseModel>,
     fs: f64,
-) -> Result<NoiseEstimates, Error> {
+) -> Result<(Arc<Calibration>, NoiseEstimates), Error> {
+    let dc = &cfg.denoise;
+    let cal = calibration(
+        d.residue.len(),
+        dc.calibration_len,
+        dc.calibration_runs,
+        &cfg.emd,
+    );
     if d.imfs.is_empty() {
-        return Ok(NoiseEstimates {
+        let levels = NoiseEstimates {
             imf1_median: 0.0,
             still_windows: 0.0,
             noise_model: model.map(|m| m.white_sigma(fs)),
-        });
+        };
+        return Ok((cal, levels));
     }
-    Ok(level::estimates(&d.imfs.get(0)?, cal, model, fs))
+    let levels = level::estimates(&d.imfs.get(0)?, &cal, model, fs);
+    Ok((cal, levels))
 }
 
 /// A model whose white level the record contradicts is an error (module doc).
@@ -450,8 +460,7 @@ fn denoise_checked(
             y
         }
         (scheme, side) => {
-            let cal = calibration(x.len(), dc.calibration_len, dc.calibration_runs, &cfg.emd);
-            let levels = record_levels(&d, &cal, model, fs)?;
+            let (cal, levels) = record_levels(&d, cfg, model, fs)?;
             check_model(&levels, axis)?;
             let inp = choice::Inputs {
                 x,

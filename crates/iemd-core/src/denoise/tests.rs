@@ -405,9 +405,7 @@ fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
     let cfg = Config::default();
     let outs = candidate_outputs(&x, fs, &cfg).unwrap();
     let d = decompose_stored(&x, &cfg.emd, usize::MAX).unwrap();
-    let dc = &cfg.denoise;
-    let cal = calibration(n, dc.calibration_len, dc.calibration_runs, &cfg.emd);
-    let levels = record_levels(&d, &cal, None, fs).unwrap();
+    let (cal, levels) = record_levels(&d, &cfg, None, fs).unwrap();
     let inp = choice::Inputs {
         x: &x,
         fs,
@@ -435,7 +433,7 @@ fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
             &r.y, y,
             "{name}: candidate_outputs applies the same candidate"
         );
-        let est = choice::sure(&x, &r.y, r.df, sd);
+        let est = choice::sure(choice::removed_power(&x, &r.y), r.df, sd, n);
         let truth_mse = rmse(&r.y, &truth).powi(2);
         assert!(
             (est - truth_mse).abs() <= 4.0 * se + 0.15 * truth_mse,
