@@ -17,6 +17,8 @@ pub struct Config {
     pub screen: ScreenConfig,
     /// The denoiser: scheme, models, filter.
     pub denoise: DenoiseConfig,
+    /// The streaming denoiser ([`crate::stream`]).
+    pub stream: StreamConfig,
 }
 
 impl Config {
@@ -24,7 +26,8 @@ impl Config {
     pub fn validate(&self) -> Result<(), Error> {
         self.emd.validate()?;
         self.screen.validate()?;
-        self.denoise.validate()
+        self.denoise.validate()?;
+        self.stream.validate()
     }
 }
 
@@ -156,6 +159,109 @@ impl DenoiseConfig {
                 ));
             }
             models.iter().try_for_each(|m| m.validate())?;
+        }
+        Ok(())
+    }
+}
+
+/// Where a stream refits its model ([`crate::stream`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RefitMode {
+    /// In the push that completes the refit window: that push takes the
+    /// fit's time (bounded by the window length), no thread is started.
+    #[default]
+    Inline,
+    /// On a `std` thread started at that push; the push `handover` later
+    /// waits for it only if it has not finished by then.
+    Thread,
+}
+
+/// Streaming denoiser settings (times in seconds, rounded to samples at the
+/// stream's rate). The white level is taken from `denoise.noise` when given,
+/// and the AR orders tried are 1..=`denoise.ar_max_order`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StreamConfig {
+    /// Fixed lag L: the output for sample t is returned by the push of
+    /// sample t + L. 0 is a causal filter. Default 0.
+    pub lag: f64,
+    /// Recent samples kept and fitted at each refit. Default 30 s.
+    pub window: f64,
+    /// Time between refits. Default 30 s.
+    pub refit_every: f64,
+    /// Samples before the first model: until it takes over, the output is
+    /// the input delayed by the lag. Default 10 s.
+    pub warmup: f64,
+    /// Delay between the end of the fitted samples and the new model taking
+    /// over (the time a threaded refit has). Default 1 s.
+    pub handover: f64,
+    /// Length of the linear cross-fade from the old model's output to the
+    /// new one's. Default 0.5 s.
+    pub blend: f64,
+    /// Samples entering the likelihood of a fit (the newest of the window).
+    /// Default 8192.
+    pub fit_samples: usize,
+    /// Inline or on a thread. Default inline.
+    pub refit: RefitMode,
+}
+
+impl Default for StreamConfig {
+    fn default() -> Self {
+        StreamConfig {
+            lag: 0.0,
+            window: 30.0,
+            refit_every: 30.0,
+            warmup: 10.0,
+            handover: 1.0,
+            blend: 0.5,
+            fit_samples: 8192,
+            refit: RefitMode::Inline,
+        }
+    }
+}
+
+impl StreamConfig {
+    /// Checks the ranges of every field that does not depend on the rate
+    /// (the rest is checked by [`crate::stream::Stream::new`]).
+    pub fn validate(&self) -> Result<(), Error> {
+        let non_negative = |field, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(bad(
+                    field,
+                    v,
+                    "must be a finite number of seconds, 0 or more",
+                ))
+            }
+        };
+        non_negative("stream.lag", self.lag)?;
+        non_negative("stream.handover", self.handover)?;
+        non_negative("stream.blend", self.blend)?;
+        check_fraction("stream.window", self.window)?;
+        check_fraction("stream.refit_every", self.refit_every)?;
+        check_fraction("stream.warmup", self.warmup)?;
+        if self.warmup > self.window {
+            return Err(bad(
+                "stream.warmup",
+                self.warmup,
+                "must not exceed stream.window",
+            ));
+        }
+        if self.handover + self.blend >= self.refit_every {
+            return Err(bad(
+                "stream.handover",
+                self.handover,
+                "plus stream.blend must be shorter than stream.refit_every",
+            ));
+        }
+        if self.fit_samples < 64 {
+            return Err(bad(
+                "stream.fit_samples",
+                self.fit_samples,
+                "must be at least 64",
+            ));
         }
         Ok(())
     }

@@ -75,6 +75,15 @@ pub enum Error {
         relation: &'static str,
         reason: &'static str,
     },
+    /// A stream sample (or block) whose width is not the stream's number of axes.
+    #[error("a stream sample has {got} values but the stream has {axes} axes")]
+    SampleWidth { axes: usize, got: usize },
+    /// The output block given to a stream cannot hold the rows it may return.
+    #[error("the output block holds {got} values, {need} are needed")]
+    OutputTooSmall { need: usize, got: usize },
+    /// A sample was pushed after `finish`.
+    #[error("the stream is finished: no sample can be pushed after finish()")]
+    StreamFinished,
 }
 
 /// Checks that every sample is finite; names the first one that is not.

@@ -53,6 +53,8 @@ pub struct SteadyState {
     j: Vec<f64>,
     /// Innovation variance S = P_00 + R.
     s: f64,
+    /// Steady-state prediction covariance P (p x p, row-major).
+    pm: Vec<f64>,
     /// Process and measurement noise variances.
     q: f64,
     r: f64,
@@ -65,6 +67,48 @@ impl SteadyState {
     /// the filtered estimate moves per unit of the current observation.
     pub fn gain(&self) -> f64 {
         self.k[0]
+    }
+
+    /// Weights of the steady-state fixed-lag smoother: x_{t|t+m} =
+    /// x_{t|t-1} + sum_{k=0..m} c_k e_{t+k}, with c_k = (A^k P e_1)_0 / S and
+    /// A = F (I - K H) the closed-loop transition. (The innovation e_{t+k} is
+    /// uncorrelated with the data before it, and Cov(x_t, e_{t+k}) = e_1' P
+    /// A'^k e_1.) Returns c_0 (= K_0) .. c_m for m <= `max_lag`, cut where
+    /// the vector A^k P e_1 has fallen below 1e-12 of its start (A is stable,
+    /// so every later weight is smaller still). O(m p).
+    pub fn lag_weights(&self, max_lag: usize) -> Vec<f64> {
+        let p = self.p;
+        let mut v: Vec<f64> = (0..p).map(|i| self.pm[i * p]).collect();
+        let norm = |v: &[f64]| v.iter().map(|x| x.abs()).sum::<f64>();
+        let start = norm(&v);
+        let mut w = Vec::with_capacity(max_lag.min(1 << 16) + 1);
+        let mut u = vec![0.0; p];
+        for k in 0..=max_lag {
+            if !(self.s > 0.0) || (k > 0 && !(norm(&v) > 1e-12 * start)) {
+                break;
+            }
+            w.push(v[0] / self.s);
+            // v <- F (v - K v_0)
+            for i in 0..p {
+                u[i] = v[i] - self.k[i] * v[0];
+            }
+            v[0] = (0..p).map(|i| self.phi[i] * u[i]).sum();
+            v[1..p].copy_from_slice(&u[..p - 1]);
+        }
+        w
+    }
+
+    /// One steady-state filter step on the mean-removed observation `yt`
+    /// from the prediction `xp` = s_{t|t-1}: returns the innovation and
+    /// leaves s_{t|t} in `xf` and s_{t+1|t} in `xp` (both of length p).
+    #[inline]
+    pub fn step(&self, yt: f64, xp: &mut [f64], xf: &mut [f64]) -> f64 {
+        filter_step(&self.phi, &self.k, yt, xp, xf)
+    }
+
+    /// The state dimension p.
+    pub fn order(&self) -> usize {
+        self.p
     }
 }
 
@@ -303,6 +347,7 @@ impl StateSpace {
             k,
             j,
             s,
+            pm,
             q: self.ar.sigma2,
             r,
             converged,
@@ -752,6 +797,56 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
         loglik: ll,
         // Orders whose autocovariances leave no room for noise are not tried.
         bic: bics.into_iter().filter(|b| b.is_finite()).collect(),
+    })
+}
+
+/// Fits y = AR(p) + white(R) with R known (the white level of a noise model)
+/// for p = pmin..=pmax and keeps the order of least BIC, -2 ll + (p + 1) ln N,
+/// ll Whittle's likelihood on the first `fit_len` samples. The AR part is the
+/// noise-compensated Yule-Walker fit at R; where the record holds less power
+/// than R allows (R above R_max of that order), R is lowered to just below
+/// R_max. Cost: one FFT and one O(fit_len p) evaluation per order.
+pub fn fit_ar_given_noise(
+    y: &[f64],
+    pmin: usize,
+    pmax: usize,
+    r: f64,
+    fit_len: usize,
+) -> Option<NoiseFit> {
+    let mu = mean(y);
+    let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
+    let pmax = pmax.min(yc.len().saturating_sub(1) / 4).max(1);
+    let gamma = autocovariance(&yc, pmax);
+    if !(gamma[0] > 0.0) || !(r >= 0.0) {
+        return None;
+    }
+    let yfit = &yc[..yc.len().min(fit_len.max(1))];
+    let whittle = Whittle::new(yfit);
+    let top = *alpha_grid().last().expect("the grid is not empty");
+    let mut best: Option<(f64, f64, f64, ArModel)> = None;
+    let mut bics = Vec::new();
+    for p in pmin.clamp(1, pmax)..=pmax {
+        let rmax = noise_bound(&gamma[..=p]);
+        let rp = r.min(top * rmax);
+        let Some(ar) = nc_yule_walker(&gamma, rp, p) else {
+            continue;
+        };
+        let ll = whittle.loglik(&ar, rp);
+        if !ll.is_finite() {
+            continue;
+        }
+        let bic = -2.0 * ll + (p as f64 + 1.0) * (yfit.len() as f64).ln();
+        bics.push(bic);
+        if best.as_ref().is_none_or(|b| bic < b.0) {
+            best = Some((bic, rp, ll, ar));
+        }
+    }
+    let (_, r, ll, ar) = best?;
+    Some(NoiseFit {
+        model: StateSpace { ar, r },
+        mean: mu,
+        loglik: ll,
+        bic: bics,
     })
 }
 

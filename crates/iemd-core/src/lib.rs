@@ -25,12 +25,15 @@ pub mod noise_model;
 pub mod parallel;
 pub mod screen;
 pub mod simulate;
+pub mod stream;
 
 pub use allan::{
     AllanDeviation, NoiseCoefficients, NoiseReport, SlopeReadings, TauSet, noise_coefficients,
     oadev,
 };
-pub use config::{Config, DenoiseConfig, EmdConfig, Scheme, ScreenConfig, StopRule};
+pub use config::{
+    Config, DenoiseConfig, EmdConfig, RefitMode, Scheme, ScreenConfig, StopRule, StreamConfig,
+};
 pub use denoise::{
     Denoised, Report, denoise, denoise_axes, denoise_axes_with, denoise_with, low_memory,
 };
@@ -42,3 +45,4 @@ pub use simulate::{
     AccelErrorModel, GyroErrorModel, NavTruth, Preset, Profile, SimOutput, Simulation, preset,
     simulate,
 };
+pub use stream::Stream;

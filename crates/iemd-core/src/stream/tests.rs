@@ -1,0 +1,332 @@
+use super::*;
+use crate::kalman::run;
+use crate::model::ArModel;
+use crate::simulate::{Profile, Simulation, simulate};
+
+/// A simulated 3dm-10a record of `profile`: (measured axes, truth axes).
+fn record(profile: &str, seconds: f64, axes: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let sim = Simulation::from_preset(
+        Profile::named(profile).unwrap(),
+        "3dm-10a",
+        100.0,
+        seconds,
+        axes,
+        seed,
+    )
+    .unwrap();
+    let out = simulate(&sim).unwrap();
+    (out.gyro, out.truth_gyro)
+}
+
+fn rows(axes: &[Vec<f64>]) -> Vec<f64> {
+    (0..axes[0].len())
+        .flat_map(|t| axes.iter().map(move |a| a[t]))
+        .collect()
+}
+
+fn cfg(lag: f64, window: f64, refit_every: f64, warmup: f64) -> Config {
+    let mut c = Config::default();
+    c.stream.lag = lag;
+    c.stream.window = window;
+    c.stream.refit_every = refit_every;
+    c.stream.warmup = warmup;
+    c
+}
+
+/// Everything a stream gives for `input` pushed one row at a time, then finish.
+fn per_sample(s: &mut Stream, input: &[f64]) -> Vec<f64> {
+    let n = s.axes();
+    let mut out = Vec::new();
+    for row in input.chunks_exact(n) {
+        if let Some(r) = s.push(row).unwrap() {
+            out.extend_from_slice(r);
+        }
+    }
+    out.extend(s.finish());
+    out
+}
+
+fn rmse(a: &[f64], b: &[f64]) -> f64 {
+    (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64).sqrt()
+}
+
+#[test]
+fn recent_keeps_the_newest_values_contiguous() {
+    let mut r = Recent::new(5);
+    for v in 0..13 {
+        r.push(v as f64);
+        let m = r.len;
+        let want: Vec<f64> = ((v + 1 - m as i32)..=v).map(|x| x as f64).collect();
+        assert_eq!(r.last(m), &want[..], "after pushing {v}");
+    }
+}
+
+/// The fixed-lag weights give the causal filter at L = 0 and the RTS smoother
+/// as L grows, on a fixed model: checked against `kalman::run` away from its
+/// (time-varying) start.
+#[test]
+fn fixed_lag_estimates_match_the_filter_and_the_smoother() {
+    let ar = ArModel {
+        phi: vec![1.6, -0.7],
+        sigma2: 0.01,
+    };
+    let fit = NoiseFit {
+        model: StateSpace { ar, r: 0.25 },
+        mean: 0.0,
+        loglik: 0.0,
+        bic: vec![],
+    };
+    let (y, _) = record("swing", 60.0, 1, 3);
+    let y = &y[0];
+    let ss = fit.model.steady_state();
+    let reference = run(&ss, y, true);
+    let smoothed = reference.smoothed.unwrap();
+    for lag in [0usize, 3, 40, 400] {
+        let mut e = Estimator::new(fit.clone(), lag);
+        let mut got = Vec::new();
+        for &v in y {
+            e.step(v);
+            got.push(e.estimate(lag.min(got.len())));
+        }
+        // got[t] is the estimate of sample t - lag.
+        let mid = 2000..4000;
+        let err = mid
+            .clone()
+            .map(|t| {
+                let want = if lag == 0 {
+                    reference.filtered[t]
+                } else if lag == 400 {
+                    smoothed[t]
+                } else {
+                    return 0.0;
+                };
+                (got[t + lag] - want).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(err < 1e-9, "lag {lag}: max difference {err}");
+        if lag == 3 || lag == 40 {
+            // Between the two: closer to the smoother than the filter is.
+            let d_f = rmse(&reference.filtered[mid.clone()], &smoothed[mid.clone()]);
+            let d_l = rmse(&got[mid.start + lag..mid.end + lag], &smoothed[mid.clone()]);
+            assert!(d_l < d_f, "lag {lag}: {d_l} vs filter {d_f}");
+        }
+    }
+}
+
+#[test]
+fn blocks_of_any_size_and_threaded_refits_give_the_same_bits() {
+    let (y, _) = record("swing", 40.0, 3, 5);
+    let input = rows(&y);
+    let c = cfg(0.25, 8.0, 4.0, 3.0);
+    let mut one = Stream::new(3, 100.0, &c).unwrap();
+    let want = per_sample(&mut one, &input);
+    assert_eq!(want.len(), input.len());
+    assert!(one.refits(0) >= 8, "refits: {}", one.refits(0));
+    let mut ct = c.clone();
+    ct.stream.refit = RefitMode::Thread;
+    for (sizes, cc) in [
+        (vec![1usize, 7, 100, 3], &c),
+        (vec![977], &c),
+        (vec![5, 64], &ct),
+    ] {
+        let mut s = Stream::new(3, 100.0, cc).unwrap();
+        let mut got = Vec::new();
+        let mut buf = vec![0.0; 3 * 1000];
+        let mut at = 0;
+        let mut i = 0;
+        while at < input.len() / 3 {
+            let rows_in = sizes[i % sizes.len()].min(input.len() / 3 - at);
+            i += 1;
+            let block = &input[3 * at..3 * (at + rows_in)];
+            let k = s.push_block(block, &mut buf[..block.len()]).unwrap();
+            got.extend_from_slice(&buf[..3 * k]);
+            at += rows_in;
+        }
+        got.extend(s.finish());
+        assert!(
+            got.iter()
+                .zip(&want)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+                && got.len() == want.len(),
+            "block sizes {sizes:?}, {:?}",
+            cc.stream.refit
+        );
+    }
+}
+
+/// The output for sample t depends on samples up to t + L only.
+#[test]
+fn no_output_depends_on_samples_beyond_its_lag() {
+    let (y, _) = record("vehicle", 30.0, 3, 8);
+    let y = vec![y[2].clone()];
+    let input = rows(&y);
+    let lag = 0.1;
+    let c = cfg(lag, 6.0, 3.0, 2.0);
+    let mut s = Stream::new(1, 100.0, &c).unwrap();
+    let base = per_sample(&mut s, &input);
+    let l = 10;
+    for cut in [0usize, 150, 201, 599, 1500, 2999] {
+        let mut changed = input.clone();
+        for (k, v) in changed[cut..].iter_mut().enumerate() {
+            *v += 5.0 * (k as f64 * 0.37).sin() + 1.0;
+        }
+        let mut s = Stream::new(1, 100.0, &c).unwrap();
+        let out = per_sample(&mut s, &changed);
+        // Outputs for t < cut - L saw no changed sample...
+        let keep = cut.saturating_sub(l);
+        assert!(
+            out[..keep]
+                .iter()
+                .zip(&base)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "a change from sample {cut} moved an earlier output"
+        );
+        // ...and the output for cut - L did, once a model is in (before, the
+        // output is the input delayed: sample cut - L alone).
+        if cut >= 300 + l {
+            assert_ne!(
+                out[cut - l],
+                base[cut - l],
+                "sample {cut} not used by its lag"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_warm_up_passes_the_input_through_and_the_model_fades_in() {
+    let (y, truth) = record("swing", 30.0, 1, 11);
+    let c = cfg(0.05, 10.0, 5.0, 4.0);
+    let mut s = Stream::new(1, 100.0, &c).unwrap();
+    let out = per_sample(&mut s, &y[0]);
+    // Model fitted on samples 0..400, takes over at 400 + 100 - 1.
+    let takeover = 400 + 100 - 1;
+    let lag = 5;
+    for t in 0..takeover - lag {
+        assert_eq!(out[t], y[0][t], "warm-up sample {t}");
+    }
+    assert_ne!(out[takeover - lag], y[0][takeover - lag]);
+    // No step at the change: the largest move from one output to the next
+    // over the fade is within that of the input.
+    let fade = takeover - lag..takeover - lag + 60;
+    let step = |v: &[f64]| {
+        v.windows(2)
+            .map(|w| (w[1] - w[0]).abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(step(&out[fade.clone()]) < step(&y[0][fade.clone()]));
+    // And it denoises: after the warm-up, well below raw.
+    let tail = 1000..y[0].len();
+    let raw = rmse(&y[0][tail.clone()], &truth[0][tail.clone()]);
+    let got = rmse(&out[tail.clone()], &truth[0][tail.clone()]);
+    assert!(got < 0.5 * raw, "stream {got} vs raw {raw}");
+}
+
+#[test]
+fn a_longer_lag_is_closer_to_the_truth() {
+    let (y, truth) = record("swing", 120.0, 1, 21);
+    let mut last = f64::INFINITY;
+    for lag in [0.0, 0.05, 0.5] {
+        let mut s = Stream::new(1, 100.0, &cfg(lag, 30.0, 30.0, 10.0)).unwrap();
+        let out = per_sample(&mut s, &y[0]);
+        let tail = 2000..y[0].len();
+        let e = rmse(&out[tail.clone()], &truth[0][tail]);
+        assert!(e < last, "lag {lag}: {e} not below {last}");
+        last = e;
+    }
+}
+
+#[test]
+fn a_noise_model_sets_the_white_level() {
+    let (y, _) = record("static", 40.0, 1, 2);
+    let mut c = cfg(0.0, 20.0, 10.0, 5.0);
+    // 3dm-10a: N = 1.8 deg/sqrt(h).
+    let model = crate::noise_model::NoiseModel {
+        n_deg_per_sqrt_h: 1.8,
+        b_deg_per_h: 0.0,
+        k_deg_per_h_1p5: 0.0,
+    };
+    c.denoise.noise = Some(vec![model.clone()]);
+    let mut s = Stream::new(1, 100.0, &c).unwrap();
+    per_sample(&mut s, &y[0][..1200]);
+    let (_, m) = s.model(0).expect("a model after the warm-up");
+    let want = model.white_sigma(100.0).powi(2);
+    assert!(
+        m.r <= want && m.r > 0.5 * want,
+        "R {} vs the model's {want}",
+        m.r
+    );
+}
+
+#[test]
+fn bad_samples_are_refused_and_leave_the_stream_as_it_was() {
+    let (y, _) = record("swing", 20.0, 2, 4);
+    let input = rows(&y);
+    let c = cfg(0.1, 5.0, 3.0, 2.0);
+    let mut clean = Stream::new(2, 100.0, &c).unwrap();
+    let want = per_sample(&mut clean, &input);
+    let mut s = Stream::new(2, 100.0, &c).unwrap();
+    let mut got = Vec::new();
+    for (t, row) in input.chunks_exact(2).enumerate() {
+        if t == 700 {
+            match s.push(&[row[0], f64::NAN]) {
+                Err(Error::NonFinite { index, axis, .. }) => {
+                    assert_eq!((index, axis), (700, Some(1)));
+                }
+                other => panic!("NaN accepted: {other:?}"),
+            }
+            assert!(matches!(
+                s.push(&row[..1]),
+                Err(Error::SampleWidth { axes: 2, got: 1 })
+            ));
+            let mut out = [0.0; 4];
+            assert!(
+                s.push_block(&[row[0], row[1], f64::INFINITY, 0.0], &mut out)
+                    .is_err()
+            );
+        }
+        if let Some(r) = s.push(row).unwrap() {
+            got.extend_from_slice(r);
+        }
+    }
+    got.extend(s.finish());
+    assert_eq!(got, want);
+    assert!(matches!(s.push(&[0.0, 0.0]), Err(Error::StreamFinished)));
+}
+
+#[test]
+fn settings_too_short_for_the_rate_are_errors() {
+    let mut c = cfg(1.0, 0.5, 30.0, 0.5);
+    assert!(matches!(
+        Stream::new(1, 100.0, &c),
+        Err(Error::Config {
+            field: "stream.window",
+            ..
+        })
+    ));
+    c.stream.window = 30.0;
+    c.stream.warmup = 0.1;
+    assert!(matches!(
+        Stream::new(1, 100.0, &c),
+        Err(Error::Config {
+            field: "stream.warmup",
+            ..
+        })
+    ));
+    assert!(Stream::new(1, 0.0, &Config::default()).is_err());
+    assert!(Stream::new(0, 100.0, &Config::default()).is_err());
+    c = cfg(0.0, 30.0, 1.0, 10.0);
+    assert!(
+        Stream::new(1, 100.0, &c).is_err(),
+        "handover + blend >= refit_every"
+    );
+}
+
+#[test]
+fn a_constant_input_passes_through() {
+    let c = cfg(0.1, 5.0, 2.0, 2.0);
+    let mut s = Stream::new(1, 50.0, &c).unwrap();
+    let out = per_sample(&mut s, &[3.25; 1000]);
+    assert!(out.iter().all(|&v| v == 3.25));
+    assert_eq!(out.len(), 1000);
+}
