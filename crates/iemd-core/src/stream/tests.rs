@@ -246,7 +246,7 @@ fn a_noise_model_sets_the_white_level() {
         b_deg_per_h: 0.0,
         k_deg_per_h_1p5: 0.0,
     };
-    c.denoise.noise = Some(vec![model.clone()]);
+    c.denoise.noise = Some(vec![model]);
     let mut s = Stream::new(1, 100.0, &c).unwrap();
     per_sample(&mut s, &y[0][..1200]);
     let (_, m) = s.model(0).expect("a model after the warm-up");
