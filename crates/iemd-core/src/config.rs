@@ -191,10 +191,11 @@ pub struct StreamConfig {
     /// Time between refits. Default 30 s.
     pub refit_every: f64,
     /// Samples before the first model: until it takes over, the output is
-    /// the input delayed by the lag. Default 10 s.
+    /// the input delayed by the lag. Models follow at 2, 4, 8, ... times
+    /// this until the step is `refit_every`. Default 2 s.
     pub warmup: f64,
     /// Delay between the end of the fitted samples and the new model taking
-    /// over (the time a threaded refit has). Default 1 s.
+    /// over (the time a threaded refit has). Default 0.5 s.
     pub handover: f64,
     /// Length of the linear cross-fade from the old model's output to the
     /// new one's. Default 0.5 s.
@@ -212,8 +213,8 @@ impl Default for StreamConfig {
             lag: 0.0,
             window: 30.0,
             refit_every: 30.0,
-            warmup: 10.0,
-            handover: 1.0,
+            warmup: 2.0,
+            handover: 0.5,
             blend: 0.5,
             fit_samples: 8192,
             refit: RefitMode::Inline,
@@ -249,11 +250,11 @@ impl StreamConfig {
                 "must not exceed stream.window",
             ));
         }
-        if self.handover + self.blend >= self.refit_every {
+        if self.handover + self.blend >= self.refit_every.min(self.warmup) {
             return Err(bad(
                 "stream.handover",
                 self.handover,
-                "plus stream.blend must be shorter than stream.refit_every",
+                "plus stream.blend must be shorter than stream.warmup and stream.refit_every",
             ));
         }
         if self.fit_samples < 64 {

@@ -33,8 +33,11 @@
 //!
 //! # The model follows the signal
 //! The stream keeps the last `window` samples of each axis. The first model is
-//! fitted when `warmup` samples have arrived; then a new one every
-//! `refit_every`. A fit is [`crate::kalman::fit_ar_plus_noise`] on the window
+//! fitted when `warmup` samples have arrived, then at twice, four times, ...
+//! that count (each fit on all the samples so far while they fit in the
+//! window), the step growing until it is `refit_every`, and every
+//! `refit_every` from there: a short warm-up, and models that soon rest on
+//! the whole window. A fit is [`crate::kalman::fit_ar_plus_noise`] on the window
 //! (orders 1..=`denoise.ar_max_order` by BIC, R by maximum likelihood, the
 //! likelihood on the oldest `fit_samples` of it), or with a noise model
 //! (`denoise.noise`) [`crate::kalman::fit_ar_given_noise`] with R the model's
@@ -225,6 +228,8 @@ pub struct Stream {
     axes: Vec<Axis>,
     /// Samples pushed so far.
     seen: u64,
+    /// The number of samples at which the next fit starts.
+    next_fit: u64,
     out: Vec<f64>,
     finished: bool,
 }
@@ -304,6 +309,7 @@ impl Stream {
             mode: sc.refit,
             axes,
             seen: 0,
+            next_fit: sizes.warmup as u64,
             out: vec![0.0; n],
             finished: false,
         })
@@ -433,11 +439,9 @@ impl Stream {
             if let Some((Some(e), _)) = axis.fading.as_mut() {
                 e.step(sample[a]);
             }
-            // A refit at the end of the warm-up and every refit_every after;
+            // A refit at the end of the warm-up and on the schedule after it;
             // the model takes over handover samples later.
-            let count = t + 1;
-            let w = sizes.warmup as u64;
-            if count >= w && (count - w) % sizes.refit_every as u64 == 0 {
+            if t + 1 == self.next_fit {
                 axis.start_fit(t + sizes.handover as u64, sizes, self.mode);
             }
             if axis.pending.as_ref().is_some_and(|(at, _)| *at == t) {
@@ -453,6 +457,9 @@ impl Stream {
                     }
                 }
             }
+        }
+        if t + 1 == self.next_fit {
+            self.next_fit += self.next_fit.min(sizes.refit_every as u64);
         }
         self.seen += 1;
         t >= sizes.lag as u64

@@ -30,6 +30,7 @@ fn cfg(lag: f64, window: f64, refit_every: f64, warmup: f64) -> Config {
     c.stream.window = window;
     c.stream.refit_every = refit_every;
     c.stream.warmup = warmup;
+    c.stream.handover = 1.0;
     c
 }
 
@@ -157,8 +158,7 @@ fn blocks_of_any_size_and_threaded_refits_give_the_same_bits() {
 /// The output for sample t depends on samples up to t + L only.
 #[test]
 fn no_output_depends_on_samples_beyond_its_lag() {
-    let (y, _) = record("vehicle", 30.0, 3, 8);
-    let y = vec![y[2].clone()];
+    let (y, _) = record("swing", 30.0, 1, 8);
     let input = rows(&y);
     let lag = 0.1;
     let c = cfg(lag, 6.0, 3.0, 2.0);
@@ -297,6 +297,8 @@ fn bad_samples_are_refused_and_leave_the_stream_as_it_was() {
 #[test]
 fn settings_too_short_for_the_rate_are_errors() {
     let mut c = cfg(1.0, 0.5, 30.0, 0.5);
+    c.stream.handover = 0.1;
+    c.stream.blend = 0.1;
     assert!(matches!(
         Stream::new(1, 100.0, &c),
         Err(Error::Config {
@@ -305,7 +307,7 @@ fn settings_too_short_for_the_rate_are_errors() {
         })
     ));
     c.stream.window = 30.0;
-    c.stream.warmup = 0.1;
+    c.stream.warmup = 0.5;
     assert!(matches!(
         Stream::new(1, 100.0, &c),
         Err(Error::Config {
