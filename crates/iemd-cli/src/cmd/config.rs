@@ -8,7 +8,7 @@ use crate::error::{CliError, Result};
 /// Show the configuration (defaults, or a file's values after defaults are filled in).
 #[derive(Debug, ClapArgs)]
 #[command(
-    after_help = "The sections are emd (sifting), screen (j and k boundaries) and denoise (scheme,\nsmoother, models); units are given beside each field in the library docs.\n\nExamples:\n  iemd config --print-default > iemd.json\n  iemd config --check iemd.toml\n  iemd denoise log.csv -o clean.csv --config iemd.toml"
+    after_help = "The sections are emd (sifting), screen (j and k boundaries), denoise (scheme,\nsmoother, models) and stream (iemd stream: lag, window, refits); units are given beside each field in the library docs.\n\nExamples:\n  iemd config --print-default > iemd.json\n  iemd config --check iemd.toml\n  iemd denoise log.csv -o clean.csv --config iemd.toml"
 )]
 pub struct Args {
     /// Print the default configuration as JSON (every field, with its default value).
