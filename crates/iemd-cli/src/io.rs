@@ -24,6 +24,9 @@
 //!   columns and the time column are kept, as f64 (8 bytes per sample and
 //!   column), never the whole text. Cost O(N) time; memory 8 N bytes per column
 //!   kept (up to twice that while a column's vector grows during the read).
+//! - [`RowReader`] gives the rows one at a time, each as soon as its line has
+//!   arrived (`iemd stream`), by the same rules and with the same messages,
+//!   except that a headerless line of several numbers is always one row.
 //!
 //! Outputs go to a temporary file in the target's directory that is renamed
 //! over the target when complete, so a failure never leaves half a file;
@@ -385,8 +388,19 @@ pub fn decode_text(name: &str, mut bytes: Vec<u8>) -> Result<String> {
     })
 }
 
-/// The table read from `input`, an opened `place`.
-fn read_from(place: &Place, mut input: Box<dyn BufRead>, req: &Request) -> Result<Table> {
+/// The start of a table: its records, the column names, and its first data
+/// record (the line after the header, or the first line) with its line.
+struct Head {
+    records: Records,
+    rec: StringRecord,
+    names: Vec<String>,
+    has_header: bool,
+    first: (u64, StringRecord),
+}
+
+/// Reads up to and including the first data record of `input`, an opened
+/// `place`: nothing after it, so a stream's later rows may not exist yet.
+fn read_head(place: &Place, mut input: Box<dyn BufRead>, req: &Request) -> Result<Head> {
     let source = place.name();
     let (prefix, first_data) = read_prefix(&mut input, &source)?;
     let delim = delimiter(place, &first_data);
@@ -407,12 +421,9 @@ fn read_from(place: &Place, mut input: Box<dyn BufRead>, req: &Request) -> Resul
     } else {
         (1..=width).map(|i| format!("column_{i}")).collect()
     };
-    let first: StringRecord = rec.clone();
-
-    // The data's first record: the line after the header, or the first line.
-    let data_first = if has_header {
+    let first = if has_header {
         match records.next(&mut rec, &source)? {
-            Some(line) => Some(line),
+            Some(line) => (line, rec.clone()),
             None => {
                 return Err(CliError::input(format!(
                     "{source}: no data: line {first_line} is a header and no data rows follow"
@@ -420,23 +431,37 @@ fn read_from(place: &Place, mut input: Box<dyn BufRead>, req: &Request) -> Resul
             }
         }
     } else {
-        None
+        (first_line, rec.clone())
     };
+    Ok(Head {
+        records,
+        rec,
+        names,
+        has_header,
+        first,
+    })
+}
 
-    if !has_header && width > 1 {
+/// The table read from `input`, an opened `place`.
+fn read_from(place: &Place, input: Box<dyn BufRead>, req: &Request) -> Result<Table> {
+    let source = place.name();
+    let Head {
+        mut records,
+        mut rec,
+        names,
+        has_header,
+        first,
+    } = read_head(place, input, req)?;
+    if !has_header && names.len() > 1 {
         // A single headerless row of numbers is one series written as a row.
         let second = records.next(&mut rec, &source)?;
-        if second.is_none() {
-            return single_row(&source, &first, first_line, req);
-        }
-        let pending = [(first_line, first), (second.unwrap_or(0), rec.clone())];
+        let Some(second) = second else {
+            return single_row(&source, &first.1, first.0, req);
+        };
+        let pending = [first, (second, rec.clone())];
         return read_rows(&source, names, &mut records, &mut rec, &pending, req);
     }
-    let pending: Vec<(u64, StringRecord)> = match data_first {
-        Some(line) => vec![(line, rec.clone())],
-        None => vec![(first_line, first)],
-    };
-    read_rows(&source, names, &mut records, &mut rec, &pending, req)
+    read_rows(&source, names, &mut records, &mut rec, &[first], req)
 }
 
 /// The one-row case: every field is a sample of one series.
@@ -480,6 +505,98 @@ fn single_row(source: &str, row: &StringRecord, line: u64, req: &Request) -> Res
     })
 }
 
+/// Which fields of a record are read, and how: the requested columns, the
+/// time column (checked to never go backwards) and the width every record
+/// must have.
+struct RowParser {
+    names: Vec<String>,
+    width_line: u64,
+    picked: Vec<usize>,
+    time: Option<usize>,
+    allow_missing: bool,
+    prev_time: Option<f64>,
+    /// Rows whose time equals the previous row's.
+    repeats: usize,
+}
+
+impl RowParser {
+    /// The columns of `req` among `names`; `width_line` is the line of the
+    /// first data record, named when another record has another width.
+    fn new(names: Vec<String>, width_line: u64, req: &Request, source: &str) -> Result<Self> {
+        let width = names.len();
+        let time = match &req.time {
+            Some(spec) => Some(resolve(spec, &names, source)?),
+            None => names
+                .iter()
+                .position(|n| is_time_name(n))
+                .filter(|_| width > 1),
+        };
+        let picked: Vec<usize> = if req.columns.is_empty() {
+            let i = (0..width).find(|&i| Some(i) != time).unwrap_or(0);
+            vec![i]
+        } else {
+            req.columns
+                .iter()
+                .map(|c| resolve(c, &names, source))
+                .collect::<Result<_>>()?
+        };
+        // The time column is read unless it is itself one of the requested columns.
+        let time = time.filter(|t| !picked.contains(t));
+        Ok(RowParser {
+            names,
+            width_line,
+            picked,
+            time,
+            allow_missing: req.allow_missing,
+            prev_time: None,
+            repeats: 0,
+        })
+    }
+
+    /// Parses record `r` of line `line`: the requested columns into `out`
+    /// (one value each, in the order requested); returns its time.
+    fn parse(
+        &mut self,
+        line: u64,
+        r: &StringRecord,
+        out: &mut [f64],
+        source: &str,
+    ) -> Result<Option<f64>> {
+        let (names, width) = (&self.names, self.names.len());
+        if r.len() != width {
+            return Err(CliError::input(format!(
+                "{source}: line {line}: {} fields, but line {} has {width}",
+                r.len(),
+                self.width_line
+            )));
+        }
+        for (v, &c) in out.iter_mut().zip(&self.picked) {
+            *v = if self.allow_missing {
+                parse_sample(&r[c], source, line, c, &names[c])?
+            } else {
+                parse_field(&r[c], source, line, c, &names[c])?
+            };
+        }
+        let Some(c) = self.time else {
+            return Ok(None);
+        };
+        let t = parse_field(&r[c], source, line, c, &names[c])?;
+        if let Some(prev) = self.prev_time {
+            if t < prev {
+                return Err(CliError::input(format!(
+                    "{source}: line {line}, column {} ({:?}): time goes backwards: {t} after {prev}",
+                    c + 1,
+                    names[c]
+                )));
+            }
+            // Loggers sometimes write a sample twice; that is reported, not refused.
+            self.repeats += (t == prev) as usize;
+        }
+        self.prev_time = Some(t);
+        Ok(Some(t))
+    }
+}
+
 /// Reads rows: the already-read `pending` records, then the rest of `records`.
 fn read_rows(
     source: &str,
@@ -489,60 +606,14 @@ fn read_rows(
     pending: &[(u64, StringRecord)],
     req: &Request,
 ) -> Result<Table> {
-    let width = names.len();
-    let width_line = pending[0].0;
-    let time_idx = match &req.time {
-        Some(spec) => Some(resolve(spec, &names, source)?),
-        None => names
-            .iter()
-            .position(|n| is_time_name(n))
-            .filter(|_| width > 1),
-    };
-    let picked: Vec<usize> = if req.columns.is_empty() {
-        let i = (0..width).find(|&i| Some(i) != time_idx).unwrap_or(0);
-        vec![i]
-    } else {
-        req.columns
-            .iter()
-            .map(|c| resolve(c, &names, source))
-            .collect::<Result<_>>()?
-    };
-    // The time column is read unless it is itself one of the requested columns.
-    let time_idx = time_idx.filter(|t| !picked.contains(t));
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); picked.len()];
+    let mut parser = RowParser::new(names, pending[0].0, req, source)?;
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); parser.picked.len()];
     let mut time: Vec<f64> = Vec::new();
-    let mut repeats = 0usize;
-
+    let mut row = vec![0.0; cols.len()];
     let mut take = |line: u64, r: &StringRecord| -> Result<()> {
-        if r.len() != width {
-            return Err(CliError::input(format!(
-                "{source}: line {line}: {} fields, but line {width_line} has {width}",
-                r.len()
-            )));
-        }
-        for (k, &c) in picked.iter().enumerate() {
-            let v = if req.allow_missing {
-                parse_sample(&r[c], source, line, c, &names[c])?
-            } else {
-                parse_field(&r[c], source, line, c, &names[c])?
-            };
-            cols[k].push(v);
-        }
-        if let Some(c) = time_idx {
-            let t = parse_field(&r[c], source, line, c, &names[c])?;
-            if let Some(&prev) = time.last() {
-                if t < prev {
-                    return Err(CliError::input(format!(
-                        "{source}: line {line}, column {} ({:?}): time goes backwards: {t} after {prev}",
-                        c + 1,
-                        names[c]
-                    )));
-                }
-                // Loggers sometimes write a sample twice; that is reported, not refused.
-                repeats += (t == prev) as usize;
-            }
-            time.push(t);
-        }
+        let t = parser.parse(line, r, &mut row, source)?;
+        cols.iter_mut().zip(&row).for_each(|(c, &v)| c.push(v));
+        time.extend(t);
         Ok(())
     };
     for (line, r) in pending {
@@ -556,8 +627,9 @@ fn read_rows(
     // live through the whole computation, so give the slack back.
     cols.iter_mut().for_each(Vec::shrink_to_fit);
     time.shrink_to_fit();
-    let time_repeats = repeats;
-    let time = time_idx.map(|c| Column {
+    let time_repeats = parser.repeats;
+    let names = &parser.names;
+    let time = parser.time.map(|c| Column {
         name: names[c].clone(),
         values: time,
     });
@@ -565,7 +637,8 @@ fn read_rows(
     let time_jitter = time.as_ref().map_or(0.0, |t| jitter(&t.values));
     Ok(Table {
         source: source.to_string(),
-        columns: picked
+        columns: parser
+            .picked
             .iter()
             .zip(cols)
             .map(|(&c, values)| Column {
@@ -581,8 +654,84 @@ fn read_rows(
     })
 }
 
+/// A row of a table read by [`RowReader`].
+#[derive(Debug, Clone, Copy)]
+pub struct Row<'a> {
+    /// Its 1-based line in the input.
+    pub line: u64,
+    /// Its time column: the value and the field as written (trimmed).
+    pub time: Option<(f64, &'a str)>,
+}
+
+/// A table read one row at a time, as the rows arrive (`iemd stream`): the
+/// rules of [`read_table`] for the format, the header, the columns and the
+/// time column, and the same messages, except that every line is a row (the
+/// one-line-as-one-column rule needs the whole input). Nothing is read beyond
+/// the row asked for; memory is one record.
+pub struct RowReader {
+    source: String,
+    records: Records,
+    rec: StringRecord,
+    first: Option<(u64, StringRecord)>,
+    parser: RowParser,
+}
+
+impl RowReader {
+    /// Opens `place` and reads up to its first data row (waiting for it on a
+    /// pipe), which finds the columns of `req`.
+    pub fn open(place: &Place, req: &Request) -> Result<RowReader> {
+        let source = place.name();
+        let head = read_head(place, open(place)?, req)?;
+        let parser = RowParser::new(head.names, head.first.0, req, &source)?;
+        Ok(RowReader {
+            source,
+            records: head.records,
+            rec: head.rec,
+            first: Some(head.first),
+            parser,
+        })
+    }
+
+    /// The input's name in messages.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// The names of the requested columns, in the order requested.
+    pub fn column_names(&self) -> Vec<&str> {
+        let names = &self.parser.names;
+        self.parser.picked.iter().map(|&c| &*names[c]).collect()
+    }
+
+    /// The name of the time column, if there is one.
+    pub fn time_name(&self) -> Option<&str> {
+        self.parser.time.map(|c| &*self.parser.names[c])
+    }
+
+    /// Reads the next row: its requested columns into `values` (one each);
+    /// None at the end of the input.
+    pub fn next_row(&mut self, values: &mut [f64]) -> Result<Option<Row<'_>>> {
+        let line = match self.first.take() {
+            Some((line, r)) => {
+                self.rec = r;
+                line
+            }
+            None => match self.records.next(&mut self.rec, &self.source)? {
+                Some(line) => line,
+                None => return Ok(None),
+            },
+        };
+        let t = self.parser.parse(line, &self.rec, values, &self.source)?;
+        let time = match (t, self.parser.time) {
+            (Some(t), Some(c)) => Some((t, self.rec[c].trim())),
+            _ => None,
+        };
+        Ok(Some(Row { line, time }))
+    }
+}
+
 /// The sampling rate: `--fs`, else 1 / median(dt) of the time column, else the default.
-fn rate(fs: Option<f64>, time: Option<&Column>, source: &str) -> Result<(f64, FsSource)> {
+pub fn rate(fs: Option<f64>, time: Option<&Column>, source: &str) -> Result<(f64, FsSource)> {
     if let Some(fs) = fs {
         if !(fs.is_finite() && fs > 0.0) {
             return Err(CliError::input(format!(

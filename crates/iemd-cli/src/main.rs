@@ -27,6 +27,7 @@ Exit codes: 0 success, 2 bad input or usage, 1 internal failure.
 Examples:
   iemd demo
   iemd denoise gyro.csv --columns gyr_x,gyr_y,gyr_z -o clean.csv --json report.json
+  sensor_logger | iemd stream --columns gx,gy,gz --fs 200 --lag 0.2 | nav_app
   iemd decompose gyro.csv --column gyr_x -o imfs.csv --plot imfs.svg
   iemd allan static.csv --columns gyr_x,gyr_y,gyr_z --plot allan.png
   iemd completions bash > ~/.local/share/bash-completion/completions/iemd")]
@@ -57,6 +58,7 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     Denoise(cmd::denoise::Args),
+    Stream(cmd::stream::Args),
     Decompose(cmd::decompose::Args),
     Demo(cmd::demo::Args),
     Evaluate(cmd::evaluate::Args),
@@ -77,6 +79,7 @@ fn run(cli: Cli) -> error::Result<()> {
     }
     match cli.command {
         Command::Denoise(a) => cmd::denoise::run(a),
+        Command::Stream(a) => cmd::stream::run(a),
         Command::Decompose(a) => cmd::decompose::run(a),
         Command::Demo(a) => cmd::demo::run(a),
         Command::Evaluate(a) => cmd::evaluate::run(a),

@@ -8,6 +8,7 @@ pub mod demo;
 pub mod denoise;
 pub mod evaluate;
 pub mod simulate;
+pub mod stream;
 
 use std::path::Path;
 
