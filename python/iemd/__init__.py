@@ -20,6 +20,9 @@ or a DataFrame) are read without a copy. The GIL is released while Rust
 works, so Python threads calling the package run in parallel. Bad values
 (NaN, inf, too short an input, an option out of range) raise ``ValueError``;
 wrong types ``TypeError``.
+
+:class:`Stream` denoises sample by sample, with a fixed lag, for a loop
+that cannot wait for the whole record.
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ __version__: str = _iemd.__version__
 
 __all__ = [
     "IemdResult",
+    "Stream",
     "allan",
     "ar_fit",
     "decompose",
@@ -414,7 +418,9 @@ def _denoise_rows(x: ArrayLike, fs: Any, scheme: Any, axis: Any, options: dict[s
     opts = dict(options)
     opts["scheme"] = scheme
     # The IMFs come back only when asked for: 1.8 GB for 1e7 samples.
-    out = _iemd.denoise_axes(rows, rate, _config_json(opts, func), keep_imfs)
+    # The stream's settings are no options of the offline denoiser.
+    cfg = _config_json(opts, func, ("emd", "screen", "denoise"))
+    out = _iemd.denoise_axes(rows, rate, cfg, keep_imfs)
     results = [IemdResult(d.astype(dtype, copy=False), imfs.astype(dtype, copy=False),
                           res.astype(dtype, copy=False), json.loads(rep))
                for d, imfs, res, rep in out]
@@ -555,6 +561,268 @@ def ar_fit(x: ArrayLike, order: int, method: str = "least_squares") -> tuple[NDA
         raise ValueError(f"x must be 1-D, got shape {a.shape}")
     phi, s2 = _iemd.ar_fit(a, p, method)
     return np.asarray(phi, dtype=np.float64), float(s2)
+
+
+# ------------------------------------------------------------- streaming
+
+
+_REFIT_MODES = ("inline", "thread")
+
+
+def _stream_option(field: str, value: Any, func: str) -> Any:
+    """A stream setting, its type checked here (naming it); its range is
+    checked in Rust, which names it too."""
+    if field == "refit":
+        mode = _str(value, field, func)
+        if mode not in _REFIT_MODES:
+            raise ValueError(f"{func}() refit must be one of {', '.join(_REFIT_MODES)}, got {mode!r}")
+        return mode
+    if field in ("fit_samples", "ar_max_order"):
+        return _int(value, field, func, 0, 2**62)
+    seconds = _real(value, field, func)
+    if not np.isfinite(seconds):
+        # JSON has no NaN or inf: refused here, naming the option.
+        raise ValueError(f"{func}() {field} must be a finite number of seconds, got {seconds}")
+    return seconds
+
+
+def _stream_config_json(lag: Any, noise: Any, options: dict[str, Any], func: str) -> str:
+    """The configuration of a stream: its lag, the ``stream`` settings given by
+    name (or as ``stream={...}``), ``ar_max_order`` and the noise model."""
+    fields = set(default_config()["stream"]) - {"lag"}
+    opts: dict[str, Any] = {}
+    for key, value in options.items():
+        if key == "stream":
+            if not isinstance(value, dict):
+                raise TypeError(f"{func}() option 'stream' takes a dict of its fields, got {type(value).__name__}")
+            for field, v in value.items():
+                if field == "lag":
+                    raise TypeError(f"{func}() takes the lag as its lag argument, not in stream=")
+                if field not in fields:
+                    raise TypeError(f"{func}() got an unexpected keyword argument stream[{field!r}]")
+                opts[field] = _stream_option(field, v, func)
+        elif key in fields or key == "ar_max_order":
+            opts[key] = _stream_option(key, value, func)
+        else:
+            raise TypeError(f"{func}() got an unexpected keyword argument {key!r}")
+    opts["lag"] = _stream_option("lag", lag, func)
+    if noise is not None:
+        opts["noise"] = _noise_models(noise, func)
+    return _config_json(opts, func, ("stream", "denoise"))
+
+
+class Stream:
+    """A streaming denoiser for a navigation loop: push samples as they come,
+    get each one back denoised a fixed lag later.
+
+    Each axis is an AR(p) signal plus white noise; the output for sample t is
+    the fixed-lag Kalman smoother's estimate from the samples up to t + lag
+    (at lag 0 the causal Kalman filter). The model is fitted on the recent
+    samples (at most ``window`` seconds) once ``warmup`` seconds have
+    arrived, again at 2, 4, 8, ... times that, and every ``refit_every``
+    seconds once the step reaches it; a new model takes over ``handover``
+    seconds after the samples it was fitted on and is cross-faded in over
+    ``blend`` seconds, so a change of model is no step in the output. Until
+    the first model takes over (``warmup + handover``), the output is the
+    input delayed by the lag. Memory and the cost of a sample do not grow
+    with the stream; a refit costs about one FFT and a few likelihood passes
+    over the window, inside the push that completes its samples
+    (``refit="inline"``) or on a thread (``refit="thread"``; the push
+    ``handover`` later waits for it only if it has not finished): the same
+    output either way.
+
+    The rows returned by the pushes and then by :meth:`finish`, concatenated,
+    are the denoised input row for row: the push of sample t returns the
+    estimate of sample t - ``lag`` (nothing during the first ``lag``
+    pushes), and :meth:`finish` the last ``lag`` rows. How the input is cut
+    into pushes does not change a bit of the output.
+
+    Parameters
+    ----------
+    fs : float
+        Sampling rate, Hz.
+    axes : int
+        Values per sample (e.g. 3 gyro axes), 1 or more.
+    lag : float, default 0.0
+        Seconds (rounded to whole samples at ``fs``) between the push of a
+        sample and its output. 0 is a causal filter; a longer lag smooths
+        each sample with the ones after it, nearer the offline smoother.
+    noise : dict, list, str or path, optional
+        The sensor's noise model, as ``noise=`` of :func:`denoise` (an
+        :func:`noise_coefficients` result, a dict with ``n_deg_per_sqrt_h``,
+        per-axis lists or a list of dicts, or the path of an
+        ``iemd allan --json`` report): the white level R = N^2 fs is then
+        taken from it instead of fitted. Default None (fitted).
+    **options
+        The ``stream`` settings by name (their defaults are
+        ``iemd.default_config()["stream"]``), times in seconds:
+        ``window`` (the samples a fit sees), ``warmup`` (at most
+        ``window``), ``refit_every``, ``handover``, ``blend`` (``handover +
+        blend`` shorter than ``warmup`` and ``refit_every``),
+        ``fit_samples`` (the samples entering a fit's likelihood),
+        ``refit="inline"`` (default) or ``"thread"``; or a dict
+        ``stream={...}``; and ``ar_max_order`` (AR orders 1.. that are
+        tried, by BIC; default 10). An unknown keyword raises ``TypeError``;
+        a value of the wrong type ``TypeError``, one out of range (or too
+        short at this rate) ``ValueError``, each naming the option.
+
+    Attributes
+    ----------
+    lag : int
+        The lag in samples; ``lag_seconds`` is ``lag / fs``.
+    axes : int
+        Values per sample.
+    fs : float
+        Sampling rate, Hz.
+    pushed : int
+        Samples pushed so far.
+    refits : list of int
+        Per axis, the models that have taken over so far.
+
+    Notes
+    -----
+    Samples are rows: :meth:`push` takes one sample (a 1-D array of
+    ``axes`` values) or a block of shape (n, axes); for a 1-axis stream a
+    1-D array of any length (or a scalar) is that many samples. float64 or
+    float32 (or integers), any strides, lists, pandas DataFrames. The output
+    is float64, shape (k, axes), k possibly 0. A non-finite value raises
+    ``ValueError`` naming the sample's index in the stream and its axis,
+    and the block is refused whole, leaving the stream as it was (push a
+    substitute, e.g. the previous sample, to go on). A block of another
+    width, or a push after :meth:`finish`, raises ``ValueError``.
+
+    Threads: the GIL is released while a block of 2048 values or more is
+    pushed and in :meth:`finish`. A push of a few samples keeps it
+    (releasing it per sample would cost more than the sample), so with
+    ``refit="inline"`` the push that completes a fit's samples holds it for
+    the fit (tens of milliseconds per axis for a 30 s window at 100 Hz);
+    ``refit="thread"`` fits on a thread of its own, without it. One stream serves one thread at a time: a call on a stream
+    that another thread is pushing to raises ``RuntimeError``.
+
+    Example
+    -------
+    >>> s = iemd.simulate("swing", duration=60.0, fs=100.0, seed=1)
+    >>> gyro, truth = s["gyro"], s["truth"]
+    >>> st = iemd.Stream(100.0, axes=1, lag=0.1)
+    >>> st.lag, st.lag_seconds
+    (10, 0.1)
+    >>> st.push(gyro[0]).shape                  # sample 0 comes back 10 pushes later
+    (0, 1)
+    >>> rest = [st.push(row) for row in gyro[1:3000]]   # one sample at a time
+    >>> y = np.concatenate([*rest, st.push(gyro[3000:]), st.finish()])
+    >>> y.shape == gyro.shape
+    True
+    >>> rmse = lambda a: float(np.sqrt(np.mean((a[1500:] - truth[1500:]) ** 2)))
+    >>> bool(rmse(y) < 0.5 * rmse(gyro))        # after the warm-up
+    True
+    """
+
+    def __init__(self, fs: float, axes: int, lag: float = 0.0, noise: Any = None, **options: Any) -> None:
+        func = "Stream"
+        rate = _real(fs, "fs", func)
+        n = _int(axes, "axes", func, 1, 2**32)
+        self._s = _iemd.Stream(n, rate, _stream_config_json(lag, noise, options, func))
+        self._axes = n
+
+    def push(self, block: ArrayLike) -> NDArray[np.float64]:
+        """Pushes one sample or a block of samples; returns the rows now ready.
+
+        Parameters
+        ----------
+        block : array_like
+            One sample (1-D, ``axes`` values) or rows of samples, shape
+            (n, axes); for a 1-axis stream also a 1-D series or a scalar.
+
+        Returns
+        -------
+        ndarray, shape (k, axes), float64
+            The denoised rows that became ready, oldest first: after p pushed
+            samples in all, rows up to p - 1 - ``lag`` have been returned.
+
+        Example
+        -------
+        >>> st = iemd.Stream(100.0, axes=3)                  # lag 0: one row per row
+        >>> st.push([0.1, -0.2, 0.3])
+        array([[ 0.1, -0.2,  0.3]])
+        """
+        # The common case of a navigation loop (a float64 row) skips asarray.
+        a = block if type(block) is np.ndarray and block.dtype == np.float64 else _as_float64(block, "block")
+        if a.ndim == 0 or (a.ndim == 1 and self._axes == 1):
+            a = a.reshape(-1, 1)
+        elif a.ndim == 1:
+            a = a.reshape(1, -1)
+        elif a.ndim != 2:
+            raise ValueError(f"Stream.push() takes one sample (1-D) or rows of samples (2-D), got shape {a.shape}")
+        out: NDArray[np.float64] = self._s.push(a)
+        return out
+
+    def finish(self) -> NDArray[np.float64]:
+        """Ends the stream and returns the last min(lag, pushed) rows, shape
+        (k, axes), each smoothed with every sample after it. Pushing after
+        it raises ``ValueError``; a second call returns no rows.
+
+        Example
+        -------
+        >>> st = iemd.Stream(100.0, axes=2, lag=0.05)
+        >>> st.push(np.zeros((3, 2))).shape, st.finish().shape
+        ((0, 2), (3, 2))
+        """
+        out: NDArray[np.float64] = self._s.finish()
+        return out
+
+    def models(self) -> list[dict[str, Any] | None]:
+        """The model in use on each axis: None during the warm-up, else a dict
+        with ``phi`` (ndarray (p,), x_t = sum phi_i x_{t-i} + a_t), ``sigma2``
+        (the variance of a_t), ``r`` (the white noise variance) and ``mean``
+        (the level the model runs around), in the input's unit (squared for
+        the variances). At lag 0 the output is then mean + the Kalman
+        filter's estimate of x_t on this model (steady-state gain).
+
+        Example
+        -------
+        >>> st = iemd.Stream(100.0, axes=1)
+        >>> st.models()
+        [None]
+        """
+        models: list[dict[str, Any] | None] = self._s.models()
+        return models
+
+    @property
+    def lag(self) -> int:
+        """The lag in samples."""
+        lag: int = self._s.lag
+        return lag
+
+    @property
+    def lag_seconds(self) -> float:
+        """The lag in seconds (``lag / fs``)."""
+        return self._s.lag / self._s.fs
+
+    @property
+    def axes(self) -> int:
+        """Values per sample."""
+        return self._axes
+
+    @property
+    def fs(self) -> float:
+        """Sampling rate, Hz."""
+        fs: float = self._s.fs
+        return fs
+
+    @property
+    def pushed(self) -> int:
+        """Samples pushed so far."""
+        pushed: int = self._s.pushed
+        return pushed
+
+    @property
+    def refits(self) -> list[int]:
+        """Per axis, the models that have taken over so far."""
+        refits: list[int] = self._s.refits
+        return refits
+
+    def __repr__(self) -> str:
+        return f"Stream(fs={self.fs}, axes={self.axes}, lag={self.lag} samples, pushed={self.pushed})"
 
 
 # ------------------------------------------------------------- instruments

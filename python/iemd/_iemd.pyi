@@ -1,11 +1,12 @@
 """Rust extension of iemd: use the functions of the ``iemd`` package instead."""
 
-from typing import Any
+from typing import Any, final
 
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "Stream",
     "__version__",
     "allan",
     "ar_fit",
@@ -76,3 +77,30 @@ def candidate_outputs(
     x: NDArray[np.float64], fs: float, config_json: str
 ) -> list[tuple[str, NDArray[np.float64]]]:
     """Every iemd candidate applied to the whole of x (benchmarks, diagnosis): (name, output)."""
+
+@final
+class Stream:
+    """The streaming denoiser (iemd_core::stream); use iemd.Stream.
+
+    config_json is the JSON of an iemd Config (its stream section,
+    denoise.ar_max_order and denoise.noise).
+    """
+
+    def __new__(cls, axes: int, fs: float, config_json: str) -> Stream: ...
+    def push(self, block_in: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Pushes a (rows, axes) float64 block; returns the rows now ready, (k, axes)."""
+    def finish(self) -> NDArray[np.float64]:
+        """Ends the stream: the last min(lag, pushed) rows, (k, axes)."""
+    def models(self) -> list[dict[str, Any] | None]:
+        """Per axis, the model in use (phi, sigma2, r, mean) or None."""
+    @property
+    def axes(self) -> int: ...
+    @property
+    def fs(self) -> float: ...
+    @property
+    def lag(self) -> int:
+        """The lag in samples."""
+    @property
+    def pushed(self) -> int: ...
+    @property
+    def refits(self) -> list[int]: ...

@@ -1,7 +1,7 @@
 //! The one mapping of Rust errors to Python exceptions.
 
 use pyo3::PyErr;
-use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 
 /// An error on its way to Python.
 pub struct Error(PyErr);
@@ -12,10 +12,12 @@ impl From<Error> for PyErr {
     }
 }
 
-/// Every `iemd_core` error but one is about a value the caller gave (the
-/// samples or an option): `ValueError`, with the core's message; a failing
-/// temporary file is an `OSError`. Listed one by one so that
-/// a new variant has to be placed here.
+/// Every `iemd_core` error but two is about a value the caller gave (the
+/// samples, an option, a push after `finish`): `ValueError`, with the core's
+/// message; a failing temporary file is an `OSError`, and a stream's output
+/// block too small is the binding's own fault (it sizes that block), a
+/// `RuntimeError`. Listed one by one so that a new variant has to be placed
+/// here.
 impl From<iemd_core::Error> for Error {
     fn from(e: iemd_core::Error) -> Self {
         use iemd_core::Error as E;
@@ -29,7 +31,10 @@ impl From<iemd_core::Error> for Error {
             | E::AxisLength { .. }
             | E::Config { .. }
             | E::NoiseModel { .. }
-            | E::NoiseMismatch { .. } => PyValueError::new_err(msg),
+            | E::NoiseMismatch { .. }
+            | E::SampleWidth { .. }
+            | E::StreamFinished => PyValueError::new_err(msg),
+            E::OutputTooSmall { .. } => PyRuntimeError::new_err(format!("internal failure: {msg}")),
             // The temporary IMF file of a long record: the system's fault
             // (a full disk), as Python reports such failures.
             E::TempFile(_) => PyOSError::new_err(msg),

@@ -12,9 +12,11 @@
 //! Threads: every call that does work in proportion to N runs inside
 //! `py.detach`, the GIL released, including the strided copies and the
 //! packing of IMFs into one array; only the creation of the numpy objects
-//! holds it.
+//! holds it. The one exception is the push of a small block into a stream
+//! (`stream.rs` says why).
 
 mod error;
+mod stream;
 
 use iemd_core::{Config, Decomposition};
 use std::borrow::Cow;
@@ -416,5 +418,6 @@ fn _iemd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ar_fit, m)?)?;
     m.add_function(wrap_pyfunction!(parse_noise_json, m)?)?;
     m.add_function(wrap_pyfunction!(candidate_outputs, m)?)?;
+    m.add_class::<stream::PyStream>()?;
     Ok(())
 }
