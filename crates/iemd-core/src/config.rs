@@ -186,7 +186,9 @@ pub struct StreamConfig {
     /// Fixed lag L: the output for sample t is returned by the push of
     /// sample t + L. 0 is a causal filter. Default 0.
     pub lag: f64,
-    /// Recent samples kept and fitted at each refit. Default 30 s.
+    /// Recent samples kept: a fit before the first block of `fit_samples`
+    /// uses them, and each model is run over them as it takes over. Default
+    /// 90 s.
     pub window: f64,
     /// Time between refits. Default 30 s.
     pub refit_every: f64,
@@ -200,8 +202,13 @@ pub struct StreamConfig {
     /// Length of the linear cross-fade from the old model's output to the
     /// new one's. Default 0.5 s.
     pub blend: f64,
-    /// Samples entering the likelihood of a fit (the newest of the window).
-    /// Default 8192.
+    /// Memory of the autocovariances the AR part is fitted to: an
+    /// exponential weight of this time constant over all the samples so far
+    /// (the window gives the likelihood that sets R and the order). Default
+    /// 600 s.
+    pub memory: f64,
+    /// Length of the blocks whose average periodogram the fits use (at most
+    /// the window). Default 8192.
     pub fit_samples: usize,
     /// Inline or on a thread. Default inline.
     pub refit: RefitMode,
@@ -211,11 +218,12 @@ impl Default for StreamConfig {
     fn default() -> Self {
         StreamConfig {
             lag: 0.0,
-            window: 30.0,
+            window: 90.0,
             refit_every: 30.0,
             warmup: 2.0,
             handover: 0.5,
             blend: 0.5,
+            memory: 600.0,
             fit_samples: 8192,
             refit: RefitMode::Inline,
         }
@@ -243,6 +251,7 @@ impl StreamConfig {
         check_fraction("stream.window", self.window)?;
         check_fraction("stream.refit_every", self.refit_every)?;
         check_fraction("stream.warmup", self.warmup)?;
+        check_fraction("stream.memory", self.memory)?;
         if self.warmup > self.window {
             return Err(bad(
                 "stream.warmup",

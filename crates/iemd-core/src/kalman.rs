@@ -110,6 +110,11 @@ impl SteadyState {
     pub fn order(&self) -> usize {
         self.p
     }
+
+    /// The steady-state innovation variance S = P_00 + R.
+    pub fn innovation_variance(&self) -> f64 {
+        self.s
+    }
 }
 
 /// F M F' for the companion F with first row `phi` and a symmetric M, in
@@ -621,13 +626,23 @@ fn loglik_at(y: &[f64], gamma: &[f64], r: f64, p: usize) -> Option<(f64, ArModel
 /// log-likelihood up to a constant: the sum over all n frequencies is twice
 /// that over half). Cost O(n p) per evaluation after one O(n log n) FFT,
 /// against O(n p^2) for an exact pass.
-struct Whittle {
+///
+/// A periodogram may also be the weighted average of the periodograms of
+/// several blocks of the same length ([`Whittle::merge`], Bartlett's
+/// estimate); its likelihood is then that of `weight` blocks.
+#[derive(Debug, Clone)]
+pub struct Whittle {
     /// (cos w_k, sin w_k, I_k), k = 1..n/2 - 1.
     bins: Vec<(f64, f64, f64)>,
+    /// Block length n.
+    len: usize,
+    /// The number of blocks the periodogram stands for.
+    weight: f64,
 }
 
 impl Whittle {
-    fn new(y: &[f64]) -> Self {
+    /// The periodogram of `y` (its mean removed by the caller).
+    pub fn new(y: &[f64]) -> Self {
         let n = y.len();
         let mut planner = realfft::RealFftPlanner::<f64>::new();
         let fft = planner.plan_fft_forward(n);
@@ -641,7 +656,65 @@ impl Whittle {
                 (w.cos(), w.sin(), spec[k].norm_sqr() / n as f64)
             })
             .collect();
-        Whittle { bins }
+        Whittle {
+            bins,
+            len: n,
+            weight: 1.0,
+        }
+    }
+
+    /// An empty average for blocks of `n` samples (weight 0).
+    pub fn empty(n: usize) -> Self {
+        let bins = (1..n.div_ceil(2))
+            .map(|k| {
+                let w = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+                (w.cos(), w.sin(), 0.0)
+            })
+            .collect();
+        Whittle {
+            bins,
+            len: n,
+            weight: 0.0,
+        }
+    }
+
+    /// Folds in one block of `n` samples given by its real FFT `spec`
+    /// (n / 2 + 1 bins), the weight of the older ones multiplied by `keep`.
+    /// No allocation.
+    pub fn add_spectrum(&mut self, spec: &[rustfft::num_complex::Complex<f64>], keep: f64) {
+        let old = keep * self.weight;
+        let total = old + 1.0;
+        let n = self.len as f64;
+        for (k, a) in self.bins.iter_mut().enumerate() {
+            a.2 = (old * a.2 + spec[k + 1].norm_sqr() / n) / total;
+        }
+        self.weight = total;
+    }
+
+    /// The number of blocks the average stands for.
+    pub fn weight(&self) -> f64 {
+        self.weight
+    }
+
+    /// Folds a newer block's periodogram in, the weight of the older ones
+    /// multiplied by `keep` (an exponential memory). Blocks of another length
+    /// replace the average.
+    pub fn merge(&mut self, newer: &Whittle, keep: f64) {
+        if newer.len != self.len {
+            *self = newer.clone();
+            return;
+        }
+        let old = keep * self.weight;
+        let total = old + newer.weight;
+        for (a, b) in self.bins.iter_mut().zip(&newer.bins) {
+            a.2 = (old * a.2 + newer.weight * b.2) / total;
+        }
+        self.weight = total;
+    }
+
+    /// The samples the likelihood stands for: weight x block length.
+    pub fn samples(&self) -> f64 {
+        self.weight * self.len as f64
     }
 
     fn loglik(&self, ar: &ArModel, r: f64) -> f64 {
@@ -658,7 +731,7 @@ impl Whittle {
             let spec = ar.sigma2 / (ar_re * ar_re + ar_im * ar_im) + r;
             sum += spec.ln() + i / spec;
         }
-        -sum
+        -self.weight * sum
     }
 }
 
@@ -693,14 +766,103 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
     let mu = mean(y);
     let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
     let gamma = autocovariance(&yc, pmax);
+    fit_with_autocovariance(&yc, mu, &gamma, pmin, pmax, fit_len)
+}
+
+/// [`fit_ar_plus_noise`] with the AR parts taken from `gamma` (autocovariances
+/// at lags 0..=pmax from any source, e.g. a stream's long memory) and the
+/// likelihood on `yc` (a series with `mu` removed).
+pub fn fit_with_autocovariance(
+    yc: &[f64],
+    mu: f64,
+    gamma: &[f64],
+    pmin: usize,
+    pmax: usize,
+    fit_len: usize,
+) -> Option<NoiseFit> {
+    let gamma = &gamma[..=pmax];
     if !(gamma[0] > 0.0) {
         return None;
     }
     let yfit = &yc[..yc.len().min(fit_len.max(1))];
-    let nfit = yfit.len() as f64;
     let pmax = pmax.min(yc.len().saturating_sub(1) / 4).max(1);
-    let bic_of = |ll: f64, p: usize| -2.0 * ll + (p as f64 + 2.0) * nfit.ln();
     let whittle = Whittle::new(yfit);
+    let exact = |p: usize, r: f64| loglik_at(yfit, gamma, r, p).map_or(f64::NEG_INFINITY, |v| v.0);
+    profile_orders(gamma, mu, pmin, pmax, &whittle, yfit.len() as f64, exact)
+}
+
+/// y = AR(p) + white(R) fitted to a spectrum alone: Whittle's likelihood of
+/// `whittle` (one block, or the average of many: [`Whittle::merge`]) ranks
+/// the orders and sets R, as in [`fit_ar_plus_noise`] with Whittle's
+/// likelihood in place of the exact one in the golden-section refinement;
+/// the AR parts come from `gamma` (lags 0..=pmax). With `white` = Some(R),
+/// R is that ([`fit_ar_given_noise`]); a fitted R above `r_cap` is lowered
+/// to it (the AR part refitted there). Cost O(n p) per evaluation, n the
+/// block length, whatever the number of blocks.
+pub fn fit_spectrum(
+    whittle: &Whittle,
+    gamma: &[f64],
+    mu: f64,
+    pmin: usize,
+    pmax: usize,
+    white: Option<f64>,
+    r_cap: Option<f64>,
+) -> Option<NoiseFit> {
+    let pmax = pmax.min(whittle.len.saturating_sub(1) / 4).max(1);
+    let gamma = &gamma[..=pmax];
+    if !(gamma[0] > 0.0) {
+        return None;
+    }
+    if let Some(r) = white {
+        return given_noise(whittle, gamma, mu, pmin, pmax, r);
+    }
+    let fine = |p: usize, r: f64| {
+        nc_yule_walker(gamma, r, p).map_or(f64::NEG_INFINITY, |ar| whittle.loglik(&ar, r))
+    };
+    let mut fit = profile_orders(gamma, mu, pmin, pmax, whittle, whittle.samples(), fine)?;
+    // Where the likelihood cannot tell the white noise from a white AR part
+    // (a still record: R -> 0 and "signal" = noise, or R -> R_max and a
+    // constant signal fit almost equally), the largest R within
+    // SMOOTH_TOLERANCE of the best is taken: the smoothest model the data
+    // do not reject.
+    let p = fit.model.ar.order();
+    let rmax = noise_bound(&gamma[..=p]);
+    for &a in alpha_grid().iter().rev() {
+        let r = a * rmax;
+        if r <= fit.model.r {
+            break;
+        }
+        if fine(p, r) >= fit.loglik - SMOOTH_TOLERANCE {
+            if let Some(ar) = nc_yule_walker(gamma, r, p) {
+                fit.loglik = whittle.loglik(&ar, r);
+                fit.model = StateSpace { ar, r };
+                break;
+            }
+        }
+    }
+    match r_cap {
+        Some(cap) if fit.model.r > cap => given_noise(whittle, gamma, mu, pmin, pmax, cap),
+        _ => Some(fit),
+    }
+}
+
+/// Log-likelihood (nats) a smoother model of [`fit_spectrum`] may give up.
+const SMOOTH_TOLERANCE: f64 = 1.0;
+
+/// The order scan of [`fit_ar_plus_noise`]: every order profiled over R on
+/// the coarse grid with Whittle's likelihood, the two best refined by
+/// golden-section search of `fine(p, R)` (a log-likelihood, -inf where R is
+/// invalid); BIC with `nfit` samples.
+fn profile_orders(
+    gamma: &[f64],
+    mu: f64,
+    pmin: usize,
+    pmax: usize,
+    whittle: &Whittle,
+    nfit: f64,
+    fine: impl Fn(usize, f64) -> f64,
+) -> Option<NoiseFit> {
+    let bic_of = |ll: f64, p: usize| -2.0 * ll + (p as f64 + 2.0) * nfit.ln();
     let grid = alpha_grid();
     // The coarse profile of order p with Whittle's likelihood: (ll, index of
     // the best alpha on the grid, R_max).
@@ -712,7 +874,7 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
         grid.iter()
             .enumerate()
             .filter_map(|(i, &a)| {
-                let ar = nc_yule_walker(&gamma, a * rmax, p)?;
+                let ar = nc_yule_walker(gamma, a * rmax, p)?;
                 let ll = whittle.loglik(&ar, a * rmax);
                 ll.is_finite().then_some((ll, i, rmax))
             })
@@ -722,7 +884,7 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
     // log-likelihood between the coarse optimum's grid neighbours, in u =
     // -log10(1 - alpha), which spreads the points near 1: (ll, alpha).
     let exact = |p: usize, ic: usize, rmax: f64| -> Option<(f64, f64)> {
-        let eval = |a: f64| loglik_at(yfit, &gamma, a * rmax, p).map_or(f64::NEG_INFINITY, |v| v.0);
+        let eval = |a: f64| fine(p, a * rmax);
         let to_u = |a: f64| -(1.0 - a).max(1e-15).log10();
         let to_a = |u: f64| 1.0 - 10f64.powf(-u);
         let (mut lo, mut hi) = (
@@ -781,7 +943,7 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
             continue;
         };
         // The AR part at the best R (the likelihood there is known already).
-        let Some(ar) = nc_yule_walker(&gamma, alpha * rmax, p) else {
+        let Some(ar) = nc_yule_walker(gamma, alpha * rmax, p) else {
             continue;
         };
         let bic = bic_of(ll, p);
@@ -815,27 +977,56 @@ pub fn fit_ar_given_noise(
 ) -> Option<NoiseFit> {
     let mu = mean(y);
     let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
-    let pmax = pmax.min(yc.len().saturating_sub(1) / 4).max(1);
     let gamma = autocovariance(&yc, pmax);
-    if !(gamma[0] > 0.0) || !(r >= 0.0) {
+    fit_given_noise_with_autocovariance(&yc, mu, &gamma, pmin, pmax, r, fit_len)
+}
+
+/// [`fit_ar_given_noise`] with the AR parts taken from `gamma` (lags
+/// 0..=pmax) and the likelihood on `yc` (a series with `mu` removed).
+pub fn fit_given_noise_with_autocovariance(
+    yc: &[f64],
+    mu: f64,
+    gamma: &[f64],
+    pmin: usize,
+    pmax: usize,
+    r: f64,
+    fit_len: usize,
+) -> Option<NoiseFit> {
+    let pmax = pmax.min(yc.len().saturating_sub(1) / 4).max(1);
+    if !(gamma[0] > 0.0) {
         return None;
     }
     let yfit = &yc[..yc.len().min(fit_len.max(1))];
-    let whittle = Whittle::new(yfit);
+    given_noise(&Whittle::new(yfit), gamma, mu, pmin, pmax, r)
+}
+
+/// The order scan at a known R of [`fit_ar_given_noise`].
+fn given_noise(
+    whittle: &Whittle,
+    gamma: &[f64],
+    mu: f64,
+    pmin: usize,
+    pmax: usize,
+    r: f64,
+) -> Option<NoiseFit> {
+    if !(r >= 0.0) {
+        return None;
+    }
+    let nfit = whittle.samples();
     let top = *alpha_grid().last().expect("the grid is not empty");
     let mut best: Option<(f64, f64, f64, ArModel)> = None;
     let mut bics = Vec::new();
     for p in pmin.clamp(1, pmax)..=pmax {
         let rmax = noise_bound(&gamma[..=p]);
         let rp = r.min(top * rmax);
-        let Some(ar) = nc_yule_walker(&gamma, rp, p) else {
+        let Some(ar) = nc_yule_walker(gamma, rp, p) else {
             continue;
         };
         let ll = whittle.loglik(&ar, rp);
         if !ll.is_finite() {
             continue;
         }
-        let bic = -2.0 * ll + (p as f64 + 1.0) * (yfit.len() as f64).ln();
+        let bic = -2.0 * ll + (p as f64 + 1.0) * nfit.ln();
         bics.push(bic);
         if best.as_ref().is_none_or(|b| bic < b.0) {
             best = Some((bic, rp, ll, ar));

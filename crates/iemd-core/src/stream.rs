@@ -21,10 +21,31 @@
 //! the last L + 1 predictions and innovations contiguous (each value written
 //! twice), with no division and no allocation.
 //!
+//! # Following the motion: a ladder of faster models
+//! A model fitted on the past knows only the motion it has seen: one fitted on
+//! a still stretch smooths the first turn, step or burst that follows into a
+//! slow ramp (measured before this ladder: 10-35x the raw error on walks,
+//! steps and turns). So each fitted model runs beside up to three faster
+//! variants of itself: the same AR part, the process noise q raised (by
+//! factors of 2) until the filter's gain on the observation reaches 0.5, 0.9
+//! and 0.99 (the last is nearly the input). Each filter i keeps the evidence
+//! of its recent innovations, Lambda_i = sum_s lambda^(t-s) l_i(s), l the
+//! Gaussian log-likelihood of the innovation and lambda = 1 - 1/M (M = 0.5 s,
+//! at least 16 samples), and has the share w_i ~ exp(Lambda_i + pi_i), with
+//! a prior pi of ln 100 in favour of the fitted model. When the fitted
+//! model's share falls below 1e-3, it and every filter slower than the
+//! likeliest restart from that one's state (same AR part, so the states are
+//! interchangeable) with its evidence. The output for tau is the filters'
+//! fixed-lag estimates weighted by each one's least share over [tau, t]: a
+//! filter's smoothing sum is only as good as its model over every
+//! innovation it adds up, so one that lost the evidence (or restarted)
+//! anywhere after tau drops out (a monotone queue keeps that minimum in
+//! O(1) per sample). Cost: up to 4 filters per sample.
+//!
 //! Why this estimator: it is the one candidate of the offline choice whose
 //! exact fixed-lag form costs O(1) in the record's length per sample and that
-//! needs no look-ahead beyond L: its model is fitted on the past window and
-//! its error at every lag follows from that model. The gated spectral and STFT
+//! needs no look-ahead beyond L: its model is fitted on the past and its
+//! error at every lag follows from that model. The gated spectral and STFT
 //! candidates need their whole window (or record) before they give an output,
 //! so their lag is fixed at a window length and their gate needs the spectrum
 //! of samples not yet seen; interval thresholding needs a decomposition of
@@ -32,43 +53,60 @@
 //! resulting RMSE for each lag beside the causal peers and the offline default.
 //!
 //! # The model follows the signal
-//! The stream keeps the last `window` samples of each axis. The first model is
+//! The stream keeps the last `window` samples of each axis, an exponentially
+//! weighted mean and autocovariances (lags 0..=`denoise.ar_max_order`) of
+//! every sample so far (time constant `memory`, O(p) per sample), and the
+//! exponentially weighted average of the periodograms of consecutive blocks
+//! of B = min(`fit_samples`, `window`) samples (each block's mean removed,
+//! Hann-tapered; one FFT per block, O(log B) per sample). The first model is
 //! fitted when `warmup` samples have arrived, then at twice, four times, ...
-//! that count (each fit on all the samples so far while they fit in the
-//! window), the step growing until it is `refit_every`, and every
-//! `refit_every` from there: a short warm-up, and models that soon rest on
-//! the whole window. A fit is [`crate::kalman::fit_ar_plus_noise`] on the window
-//! (orders 1..=`denoise.ar_max_order` by BIC, R by maximum likelihood, the
-//! likelihood on the oldest `fit_samples` of it), or with a noise model
-//! (`denoise.noise`) [`crate::kalman::fit_ar_given_noise`] with R the model's
-//! white level N^2 fs. The fitted model takes over `handover` samples after
-//! the last sample it was fitted on: it is first run over the whole window
-//! (up to the current sample) so that its state and its last L + 1
-//! innovations are those of a filter that had always run, and the output then
-//! fades linearly from the old model's estimate to the new one's over `blend`
-//! samples (both run meanwhile), so a change of model is no step in the
-//! output.
+//! that count, the step growing until it is `refit_every`, and every
+//! `refit_every` from there. A fit ([`crate::kalman::fit_spectrum`]) ranks
+//! the orders 1..=`denoise.ar_max_order` by BIC with Whittle's likelihood of
+//! the average periodogram (before the first block: of the window), the AR
+//! part of each order and R by noise-compensated Yule-Walker on the
+//! long-memory autocovariances (before the first block: the window's), R
+//! searched over (0, R_max). Two rules make it safe on real records:
+//! - where the likelihood cannot tell white noise from a white AR part (a
+//!   still record: R -> 0 returns the input, R -> R_max a constant, almost
+//!   equally likely), the largest R within 1 nat of the best is taken;
+//!   measured on the static part of a real MEMS record (fast-foav) the fits
+//!   otherwise flip between the two, RMSE 0.40 against 0.045 deg/s;
+//! - the white level of a sensor does not change with the motion, so a fit's
+//!   R may exceed the least R fitted before by 2x at most: on a walk the
+//!   motion fills the finest scale and a window of it looks like white noise
+//!   of 50x the sensor's (RMSE 0.90 against 0.30 raw before this rule).
+//!
+//! With a noise model (`denoise.noise`) R is its white level N^2 fs.
+//!
+//! The fitted model takes over `handover` samples after the last sample it
+//! was fitted on: it is first run over the whole window (up to the current
+//! sample) so that its state and its last L + 1 innovations are those of a
+//! filter that had always run, and the output then fades linearly from the
+//! old model's estimate to the new one's over `blend` samples (both run
+//! meanwhile), so a change of model is no step in the output.
 //!
 //! Until the first model takes over (`warmup + handover` samples), the output
 //! is the input, delayed by L: never worse than raw, and it fades into the
 //! model's output like any change of model.
 //!
 //! # Refit cost and where it runs
-//! A fit costs one FFT of the window, a Whittle evaluation per order and grid
-//! point (O(fit_samples p)) and two exact profiles (O(fit_samples p^2) per
-//! likelihood pass); taking over costs O(window p). With `refit = inline` the
-//! fit runs inside the push that ends the fitted window and that push takes
-//! its time (bounded by the window and `fit_samples`, never by the stream's
-//! length); with `refit = thread` it runs on a `std` thread started at that
-//! push, and the push `handover` later joins it (waiting only if it has not
-//! finished). Both give the same bits: the model and the sample at which it
-//! takes over depend on the data alone.
+//! A fit costs a Whittle evaluation (O(B p)) per order and grid point, and a
+//! golden-section refinement of the two best orders (the same cost per
+//! step); taking over costs O(window p). With `refit = inline` the fit runs
+//! inside the push that starts it and that push takes its time (bounded by B
+//! and the window, never by the stream's length); with `refit = thread` it
+//! runs on a `std` thread started at that push, and the push `handover`
+//! later joins it (waiting only if it has not finished). Both give the same
+//! bits: the model and the sample at which it takes over depend on the data
+//! alone.
 //!
 //! # Conventions
 //! Samples are rows of `axes` values (one per axis); blocks are rows one after
-//! another. Memory per axis: the window (2 x `window` values), and per model
-//! 2 x 2 (L + 1) values for the rings plus the weights; it never grows with
-//! the stream. A non-finite value is an error naming the axis and the
+//! another. Memory per axis: the window (2 x `window` values), one block's
+//! FFT buffers and average periodogram (about 2.5 B values), and per filter
+//! 6 (L + 1) values for the rings plus the weights; it never grows with the
+//! stream. A non-finite value is an error naming the axis and the
 //! sample's index, and leaves the stream as it was (the caller may push a
 //! substitute, e.g. the previous sample); a block is checked whole before any
 //! of it is used.
@@ -77,7 +115,8 @@ use std::thread::JoinHandle;
 
 use crate::config::{Config, RefitMode, StreamConfig};
 use crate::error::Error;
-use crate::kalman::{NoiseFit, StateSpace, SteadyState, fit_ar_given_noise, fit_ar_plus_noise};
+use crate::kalman::{NoiseFit, StateSpace, SteadyState, Whittle, fit_spectrum};
+use crate::model::autocovariance;
 use crate::noise_model::{NoiseModel, per_axis};
 
 /// The last `cap` values of a series, each written twice so that any run of
@@ -121,26 +160,75 @@ impl Recent {
     }
 }
 
-/// A fitted model running on one axis: the filter's state, its last L + 1
+/// The least of the last `cap` values pushed, in O(1) amortised per push
+/// (a monotone queue in a fixed ring: no allocation after construction).
+#[derive(Debug, Clone)]
+struct MinWindow {
+    /// (push number, value), increasing in both from front to back.
+    ring: Vec<(u64, f64)>,
+    front: usize,
+    len: usize,
+    pushed: u64,
+}
+
+impl MinWindow {
+    fn new(cap: usize) -> Self {
+        MinWindow {
+            ring: vec![(0, 0.0); cap],
+            front: 0,
+            len: 0,
+            pushed: 0,
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, v: f64) {
+        let cap = self.ring.len();
+        while self.len > 0 && self.ring[(self.front + self.len - 1) % cap].1 >= v {
+            self.len -= 1;
+        }
+        if self.len > 0 && self.ring[self.front].0 + cap as u64 <= self.pushed {
+            self.front = (self.front + 1) % cap;
+            self.len -= 1;
+        }
+        self.ring[(self.front + self.len) % cap] = (self.pushed, v);
+        self.len += 1;
+        self.pushed += 1;
+    }
+
+    /// The least of the last `cap` values (of all, if fewer).
+    #[inline]
+    fn min(&self) -> f64 {
+        self.ring[self.front].1
+    }
+}
+
+/// One model running on one axis: the filter's state, its last L + 1
 /// predictions and innovations, the fixed-lag weights.
 #[derive(Debug)]
-struct Estimator {
-    fit: NoiseFit,
+struct Filter {
+    mean: f64,
     ss: SteadyState,
     weights: Vec<f64>,
+    /// -ln S / 2: the constant part of each innovation's log-likelihood.
+    half_log_s: f64,
+    inv_s: f64,
     xp: Vec<f64>,
     xf: Vec<f64>,
     pred: Recent,
     innov: Recent,
 }
 
-impl Estimator {
-    fn new(fit: NoiseFit, lag: usize) -> Self {
-        let ss = fit.model.steady_state();
+impl Filter {
+    fn new(model: &StateSpace, mean: f64, lag: usize) -> Self {
+        let ss = model.steady_state();
         let weights = ss.lag_weights(lag);
         let p = ss.order();
-        Estimator {
-            fit,
+        let s = ss.innovation_variance();
+        Filter {
+            mean,
+            half_log_s: -0.5 * s.ln(),
+            inv_s: 1.0 / s,
             ss,
             weights,
             xp: vec![0.0; p],
@@ -150,27 +238,180 @@ impl Estimator {
         }
     }
 
+    /// One sample; returns the innovation's log-likelihood (without the
+    /// constant -ln(2 pi) / 2).
     #[inline]
-    fn step(&mut self, y: f64) {
+    fn step(&mut self, y: f64) -> f64 {
         let x0 = self.xp[0];
-        let e = self.ss.step(y - self.fit.mean, &mut self.xp, &mut self.xf);
+        let e = self.ss.step(y - self.mean, &mut self.xp, &mut self.xf);
         self.pred.push(x0);
         self.innov.push(e);
+        self.half_log_s - 0.5 * e * e * self.inv_s
     }
 
     /// The estimate of the sample `back` steps before the newest, from every
     /// innovation up to the newest (back <= L, back < samples stepped).
     #[inline]
     fn estimate(&self, back: usize) -> f64 {
+        self.estimate_upto(back, back + 1)
+    }
+
+    /// [`Filter::estimate`] from the first `upto` innovations only (those
+    /// before a restart).
+    #[inline]
+    fn estimate_upto(&self, back: usize, upto: usize) -> f64 {
         let x0 = self.pred.last(back + 1)[0];
         let e = self.innov.last(back + 1);
-        let m = self.weights.len().min(back + 1);
+        let m = self.weights.len().min(back + 1).min(upto);
         let s: f64 = self.weights[..m]
             .iter()
             .zip(&e[..m])
             .map(|(w, e)| w * e)
             .sum();
-        self.fit.mean + x0 + s
+        self.mean + x0 + s
+    }
+}
+
+/// Gains on the observation of the fitted model's faster variants (the same
+/// AR part, the process noise raised until the gain is reached).
+const LADDER: [f64; 3] = [0.5, 0.9, 0.99];
+/// Prior log-odds of the fitted model against each faster variant.
+const PRIOR_LOG_ODDS: f64 = 4.6; // ln 100
+/// A fit's white level may exceed the least one fitted before by this
+/// factor at most (module doc).
+const R_CAP: f64 = 2.0;
+/// Below this share the fitted filter is restarted from the likeliest one.
+const RESTART_SHARE: f64 = 1e-3;
+
+/// A fitted model and its faster variants ([`LADDER`]), each weighted by the
+/// evidence of its recent innovations (module doc).
+#[derive(Debug)]
+struct Estimator {
+    fit: NoiseFit,
+    /// The fitted filter first, then the faster ones.
+    filters: Vec<Filter>,
+    /// Exponentially forgotten log-likelihood of each filter, and its prior.
+    ll: Vec<f64>,
+    prior: Vec<f64>,
+    forget: f64,
+    /// Each filter's share at each of the last L + 1 samples, and the least
+    /// of them.
+    shares: Vec<Recent>,
+    least: Vec<MinWindow>,
+    /// Samples stepped, and the sample of each filter's newest restart.
+    steps: u64,
+    restarted: Vec<Option<u64>>,
+    /// Scratch: the shares of this sample.
+    w: Vec<f64>,
+}
+
+impl Estimator {
+    fn new(fit: NoiseFit, lag: usize, memory: usize) -> Self {
+        let slow = Filter::new(&fit.model, fit.mean, lag);
+        let mut filters = vec![];
+        let mut model = fit.model.clone();
+        let mut gain = slow.ss.gain();
+        filters.push(slow);
+        for &target in &LADDER {
+            if gain >= target {
+                continue;
+            }
+            // The process noise raised by factors of 2 until the gain is reached.
+            let mut f = Filter::new(&model, fit.mean, lag);
+            while f.ss.gain() < target && model.ar.sigma2 < 1e12 * fit.model.ar.sigma2.max(1e-300) {
+                model.ar.sigma2 *= 2.0;
+                f = Filter::new(&model, fit.mean, lag);
+            }
+            gain = f.ss.gain();
+            filters.push(f);
+        }
+        let k = filters.len();
+        let mut prior = vec![-PRIOR_LOG_ODDS; k];
+        prior[0] = 0.0;
+        Estimator {
+            fit,
+            filters,
+            ll: vec![0.0; k],
+            prior,
+            forget: 1.0 - 1.0 / memory as f64,
+            shares: (0..k).map(|_| Recent::new(lag + 1)).collect(),
+            least: (0..k).map(|_| MinWindow::new(lag + 1)).collect(),
+            steps: 0,
+            restarted: vec![None; k],
+            w: vec![0.0; k],
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, y: f64) {
+        let k = self.filters.len();
+        let mut best = 0;
+        for i in 0..k {
+            let l = self.filters[i].step(y);
+            self.ll[i] = self.forget * self.ll[i] + l;
+            self.w[i] = self.ll[i] + self.prior[i];
+            if self.w[i] > self.w[best] {
+                best = i;
+            }
+        }
+        let top = self.w[best];
+        let mut total = 0.0;
+        for v in self.w.iter_mut() {
+            *v = (*v - top).exp();
+            total += *v;
+        }
+        for v in self.w.iter_mut() {
+            *v /= total;
+        }
+        if self.w[0] < RESTART_SHARE && best > 0 {
+            // The fitted model has lost the signal (a step, a burst, motion
+            // after a still warm-up): it and every filter slower than the
+            // likeliest restart from that one's state, their evidence level
+            // with it.
+            let (slower, rest) = self.filters.split_at_mut(best);
+            for (i, f) in slower.iter_mut().enumerate() {
+                f.xp.copy_from_slice(&rest[0].xp);
+                self.ll[i] = self.ll[best];
+                self.restarted[i] = Some(self.steps);
+                self.w[best] += self.w[i];
+                self.w[i] = 0.0;
+            }
+        }
+        for ((r, m), &v) in self.shares.iter_mut().zip(&mut self.least).zip(&self.w) {
+            r.push(v);
+            m.push(v);
+        }
+        self.steps += 1;
+    }
+
+    /// The estimate of the sample `back` steps before the newest: the
+    /// filters' fixed-lag estimates weighted by each one's least share from
+    /// that sample to the newest. A filter's smoothing sum is only as good as
+    /// its model over all the innovations it adds up: one that lost the
+    /// evidence (or restarted: share 0) anywhere after the sample drops out.
+    #[inline]
+    fn estimate(&self, back: usize) -> f64 {
+        let (mut sum, mut total) = (0.0, 0.0);
+        for (i, f) in self.filters.iter().enumerate() {
+            let w = if back + 1 == self.shares[i].cap {
+                self.least[i].min()
+            } else {
+                self.shares[i]
+                    .last(back + 1)
+                    .iter()
+                    .fold(1.0f64, |m, &v| m.min(v))
+            };
+            if w > 1e-12 {
+                sum += w * f.estimate(back);
+                total += w;
+            }
+        }
+        if total > 0.0 {
+            sum / total
+        } else {
+            let last = self.filters.len() - 1;
+            self.filters[last].estimate(back)
+        }
     }
 }
 
@@ -191,10 +432,100 @@ impl Job {
     }
 }
 
+/// Exponentially weighted mean and autocovariances (lags 0..=pmax) of all
+/// the samples so far, with memory `1 / (1 - lambda)` samples: O(pmax) per
+/// sample. Samples are taken about the first one, so that a large mean does
+/// not cancel the variance.
+#[derive(Debug, Clone)]
+struct History {
+    lambda: f64,
+    origin: Option<f64>,
+    /// Weights of the mean and of each lag's products.
+    w: Vec<f64>,
+    sum: f64,
+    products: Vec<f64>,
+    lagged: Recent,
+}
+
+impl History {
+    fn new(max_lag: usize, lambda: f64) -> Self {
+        History {
+            lambda,
+            origin: None,
+            w: vec![0.0; max_lag + 1],
+            sum: 0.0,
+            products: vec![0.0; max_lag + 1],
+            lagged: Recent::new(max_lag + 1),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, y: f64) {
+        let c = *self.origin.get_or_insert(y);
+        let v = y - c;
+        self.lagged.push(v);
+        let l = self.lambda;
+        self.sum = l * self.sum + v;
+        let m = self.lagged.len;
+        let recent = self.lagged.last(m);
+        for k in 0..m {
+            self.w[k] = l * self.w[k] + 1.0;
+            self.products[k] = l * self.products[k] + v * recent[m - 1 - k];
+        }
+    }
+
+    /// (mean, autocovariances at lags 0..=max_lag).
+    fn moments(&self) -> (f64, Vec<f64>) {
+        let mean = self.sum / self.w[0];
+        let gamma = self
+            .products
+            .iter()
+            .zip(&self.w)
+            .map(|(p, w)| if *w > 0.0 { p / w - mean * mean } else { 0.0 })
+            .collect();
+        (mean + self.origin.unwrap_or(0.0), gamma)
+    }
+}
+
+/// The average periodogram of the blocks, with the FFT plan and buffers of
+/// one block.
+struct Blocks {
+    average: Whittle,
+    fft: std::sync::Arc<dyn realfft::RealToComplex<f64>>,
+    input: Vec<f64>,
+    output: Vec<rustfft::num_complex::Complex<f64>>,
+    scratch: Vec<rustfft::num_complex::Complex<f64>>,
+}
+
+impl Blocks {
+    fn new(n: usize) -> Self {
+        let fft = realfft::RealFftPlanner::<f64>::new().plan_fft_forward(n);
+        Blocks {
+            average: Whittle::empty(n),
+            input: fft.make_input_vec(),
+            output: fft.make_output_vec(),
+            scratch: fft.make_scratch_vec(),
+            fft,
+        }
+    }
+}
+
+impl std::fmt::Debug for Blocks {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Blocks")
+            .field("len", &self.input.len())
+            .field("weight", &self.average.weight())
+            .finish()
+    }
+}
+
 /// One axis of the stream.
 #[derive(Debug)]
 struct Axis {
     window: Recent,
+    history: History,
+    /// Average periodogram of the blocks so far (exponential memory).
+    blocks: Blocks,
     /// The model in use (None: the input passes through).
     current: Option<Estimator>,
     /// The model being faded out (its own None: the pass-through), and how
@@ -204,6 +535,8 @@ struct Axis {
     pending: Option<(u64, Job)>,
     /// White noise variance of the axis's noise model, if any.
     white: Option<f64>,
+    /// The least white level fitted so far (module doc).
+    r_floor: Option<f64>,
     refits: u64,
 }
 
@@ -215,8 +548,12 @@ struct Sizes {
     warmup: usize,
     handover: usize,
     blend: usize,
-    fit_samples: usize,
     max_order: usize,
+    lambda: f64,
+    /// Length of the blocks of the average periodogram.
+    block: usize,
+    /// Memory of the evidence for each filter of a model.
+    evidence: usize,
 }
 
 /// A streaming denoiser for `axes` axes at a fixed rate (module doc).
@@ -278,8 +615,10 @@ impl Stream {
             warmup: samples("stream.warmup", sc.warmup, fs, 64.max(8 * max_order))?.min(window),
             handover: samples("stream.handover", sc.handover, fs, 0)?,
             blend: samples("stream.blend", sc.blend, fs, 0)?,
-            fit_samples: sc.fit_samples,
             max_order,
+            lambda: (-1.0 / samples("stream.memory", sc.memory, fs, 1)? as f64).exp(),
+            block: sc.fit_samples.min(window),
+            evidence: ((0.5 * fs).round() as usize).max(16),
         };
         let white: Vec<Option<f64>> = match &cfg.denoise.noise {
             Some(models) => per_axis(models, axes)?
@@ -295,10 +634,13 @@ impl Stream {
             .into_iter()
             .map(|white| Axis {
                 window: Recent::new(window),
+                history: History::new(max_order, sizes.lambda),
+                blocks: Blocks::new(sizes.block),
                 current: None,
                 fading: None,
                 pending: None,
                 white,
+                r_floor: None,
                 refits: 0,
             })
             .collect::<Vec<_>>();
@@ -433,6 +775,10 @@ impl Stream {
         let sizes = self.sizes;
         for (a, axis) in self.axes.iter_mut().enumerate() {
             axis.window.push(sample[a]);
+            axis.history.push(sample[a]);
+            if (t + 1) % sizes.block as u64 == 0 {
+                axis.add_block(sizes);
+            }
             if let Some(e) = axis.current.as_mut() {
                 e.step(sample[a]);
             }
@@ -467,12 +813,47 @@ impl Stream {
 }
 
 impl Axis {
+    /// The newest block's periodogram joins the average: its own mean
+    /// removed, Hann-tapered (scaled by sqrt(8/3) to keep the power), so
+    /// that a strong line (a swing) leaks less into the bins beside it
+    /// (measured on a swing: RMSE 0.099 against 0.147 deg/s untapered). No
+    /// allocation: the plan and buffers are the axis's own.
+    fn add_block(&mut self, sizes: Sizes) {
+        let y = self.window.last(sizes.block);
+        let n = y.len();
+        let m = y.iter().sum::<f64>() / n as f64;
+        let scale = (8.0f64 / 3.0).sqrt();
+        let b = &mut self.blocks;
+        for (k, (dst, v)) in b.input.iter_mut().zip(y).enumerate() {
+            let w = (std::f64::consts::PI * k as f64 / n as f64).sin().powi(2);
+            *dst = (v - m) * w * scale;
+        }
+        b.fft
+            .process_with_scratch(&mut b.input, &mut b.output, &mut b.scratch)
+            .expect("buffer lengths match the plan");
+        b.average
+            .add_spectrum(&b.output, sizes.lambda.powi(sizes.block as i32));
+    }
+
     fn start_fit(&mut self, at: u64, sizes: Sizes, mode: RefitMode) {
         let len = self.window.len;
         let white = self.white;
-        let fit = move |y: &[f64]| match white {
-            Some(r) => fit_ar_given_noise(y, 1, sizes.max_order, r, sizes.fit_samples),
-            None => fit_ar_plus_noise(y, 1, sizes.max_order, sizes.fit_samples),
+        let p = sizes.max_order;
+        // After the first block: the average periodogram and the long
+        // memory's autocovariances; before it, the window's own.
+        let history = (self.blocks.average.weight() > 0.0)
+            .then(|| (self.blocks.average.clone(), self.history.moments()));
+        let r_cap = self.r_floor.map(|r| R_CAP * r);
+        let fit = move |y: &[f64]| {
+            let (spectrum, (mu, gamma)) = match history {
+                Some(h) => h,
+                None => {
+                    let mu = y.iter().sum::<f64>() / y.len() as f64;
+                    let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
+                    (Whittle::new(&yc), (mu, autocovariance(&yc, p)))
+                }
+            };
+            fit_spectrum(&spectrum, &gamma, mu, 1, p, white, r_cap)
         };
         let job = match mode {
             RefitMode::Inline => Job::Done(fit(self.window.last(len))),
@@ -492,7 +873,10 @@ impl Axis {
         let Some(fit) = fit else {
             return;
         };
-        let mut est = Estimator::new(fit, sizes.lag);
+        if fit.model.r > 0.0 {
+            self.r_floor = Some(self.r_floor.map_or(fit.model.r, |f| f.min(fit.model.r)));
+        }
+        let mut est = Estimator::new(fit, sizes.lag, sizes.evidence);
         for &y in self.window.last(self.window.len) {
             est.step(y);
         }

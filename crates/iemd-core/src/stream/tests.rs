@@ -83,7 +83,7 @@ fn fixed_lag_estimates_match_the_filter_and_the_smoother() {
     let reference = run(&ss, y, true);
     let smoothed = reference.smoothed.unwrap();
     for lag in [0usize, 3, 40, 400] {
-        let mut e = Estimator::new(fit.clone(), lag);
+        let mut e = Filter::new(&fit.model, fit.mean, lag);
         let mut got = Vec::new();
         for &v in y {
             e.step(v);
@@ -331,4 +331,95 @@ fn a_constant_input_passes_through() {
     let out = per_sample(&mut s, &[3.25; 1000]);
     assert!(out.iter().all(|&v| v == 3.25));
     assert_eq!(out.len(), 1000);
+}
+
+#[test]
+fn the_least_of_a_window_matches_a_scan() {
+    let mut m = MinWindow::new(7);
+    let mut all = Vec::new();
+    let mut x = 0.3f64;
+    for i in 0..500 {
+        x = (x * 3.7 + 0.11).fract();
+        let v = if i % 50 < 3 { 0.0 } else { x };
+        m.push(v);
+        all.push(v);
+        let from = all.len().saturating_sub(7);
+        let want = all[from..].iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        assert_eq!(m.min(), want, "after {i} pushes");
+    }
+}
+
+#[test]
+fn a_stream_is_send() {
+    fn send<T: Send>() {}
+    send::<Stream>();
+}
+
+/// White noise plus `motion`, 100 Hz, the motion zero for the first 20 s.
+fn still_then(motion: impl Fn(f64) -> f64, seconds: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let (noise, truth) = record("static", seconds, 1, seed);
+    let m: Vec<f64> = (0..noise[0].len())
+        .map(|k| {
+            let t = k as f64 / 100.0;
+            if t < 20.0 { 0.0 } else { motion(t - 20.0) }
+        })
+        .collect();
+    let y = noise[0]
+        .iter()
+        .zip(&truth[0])
+        .zip(&m)
+        .map(|((n, t), m)| n - t + m)
+        .collect();
+    (y, m)
+}
+
+/// A model fitted on a still start meets a step, a turn and a fast
+/// broadband motion: the ladder follows each, so no output is a slow ramp
+/// (each came out at 10-35x the raw error without it), and the still parts
+/// are smoothed.
+#[test]
+fn motion_after_a_still_start_is_followed() {
+    let cases: [(&str, Box<dyn Fn(f64) -> f64>); 3] = [
+        ("step", Box::new(|t| if t < 30.0 { 30.0 } else { -10.0 })),
+        (
+            "turn",
+            Box::new(|t| {
+                if t < 3.0 {
+                    120.0 * (std::f64::consts::PI * t / 3.0).sin()
+                } else {
+                    0.0
+                }
+            }),
+        ),
+        (
+            "walk",
+            Box::new(|t| 150.0 * (t * 11.0).sin() * (t * 2.3).cos() + 80.0 * (t * 29.0).sin()),
+        ),
+    ];
+    for (name, motion) in cases {
+        let (y, truth) = still_then(motion, 80.0, 31);
+        for lag in [0.0, 0.5] {
+            let mut s = Stream::new(1, 100.0, &cfg(lag, 30.0, 10.0, 2.0)).unwrap();
+            let out = per_sample(&mut s, &y);
+            let raw = rmse(&y, &truth);
+            let got = rmse(&out, &truth);
+            assert!(got < raw, "{name} at lag {lag}: {got} vs raw {raw}");
+            let still = rmse(&out[300..2000], &truth[300..2000]);
+            assert!(still < 0.5 * raw, "{name}: still part {still} vs raw {raw}");
+        }
+    }
+}
+
+/// A still record whose noise the likelihood cannot split from a white AR
+/// part: the smoothest model the data do not reject is taken, so the
+/// output is far below the raw error (R -> 0 would return the input).
+#[test]
+fn a_still_record_is_smoothed() {
+    let (y, truth) = record("static", 300.0, 1, 41);
+    let mut s = Stream::new(1, 100.0, &Config::default()).unwrap();
+    let out = per_sample(&mut s, &y[0]);
+    let tail = 6000..y[0].len();
+    let raw = rmse(&y[0][tail.clone()], &truth[0][tail.clone()]);
+    let got = rmse(&out[tail.clone()], &truth[0][tail]);
+    assert!(got < 0.3 * raw, "still: {got} vs raw {raw}");
 }
