@@ -379,7 +379,8 @@ fn still_then(motion: impl Fn(f64) -> f64, seconds: f64, seed: u64) -> (Vec<f64>
 /// are smoothed.
 #[test]
 fn motion_after_a_still_start_is_followed() {
-    let cases: [(&str, Box<dyn Fn(f64) -> f64>); 3] = [
+    type Motion = Box<dyn Fn(f64) -> f64>;
+    let cases: [(&str, Motion); 3] = [
         ("step", Box::new(|t| if t < 30.0 { 30.0 } else { -10.0 })),
         (
             "turn",
