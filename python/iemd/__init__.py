@@ -579,6 +579,10 @@ def _stream_option(field: str, value: Any, func: str) -> Any:
         return mode
     if field in ("fit_samples", "ar_max_order"):
         return _int(value, field, func, 0, 2**62)
+    if field == "ladder":
+        if not isinstance(value, (bool, np.bool_)):
+            raise TypeError(f"{func}() ladder must be a bool, got {type(value).__name__}")
+        return bool(value)
     seconds = _real(value, field, func)
     if not np.isfinite(seconds):
         # JSON has no NaN or inf: refused here, naming the option.
@@ -617,19 +621,26 @@ class Stream:
 
     Each axis is an AR(p) signal plus white noise; the output for sample t is
     the fixed-lag Kalman smoother's estimate from the samples up to t + lag
-    (at lag 0 the causal Kalman filter). The model is fitted on the recent
-    samples (at most ``window`` seconds) once ``warmup`` seconds have
-    arrived, again at 2, 4, 8, ... times that, and every ``refit_every``
-    seconds once the step reaches it; a new model takes over ``handover``
-    seconds after the samples it was fitted on and is cross-faded in over
-    ``blend`` seconds, so a change of model is no step in the output. Until
-    the first model takes over (``warmup + handover``), the output is the
-    input delayed by the lag. Memory and the cost of a sample do not grow
-    with the stream; a refit costs about one FFT and a few likelihood passes
-    over the window, inside the push that completes its samples
+    (at lag 0 the causal Kalman filter), taken beside faster variants of the
+    same model (gains 0.5, 0.9, 0.99 on the observation) and weighted by the
+    evidence of their recent innovations, so that motion the model has not
+    seen (a turn after a still start, a step) is followed rather than
+    smoothed into a ramp (``ladder=False``: the fitted model alone). A model
+    is fitted to the average periodogram of the blocks of ``fit_samples``
+    samples so far and to long-memory autocovariances (time constant
+    ``memory``; before the first block, to the recent ``window``) once
+    ``warmup`` seconds have arrived, again at 2, 4, 8, ... times that, and
+    every ``refit_every`` seconds once the step reaches it; a new model takes
+    over ``handover`` seconds after the samples it was fitted on and is
+    cross-faded in over ``blend`` seconds, so a change of model is no step in
+    the output. Until the first model takes over (``warmup + handover``), the
+    output is the input delayed by the lag. Memory and the cost of a sample
+    do not grow with the stream; a refit costs a few Whittle likelihood
+    scans of one block's periodogram, inside the push that starts it
     (``refit="inline"``) or on a thread (``refit="thread"``; the push
     ``handover`` later waits for it only if it has not finished): the same
-    output either way.
+    output either way. The Rust module doc of ``iemd_core::stream`` gives
+    the formulas.
 
     The rows returned by the pushes and then by :meth:`finish`, concatenated,
     are the denoised input row for row: the push of sample t returns the
@@ -656,10 +667,11 @@ class Stream:
     **options
         The ``stream`` settings by name (their defaults are
         ``iemd.default_config()["stream"]``), times in seconds:
-        ``window`` (the samples a fit sees), ``warmup`` (at most
+        ``window`` (the recent samples kept), ``warmup`` (at most
         ``window``), ``refit_every``, ``handover``, ``blend`` (``handover +
         blend`` shorter than ``warmup`` and ``refit_every``),
-        ``fit_samples`` (the samples entering a fit's likelihood),
+        ``memory`` (the autocovariances' time constant), ``fit_samples``
+        (the length of the periodogram's blocks), ``ladder`` (bool),
         ``refit="inline"`` (default) or ``"thread"``; or a dict
         ``stream={...}``; and ``ar_max_order`` (AR orders 1.. that are
         tried, by BIC; default 10). An unknown keyword raises ``TypeError``;

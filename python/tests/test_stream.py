@@ -198,7 +198,9 @@ def test_at_lag_0_the_output_is_the_kalman_filter_of_the_model_in_use() -> None:
     from scipy's Riccati solver."""
     x, _ = record(seconds=40.0, axes=2, seed=2)
     window, blend = 1000, 30
-    st = iemd.Stream(FS, 2, lag=0.0, **QUICK)
+    # ladder=False: the fitted model alone (the default adds faster variants
+    # of it, weighted by their evidence).
+    st = iemd.Stream(FS, 2, lag=0.0, ladder=False, **QUICK)
     y = np.empty_like(x)
     adopted: list[tuple[int, list[dict]]] = []
     for t, row in enumerate(x):
@@ -238,7 +240,7 @@ def test_the_filter_matches_statsmodels_on_a_model_the_stream_fitted() -> None:
     from scipy.linalg import solve_discrete_are
 
     x, _ = record(seconds=40.0, axes=1, seed=2)
-    st = iemd.Stream(FS, 1, lag=0.0, **QUICK)
+    st = iemd.Stream(FS, 1, lag=0.0, ladder=False, **QUICK)
     y = np.empty(len(x))
     adopted = []
     for t, row in enumerate(x):
@@ -371,10 +373,10 @@ def test_push_after_finish_is_a_value_error() -> None:
     ("options", "match"),
     [
         ({"lag": -0.1}, "lag"),
-        ({"lag": 40.0}, "window"),  # a window must hold lag + 1 samples
+        ({"lag": 100.0}, "window"),  # a window (90 s) must hold lag + 1 samples
         ({"window": -1.0}, "window"),
         ({"window": 0.1}, "window"),  # too short at this rate
-        ({"warmup": 40.0}, "warmup"),  # longer than the window
+        ({"warmup": 100.0}, "warmup"),  # longer than the window
         ({"handover": 3.0, "blend": 0.5, "warmup": 2.0}, "handover"),
         ({"refit_every": 0.0}, "refit_every"),
         ({"blend": float("nan")}, "blend"),
@@ -417,3 +419,20 @@ def test_the_offline_denoiser_refuses_the_stream_settings() -> None:
     x, _ = record(axes=1)
     with pytest.raises(TypeError, match="window"):
         iemd.denoise(x[:, 0], fs=FS, window=5.0)
+
+
+def test_the_ladder_follows_a_turn_after_a_still_start():
+    """A model fitted on a still start smooths the turn that follows into a
+    ramp; the default's faster variants follow it (below raw), the fitted
+    model alone (ladder=False) does not."""
+    noise = iemd.simulate("static", preset="3dm-10a", duration=60.0, fs=FS, seed=9)
+    t = np.arange(noise["gyro"].shape[0]) / FS
+    truth = np.where((t > 20) & (t < 23), 120.0 * np.sin(np.pi * (t - 20) / 3), 0.0)
+    x = noise["gyro"][:, 0] - noise["truth"][:, 0] + truth
+    raw = np.sqrt(np.mean((x - truth) ** 2))
+    out = {}
+    for ladder in (True, False):
+        st = iemd.Stream(FS, 1, lag=0.0, ladder=ladder)
+        y = np.concatenate([st.push(x), st.finish()])[:, 0]
+        out[ladder] = np.sqrt(np.mean((y - truth) ** 2))
+    assert out[True] < raw < out[False], (out, raw)

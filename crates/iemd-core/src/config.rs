@@ -212,6 +212,11 @@ pub struct StreamConfig {
     pub fit_samples: usize,
     /// Inline or on a thread. Default inline.
     pub refit: RefitMode,
+    /// Run faster variants of each model beside it, weighted by the
+    /// evidence of their innovations, so that motion the model has not seen
+    /// (a turn after a still start, a step) is followed ([`crate::stream`]).
+    /// false: the fitted model's fixed-lag smoother alone. Default true.
+    pub ladder: bool,
 }
 
 impl Default for StreamConfig {
@@ -226,6 +231,7 @@ impl Default for StreamConfig {
             memory: 600.0,
             fit_samples: 8192,
             refit: RefitMode::Inline,
+            ladder: true,
         }
     }
 }

@@ -306,13 +306,13 @@ struct Estimator {
 }
 
 impl Estimator {
-    fn new(fit: NoiseFit, lag: usize, memory: usize) -> Self {
+    fn new(fit: NoiseFit, lag: usize, memory: usize, ladder: bool) -> Self {
         let slow = Filter::new(&fit.model, fit.mean, lag);
         let mut filters = vec![];
         let mut model = fit.model.clone();
         let mut gain = slow.ss.gain();
         filters.push(slow);
-        for &target in &LADDER {
+        for &target in LADDER.iter().filter(|_| ladder) {
             if gain >= target {
                 continue;
             }
@@ -554,6 +554,7 @@ struct Sizes {
     block: usize,
     /// Memory of the evidence for each filter of a model.
     evidence: usize,
+    ladder: bool,
 }
 
 /// A streaming denoiser for `axes` axes at a fixed rate (module doc).
@@ -619,6 +620,7 @@ impl Stream {
             lambda: (-1.0 / samples("stream.memory", sc.memory, fs, 1)? as f64).exp(),
             block: sc.fit_samples.min(window),
             evidence: ((0.5 * fs).round() as usize).max(16),
+            ladder: sc.ladder,
         };
         let white: Vec<Option<f64>> = match &cfg.denoise.noise {
             Some(models) => per_axis(models, axes)?
@@ -876,7 +878,7 @@ impl Axis {
         if fit.model.r > 0.0 {
             self.r_floor = Some(self.r_floor.map_or(fit.model.r, |f| f.min(fit.model.r)));
         }
-        let mut est = Estimator::new(fit, sizes.lag, sizes.evidence);
+        let mut est = Estimator::new(fit, sizes.lag, sizes.evidence, sizes.ladder);
         for &y in self.window.last(self.window.len) {
             est.step(y);
         }
