@@ -11,6 +11,11 @@
 // Index loops mirror the formulas (G[i][j], phi[k]) in the linear algebra.
 #![allow(clippy::needless_range_loop)]
 
+// The README's example runs as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
+
 pub mod allan;
 pub mod config;
 pub mod denoise;

@@ -7,13 +7,22 @@
 //! (or `0`, `off`) to run everything on the calling thread; the number of
 //! threads otherwise follows rayon (`RAYON_NUM_THREADS`, or a pool the caller
 //! installs, as the CLI's `--threads` does).
+//!
+//! Without the `parallel` feature (on by default) there is no rayon: every
+//! function here runs its items one after the other on the calling thread,
+//! with the same results, bit for bit.
 
+#[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
 const ENV_SWITCH: &str = "IEMD_PARALLELISM";
 
-/// Whether parallel execution is enabled (on unless `IEMD_PARALLELISM` says off).
+/// Whether parallel execution is enabled: on unless `IEMD_PARALLELISM` says
+/// off, and always off when the crate is built without the `parallel` feature.
 pub fn enabled() -> bool {
+    if !cfg!(feature = "parallel") {
+        return false;
+    }
     match std::env::var(ENV_SWITCH) {
         Ok(v) => !matches!(
             v.trim().to_ascii_lowercase().as_str(),
@@ -31,11 +40,11 @@ where
     R: Send,
     F: Fn(&T) -> R + Sync + Send,
 {
+    #[cfg(feature = "parallel")]
     if enabled() && items.len() > 1 {
-        items.par_iter().map(f).collect()
-    } else {
-        items.iter().map(f).collect()
+        return items.par_iter().map(f).collect();
     }
+    items.iter().map(f).collect()
 }
 
 /// [`map`] when `parallel` holds, else on the calling thread (what a caller
@@ -73,11 +82,11 @@ where
     RA: Send,
     RB: Send,
 {
+    #[cfg(feature = "parallel")]
     if enabled() {
-        rayon::join(a, b)
-    } else {
-        (a(), b())
+        return rayon::join(a, b);
     }
+    (a(), b())
 }
 
 /// [`map_if`] that also reports progress: `progress(done, total)` is called
@@ -103,6 +112,23 @@ where
         progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
         r
     })
+}
+
+/// `f()` in a rayon pool of `threads` threads; built without the `parallel`
+/// feature there is no pool and `f` runs on the calling thread.
+#[cfg(test)]
+pub(crate) fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    #[cfg(feature = "parallel")]
+    return rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f);
+    #[cfg(not(feature = "parallel"))]
+    {
+        let _ = threads;
+        f()
+    }
 }
 
 #[cfg(test)]

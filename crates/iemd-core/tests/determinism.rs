@@ -1,5 +1,6 @@
 //! Results do not depend on the number of threads, nor on the run: the axes
 //! of `denoise_axes` and `decompose_axes` in rayon pools of 1 and 2 threads
+//! (on the calling thread without the `parallel` feature)
 //! give the same bits as each axis alone on the calling thread, and a second
 //! run gives the same bits again.
 
@@ -20,6 +21,22 @@ fn axes(n: usize) -> Vec<Vec<f64>> {
                 .collect()
         })
         .collect()
+}
+
+/// `f()` in a rayon pool of `threads` threads; built without the `parallel`
+/// feature there is no pool and `f` runs on the calling thread.
+fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    #[cfg(feature = "parallel")]
+    return rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f);
+    #[cfg(not(feature = "parallel"))]
+    {
+        let _ = threads;
+        f()
+    }
 }
 
 fn bits(d: &Denoised) -> Vec<u64> {
@@ -43,11 +60,7 @@ fn denoise_is_bit_identical_across_pools_and_runs() {
             .map(|x| bits(&denoise(x, 100.0, &cfg).unwrap()))
             .collect();
         for threads in [1, 2, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let out = pool.install(|| denoise_axes(&refs, 100.0, &cfg).unwrap());
+            let out = in_pool(threads, || denoise_axes(&refs, 100.0, &cfg).unwrap());
             let got: Vec<Vec<u64>> = out.iter().map(bits).collect();
             assert!(got == alone, "{scheme:?} with {threads} threads differs");
             // The reports too (risks, models), through their JSON.
@@ -69,11 +82,7 @@ fn decompose_is_bit_identical_across_pools() {
     let cfg = Config::default().emd;
     let alone: Vec<_> = refs.iter().map(|x| decompose(x, &cfg).unwrap()).collect();
     for threads in [1, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        let out = pool.install(|| decompose_axes(&refs, &cfg).unwrap());
+        let out = in_pool(threads, || decompose_axes(&refs, &cfg).unwrap());
         // PartialEq on f64 vectors: equal values; to_bits for -0.0 vs 0.0.
         for (a, b) in out.iter().zip(&alone) {
             assert_eq!(a.diagnostics, b.diagnostics);

@@ -480,11 +480,7 @@ fn every_candidate_is_deterministic_across_thread_counts() {
         .collect();
     let x = sensor(&truth, 3);
     let run = |threads: usize, cfg: &Config| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| denoise(&x, 100.0, cfg).unwrap())
+        crate::parallel::in_pool(threads, || denoise(&x, 100.0, cfg).unwrap())
     };
     for cfg in [Config::default(), with_model(model_3dm())] {
         let a = run(1, &cfg);

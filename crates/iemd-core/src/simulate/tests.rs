@@ -36,11 +36,7 @@ fn same_seed_same_bits_whatever_the_threads_and_axes() {
     )
     .unwrap();
     let a = simulate(&s).unwrap();
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let b = one.install(|| simulate(&s).unwrap());
+    let b = crate::parallel::in_pool(1, || simulate(&s).unwrap());
     assert_eq!(a, b);
     // Axis 0 of a 3-axis run is axis 0 of a 1-axis run.
     let single = simulate(&Simulation {
