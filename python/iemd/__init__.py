@@ -1053,3 +1053,10 @@ def simulate(
     out: dict[str, Any] = _iemd.simulate(json.dumps(spec), preset, duration, rate, seed, n_axes)
     return out
 
+
+
+def __dir__() -> list[str]:
+    """The public API (``__all__``) and the module's dunder attributes, not the
+    names the implementation imports (``np``, ``json``, ``Any``, ...)."""
+    dunders = {n for n in globals() if n.startswith("__") and n.endswith("__")}
+    return sorted(set(__all__) | dunders)

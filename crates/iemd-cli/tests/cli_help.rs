@@ -21,14 +21,24 @@ fn help_lists_the_subcommands() {
     }
 }
 
+/// `version` of `[workspace.package]` in the top-level Cargo.toml, read from
+/// the file (the one place the version is written).
+fn workspace_version() -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../Cargo.toml");
+    let manifest: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    manifest["workspace"]["package"]["version"]
+        .as_str()
+        .unwrap()
+        .to_string()
+}
+
 #[test]
 fn version_and_usage_errors() {
     let out = iemd(&["--version"]);
     assert!(out.status.success());
-    assert!(
-        String::from_utf8(out.stdout)
-            .unwrap()
-            .contains(env!("CARGO_PKG_VERSION"))
+    assert_eq!(
+        String::from_utf8(out.stdout).unwrap(),
+        format!("iemd {}\n", workspace_version())
     );
     // A usage error is bad input: exit code 2.
     assert_eq!(iemd(&["decompose"]).status.code(), Some(2));

@@ -32,7 +32,8 @@ use error::Error;
 type Imfs<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
 fn parse_config(config_json: &str) -> Result<Config, Error> {
-    let cfg: Config = serde_json::from_str(config_json)?;
+    let mut de = serde_json::Deserializer::from_str(config_json);
+    let cfg: Config = serde_path_to_error::deserialize(&mut de)?;
     cfg.validate()?;
     Ok(cfg)
 }
