@@ -6,7 +6,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use iemd_core::ins::{Ins, InsConfig, State, attitude_step, quat_from_euler};
+use iemd_core::ins::{Ins, InsConfig, State, UnitQuaternion, attitude_step};
 
 const N: usize = 1000;
 const DT: f64 = 0.01;
@@ -33,7 +33,11 @@ fn bench(c: &mut Criterion) {
         ("step_flat", InsConfig::flat(9.80665), [0.0; 3]),
     ] {
         let ins = Ins::new(cfg).unwrap();
-        let mut st0 = State::new(quat_from_euler(0.05, -0.1, 1.2), [10.0, 1.0, 0.0], pos);
+        let mut st0 = State::new(
+            UnitQuaternion::from_euler_angles(0.05, -0.1, 1.2),
+            [10.0, 1.0, 0.0],
+            pos,
+        );
         st0.prime(&ins, xs[0].0, xs[0].1);
         g.bench_function(name, |b| {
             b.iter(|| {
@@ -47,7 +51,7 @@ fn bench(c: &mut Criterion) {
     }
     g.bench_function("attitude_step", |b| {
         b.iter(|| {
-            let mut q = quat_from_euler(0.05, -0.1, 1.2);
+            let mut q = UnitQuaternion::from_euler_angles(0.05, -0.1, 1.2);
             for k in 1..N {
                 q = attitude_step(q, black_box(xs[k - 1].0), black_box(xs[k].0), DT);
             }

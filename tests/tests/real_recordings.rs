@@ -8,7 +8,7 @@ mod common;
 
 use std::path::Path;
 
-use iemd_core::ins::{attitude_step, quat_conj, quat_mul, rotation_angle};
+use iemd_core::ins::{UnitQuaternion, attitude_step};
 use iemd_core::{Config, Scheme, denoise};
 
 const SCHEMES: [(&str, Option<Scheme>); 5] = [
@@ -49,12 +49,12 @@ fn denoised(x: &[f64], fs: f64, scheme: Option<Scheme>) -> Vec<f64> {
 /// Rotation angle (deg) between the first and the last attitude integrated from
 /// the gyros (deg/s) on the time stamps `t`.
 fn attitude_drift_deg(t: &[f64], g: &[Vec<f64>; 3]) -> f64 {
-    let mut q = [1.0, 0.0, 0.0, 0.0];
+    let mut q = UnitQuaternion::identity();
     for k in 1..t.len() {
         let w = |i: usize| [g[0][i], g[1][i], g[2][i]].map(f64::to_radians);
         q = attitude_step(q, w(k - 1), w(k), t[k] - t[k - 1]);
     }
-    rotation_angle(quat_mul(quat_conj([1.0, 0.0, 0.0, 0.0]), q)).to_degrees()
+    q.angle().to_degrees()
 }
 
 fn median_dt(t: &[f64]) -> f64 {

@@ -8,7 +8,7 @@
 //!
 //! `cargo run --release -p iemd-core --example realtime_attitude`
 
-use iemd_core::ins::{attitude_step, quat_conj, quat_mul, rotation_angle};
+use iemd_core::ins::{UnitQuaternion, attitude_step};
 use iemd_core::{Config, Error, Profile, Simulation, Stream, simulate};
 
 const FS: f64 = 200.0;
@@ -18,15 +18,15 @@ const REPORT_AT: [f64; 4] = [30.0, 60.0, 120.0, SECONDS];
 
 /// Integrates deg/s rows one at a time; keeps the attitude after every sample.
 struct Attitude {
-    q: [f64; 4],
+    q: UnitQuaternion<f64>,
     prev: Option<[f64; 3]>,
-    history: Vec<[f64; 4]>,
+    history: Vec<UnitQuaternion<f64>>,
 }
 
 impl Attitude {
     fn new() -> Self {
         Attitude {
-            q: [1.0, 0.0, 0.0, 0.0],
+            q: UnitQuaternion::identity(),
             prev: None,
             history: Vec::new(),
         }
@@ -43,8 +43,8 @@ impl Attitude {
 }
 
 /// The angle between two attitudes, deg.
-fn error_deg(a: [f64; 4], b: [f64; 4]) -> f64 {
-    rotation_angle(quat_mul(quat_conj(a), b)).to_degrees()
+fn error_deg(a: UnitQuaternion<f64>, b: UnitQuaternion<f64>) -> f64 {
+    a.angle_to(&b).to_degrees()
 }
 
 /// The navigation loop: each gyro sample into the stream, the sample it returns

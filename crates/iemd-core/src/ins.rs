@@ -5,10 +5,19 @@
 //! - Navigation frame n: local level, x north, y east, z down (NED). Body frame b:
 //!   forward, right, down (FRD), the axes of the IMU (the simulator's `vehicle`
 //!   profile uses the same frames).
+//! - Types: vectors are [`nalgebra::Vector3<f64>`] and attitudes
+//!   [`nalgebra::UnitQuaternion<f64>`] (re-exported here as [`Vector3`] and
+//!   [`UnitQuaternion`]), the types of the Rust navigation crates (the `ahrs` crate's
+//!   filters take and return them). Inputs are `impl Into<Vector3<f64>>`, so `[f64; 3]`
+//!   arrays are accepted as they are; `v.into()` (or `<[f64; 3]>::from(v)`) turns a
+//!   vector back into an array. Beware nalgebra's `Quaternion::from([f64; 4])` and
+//!   `coords` order the parts `[x, y, z, w]`; `Quaternion::new(w, x, y, z)` and the
+//!   fields `q.w, q.i, q.j, q.k` are the `[w, x, y, z]` of this doc.
 //! - Attitude: the unit quaternion `q = [w, x, y, z]` (Hamilton product) that takes
-//!   body vectors into the navigation frame, `v_n = q v_b q*` (the DCM C_nb).
-//!   [`quat_from_euler`] / [`euler_from_quat`] convert ZYX Euler angles (roll phi,
-//!   pitch theta, yaw psi, rad): C_nb = Rz(psi) Ry(theta) Rx(phi).
+//!   body vectors into the navigation frame, `v_n = q v_b q*` (the DCM C_nb; `q * v_b`
+//!   in nalgebra). `UnitQuaternion::from_euler_angles(roll, pitch, yaw)` and
+//!   `q.euler_angles()` convert ZYX Euler angles (roll phi, pitch theta, yaw psi, rad):
+//!   C_nb = Rz(psi) Ry(theta) Rx(phi).
 //! - Inputs of [`Ins::step`]: the angular rate of the body in inertial space,
 //!   omega_ib^b, in **rad/s** (or deg/s with [`InsConfig::gyro_unit`] = `deg_per_s`;
 //!   the simulator writes deg/s) and the specific force f^b = a - g in **m/s^2** (an
@@ -72,10 +81,11 @@
 //! [`Ins::step`]: a fixed few hundred floating-point operations, three sine/cosine
 //! pairs and four square roots (plus the trigonometry of gravity, Earth and transport
 //! rate when they are on), no allocation; [`Ins::integrate`] O(N) time and the
-//! O(N) trajectory it returns. Quaternion and vector arithmetic are a few lines
-//! here rather than a linear-algebra crate: only fixed 3- and 4-vectors are
-//! needed, and the crate stays lean.
+//! O(N) trajectory it returns. The quaternion and vector arithmetic is nalgebra's
+//! on fixed-size types (on the stack: a step allocates nothing); what is written
+//! here is the navigation itself (the mechanisation, gravity, the Earth's radii).
 
+pub use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, check_finite};
@@ -211,41 +221,50 @@ impl InsConfig {
 
 /// Navigation state at one instant, plus the last IMU sample (the linear-in-time
 /// model of a step needs the sample at both ends of the interval).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct State {
-    /// q_nb = [w, x, y, z], body to NED.
-    pub attitude: [f64; 4],
+    /// q_nb, body to NED.
+    pub attitude: UnitQuaternion<f64>,
     /// NED velocity, m/s.
-    pub velocity: [f64; 3],
+    pub velocity: Vector3<f64>,
     /// [lat rad, lon rad, height m] (geodetic) or [north, east, down] m (local).
-    pub position: [f64; 3],
+    pub position: Vector3<f64>,
     /// (gyro rad/s, specific force m/s^2) at this state's time; `None` before the
     /// first sample, when the first step holds its sample constant over the interval.
-    pub last_sample: Option<([f64; 3], [f64; 3])>,
+    pub last_sample: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl State {
-    /// A state with no sample yet.
-    pub fn new(attitude: [f64; 4], velocity: [f64; 3], position: [f64; 3]) -> Self {
+    /// A state with no sample yet (velocity and position as vectors or `[f64; 3]`).
+    pub fn new(
+        attitude: UnitQuaternion<f64>,
+        velocity: impl Into<Vector3<f64>>,
+        position: impl Into<Vector3<f64>>,
+    ) -> Self {
         State {
-            attitude: normalise(attitude),
-            velocity,
-            position,
+            attitude,
+            velocity: velocity.into(),
+            position: position.into(),
             last_sample: None,
         }
     }
 
     /// Records the IMU sample taken at this state's time (gyro in the unit of the
     /// config), so the next step integrates the interval with both ends known.
-    pub fn prime(&mut self, ins: &Ins, gyro: [f64; 3], accel: [f64; 3]) {
-        self.last_sample = Some((ins.to_rad(gyro), accel));
+    pub fn prime(
+        &mut self,
+        ins: &Ins,
+        gyro: impl Into<Vector3<f64>>,
+        accel: impl Into<Vector3<f64>>,
+    ) {
+        self.last_sample = Some((ins.to_rad(gyro.into()), accel.into()));
     }
 }
 
 /// A whole integrated record: one row per input sample (row 0 = the initial state).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
-    pub attitude: Vec<[f64; 4]>,
+    pub attitude: Vec<UnitQuaternion<f64>>,
     pub velocity: [Vec<f64>; 3],
     pub position: [Vec<f64>; 3],
 }
@@ -272,12 +291,12 @@ impl Ins {
         &self.cfg
     }
 
-    fn to_rad(&self, w: [f64; 3]) -> [f64; 3] {
-        w.map(|v| v * self.gyro_scale)
+    fn to_rad(&self, w: Vector3<f64>) -> Vector3<f64> {
+        w * self.gyro_scale
     }
 
     /// Latitude and height where gravity and Earth rate are evaluated.
-    fn lat_height(&self, p: &[f64; 3]) -> (f64, f64) {
+    fn lat_height(&self, p: &Vector3<f64>) -> (f64, f64) {
         match self.cfg.position {
             PositionFrame::Geodetic => (p[0], p[2]),
             PositionFrame::Local => (
@@ -288,7 +307,7 @@ impl Ins {
     }
 
     /// Gravity along down at a state's position, m/s^2.
-    pub fn gravity_at(&self, position: &[f64; 3]) -> f64 {
+    pub fn gravity_at(&self, position: &Vector3<f64>) -> f64 {
         match self.cfg.gravity {
             Gravity::Constant { m_per_s2 } => m_per_s2,
             Gravity::Wgs84 => {
@@ -299,81 +318,78 @@ impl Ins {
     }
 
     /// Earth rate in NED at a state's position (zero when off), rad/s.
-    pub fn earth_rate_at(&self, position: &[f64; 3]) -> [f64; 3] {
+    pub fn earth_rate_at(&self, position: &Vector3<f64>) -> Vector3<f64> {
         if !self.cfg.earth_rate {
-            return [0.0; 3];
+            return Vector3::zeros();
         }
         let (lat, _) = self.lat_height(position);
-        [EARTH_RATE * lat.cos(), 0.0, -EARTH_RATE * lat.sin()]
+        Vector3::new(EARTH_RATE * lat.cos(), 0.0, -EARTH_RATE * lat.sin())
     }
 
     /// Transport rate in NED (zero when off), rad/s.
-    fn transport_rate(&self, p: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+    fn transport_rate(&self, p: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
         if !self.cfg.transport_rate {
-            return [0.0; 3];
+            return Vector3::zeros();
         }
         let (rm, rn) = radii(p[0]);
         let (rm, rn) = (rm + p[2], rn + p[2]);
-        [v[1] / rn, -v[0] / rm, -v[1] * p[0].tan() / rn]
+        Vector3::new(v[1] / rn, -v[0] / rm, -v[1] * p[0].tan() / rn)
     }
 
     /// Advances `state` by one interval of `dt` seconds to the sample (`gyro`, `accel`)
     /// taken at its end (module doc). No allocation, no checks: non-finite input
     /// propagates into the state.
-    pub fn step(&self, state: &mut State, gyro: [f64; 3], accel: [f64; 3], dt: f64) {
-        let w1 = self.to_rad(gyro);
-        let f1 = accel;
+    pub fn step(
+        &self,
+        state: &mut State,
+        gyro: impl Into<Vector3<f64>>,
+        accel: impl Into<Vector3<f64>>,
+        dt: f64,
+    ) {
+        let w1 = self.to_rad(gyro.into());
+        let f1 = accel.into();
         let (w0, f0) = state.last_sample.unwrap_or((w1, f1));
         let h = dt;
 
         // Body rotation over the interval and over its first half (coning included).
-        let c01 = cross(w0, w1);
-        let phi = [0, 1, 2].map(|i| 0.5 * (w0[i] + w1[i]) * h + h * h / 12.0 * c01[i]);
-        let phi_m = [0, 1, 2]
-            .map(|i| 0.5 * w0[i] * h + 0.125 * (w1[i] - w0[i]) * h + h * h / 96.0 * c01[i]);
-        let q_phi = quat_from_rotvec(phi);
-        let q_half = quat_from_rotvec(phi_m);
-        let f_m = [0, 1, 2].map(|i| 0.5 * (f0[i] + f1[i]));
-        let f_m_rot = rotate(q_half, f_m);
-        let f1_rot = rotate(q_phi, f1);
-        let dv_b = [0, 1, 2].map(|i| h / 6.0 * (f0[i] + 4.0 * f_m_rot[i] + f1_rot[i]));
+        let c01 = w0.cross(&w1);
+        let phi = (w0 + w1) * (0.5 * h) + c01 * (h * h / 12.0);
+        let phi_m = w0 * (0.5 * h) + (w1 - w0) * (0.125 * h) + c01 * (h * h / 96.0);
+        let q_phi = UnitQuaternion::from_scaled_axis(phi);
+        let q_half = UnitQuaternion::from_scaled_axis(phi_m);
+        let f_m = (f0 + f1) * 0.5;
+        let dv_b = (f0 + (q_half * f_m) * 4.0 + q_phi * f1) * (h / 6.0);
 
         // Navigation-frame rotation (previous state).
         let p0 = state.position;
         let v0 = state.velocity;
         let w_ie = self.earth_rate_at(&p0);
         let w_en = self.transport_rate(&p0, &v0);
-        let zeta = [0, 1, 2].map(|i| (w_ie[i] + w_en[i]) * h);
+        let zeta = (w_ie + w_en) * h;
 
-        let dv_n0 = rotate(state.attitude, dv_b);
-        let zc = cross(zeta, dv_n0);
-        let g = self.gravity_at(&p0);
-        let cor = cross([0, 1, 2].map(|i| 2.0 * w_ie[i] + w_en[i]), v0);
-        let gn = [0.0, 0.0, g];
-        let v1 = [0, 1, 2].map(|i| v0[i] + dv_n0[i] - 0.5 * zc[i] + (gn[i] - cor[i]) * h);
+        let dv_n0 = state.attitude * dv_b;
+        let g = Vector3::new(0.0, 0.0, self.gravity_at(&p0));
+        let cor = (w_ie * 2.0 + w_en).cross(&v0);
+        let v1 = v0 + dv_n0 - zeta.cross(&dv_n0) * 0.5 + (g - cor) * h;
 
-        let q = quat_mul(
-            quat_from_rotvec(zeta.map(|z| -z)),
-            quat_mul(state.attitude, q_phi),
-        );
-        state.attitude = normalise(q);
+        let mut q = UnitQuaternion::from_scaled_axis(-zeta) * (state.attitude * q_phi);
+        q.renormalize();
+        state.attitude = q;
 
-        let vm = [0, 1, 2].map(|i| 0.5 * (v0[i] + v1[i]));
+        let vm = (v0 + v1) * 0.5;
         match self.cfg.position {
-            PositionFrame::Local => {
-                for i in 0..3 {
-                    state.position[i] += h * vm[i];
-                }
-            }
+            PositionFrame::Local => state.position += vm * h,
             PositionFrame::Geodetic => {
                 let hgt_m = p0[2] - 0.5 * h * vm[2];
                 let (rm, _) = radii(p0[0]);
                 let lat1 = p0[0] + h * vm[0] / (rm + hgt_m);
                 let lat_m = 0.5 * (p0[0] + lat1);
                 let (_, rn) = radii(lat_m);
-                state.position[0] = lat1;
-                state.position[1] = p0[1] + h * vm[1] / ((rn + hgt_m) * lat_m.cos());
-                state.position[2] = p0[2] - h * vm[2];
+                state.position = Vector3::new(
+                    lat1,
+                    p0[1] + h * vm[1] / ((rn + hgt_m) * lat_m.cos()),
+                    p0[2] - h * vm[2],
+                );
             }
         }
         state.velocity = v1;
@@ -410,8 +426,8 @@ impl Ins {
         }
         let sample = |k: usize| {
             (
-                [gyro[0][k], gyro[1][k], gyro[2][k]],
-                [accel[0][k], accel[1][k], accel[2][k]],
+                Vector3::new(gyro[0][k], gyro[1][k], gyro[2][k]),
+                Vector3::new(accel[0][k], accel[1][k], accel[2][k]),
             )
         };
         let mut st = *initial;
@@ -442,23 +458,29 @@ impl Ins {
 /// One attitude step from gyros alone (no navigation-frame rotation): q q(phi) with
 /// the coning-corrected rotation vector phi of the module doc for the rates `w0`
 /// at the start and `w1` at the end of an interval of `dt` s (rad/s).
-pub fn attitude_step(q: [f64; 4], w0: [f64; 3], w1: [f64; 3], dt: f64) -> [f64; 4] {
-    let c = cross(w0, w1);
-    let phi = [0, 1, 2].map(|i| 0.5 * (w0[i] + w1[i]) * dt + dt * dt / 12.0 * c[i]);
-    normalise(quat_mul(q, quat_from_rotvec(phi)))
+pub fn attitude_step(
+    q: UnitQuaternion<f64>,
+    w0: impl Into<Vector3<f64>>,
+    w1: impl Into<Vector3<f64>>,
+    dt: f64,
+) -> UnitQuaternion<f64> {
+    let (w0, w1) = (w0.into(), w1.into());
+    let phi = (w0 + w1) * (0.5 * dt) + w0.cross(&w1) * (dt * dt / 12.0);
+    let mut q = q * UnitQuaternion::from_scaled_axis(phi);
+    q.renormalize();
+    q
 }
 
 /// Attitude from gyros alone ([`attitude_step`] per interval); `gyro[axis][k]` in
 /// rad/s, sampled every `dt`. Returns the final attitude. O(N), no allocation.
-pub fn integrate_attitude(initial: [f64; 4], gyro: [&[f64]; 3], dt: f64) -> [f64; 4] {
+pub fn integrate_attitude(
+    initial: UnitQuaternion<f64>,
+    gyro: [&[f64]; 3],
+    dt: f64,
+) -> UnitQuaternion<f64> {
     let n = gyro.iter().map(|g| g.len()).min().unwrap_or(0);
-    let mut q = normalise(initial);
-    for k in 1..n {
-        let w0 = [gyro[0][k - 1], gyro[1][k - 1], gyro[2][k - 1]];
-        let w1 = [gyro[0][k], gyro[1][k], gyro[2][k]];
-        q = attitude_step(q, w0, w1, dt);
-    }
-    q
+    let w = |k: usize| Vector3::new(gyro[0][k], gyro[1][k], gyro[2][k]);
+    (1..n).fold(initial, |q, k| attitude_step(q, w(k - 1), w(k), dt))
 }
 
 /// WGS-84 normal gravity at geodetic latitude `lat` (rad) and height `h` (m), m/s^2.
@@ -481,88 +503,14 @@ pub fn radii(lat: f64) -> (f64, f64) {
 /// North, east, down metres of geodetic `p` from geodetic `origin` ([lat rad, lon rad,
 /// h m]), by the radii of curvature at the origin (accurate to a few parts in 1e6
 /// of the distance over tens of kilometres).
-pub fn ned_offset(origin: [f64; 3], p: [f64; 3]) -> [f64; 3] {
+pub fn ned_offset(origin: impl Into<Vector3<f64>>, p: impl Into<Vector3<f64>>) -> Vector3<f64> {
+    let (origin, p) = (origin.into(), p.into());
     let (rm, rn) = radii(origin[0]);
-    [
+    Vector3::new(
         (p[0] - origin[0]) * (rm + origin[2]),
         (p[1] - origin[1]) * (rn + origin[2]) * origin[0].cos(),
         origin[2] - p[2],
-    ]
-}
-
-/// Cross product a x b.
-pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-/// Hamilton product p q.
-pub fn quat_mul(p: [f64; 4], q: [f64; 4]) -> [f64; 4] {
-    [
-        p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3],
-        p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2],
-        p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1],
-        p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0],
-    ]
-}
-
-/// The conjugate (inverse of a unit quaternion).
-pub fn quat_conj(q: [f64; 4]) -> [f64; 4] {
-    [q[0], -q[1], -q[2], -q[3]]
-}
-
-/// q scaled to unit norm.
-pub fn normalise(q: [f64; 4]) -> [f64; 4] {
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    q.map(|v| v / n)
-}
-
-/// The rotation by the rotation vector `r` (angle |r| rad about r / |r|), exact for
-/// any angle; a series below 1e-8 rad keeps full precision.
-pub fn quat_from_rotvec(r: [f64; 3]) -> [f64; 4] {
-    let a2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    let a = a2.sqrt();
-    let (c, s) = if a < 1e-8 {
-        (1.0 - a2 / 8.0, 0.5 - a2 / 48.0)
-    } else {
-        ((0.5 * a).cos(), (0.5 * a).sin() / a)
-    };
-    [c, s * r[0], s * r[1], s * r[2]]
-}
-
-/// v rotated by the unit quaternion q: q v q*.
-pub fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
-    // v + 2 w (u x v) + 2 u x (u x v), u = vector part.
-    let u = [q[1], q[2], q[3]];
-    let t = cross(u, v).map(|x| 2.0 * x);
-    let ut = cross(u, t);
-    [0, 1, 2].map(|i| v[i] + q[0] * t[i] + ut[i])
-}
-
-/// The rotation angle of the unit quaternion q, rad in [0, pi].
-pub fn rotation_angle(q: [f64; 4]) -> f64 {
-    let v = (q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    2.0 * v.atan2(q[0].abs())
-}
-
-/// q_nb from ZYX Euler angles (roll, pitch, yaw), rad: Rz(yaw) Ry(pitch) Rx(roll).
-pub fn quat_from_euler(roll: f64, pitch: f64, yaw: f64) -> [f64; 4] {
-    let qz = quat_from_rotvec([0.0, 0.0, yaw]);
-    let qy = quat_from_rotvec([0.0, pitch, 0.0]);
-    let qx = quat_from_rotvec([roll, 0.0, 0.0]);
-    quat_mul(qz, quat_mul(qy, qx))
-}
-
-/// (roll, pitch, yaw) in rad of q_nb (ZYX); yaw in (-pi, pi].
-pub fn euler_from_quat(q: [f64; 4]) -> [f64; 3] {
-    let [w, x, y, z] = q;
-    let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
-    let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
-    let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
-    [roll, pitch, yaw]
+    )
 }
 
 #[cfg(test)]

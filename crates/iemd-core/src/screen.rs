@@ -279,7 +279,7 @@ fn fft_len(min: usize) -> usize {
     loop {
         let mut r = l / 2;
         for f in [2, 3, 5] {
-            while r % f == 0 {
+            while r.is_multiple_of(f) {
                 r /= f;
             }
         }

@@ -45,7 +45,7 @@ use std::time::Instant;
 
 use clap::Args as ClapArgs;
 use iemd_core::allan::{TauSet, noise_coefficients};
-use iemd_core::ins::{Ins, InsConfig, RateUnit, State, quat_from_euler};
+use iemd_core::ins::{Ins, InsConfig, RateUnit, State, UnitQuaternion};
 use iemd_core::simulate::GRAVITY;
 use iemd_core::{Config, Denoised, Profile, Scheme, SimOutput, Simulation, denoise_axes, simulate};
 use serde::Serialize;
@@ -352,10 +352,10 @@ fn table_experiment(
             chosen,
             allan,
         });
-        if scheme == Some(Scheme::Paper) {
-            if let Some(d) = full {
-                plots.screening.push((name, d));
-            }
+        if scheme == Some(Scheme::Paper)
+            && let Some(d) = full
+        {
+            plots.screening.push((name, d));
         }
         if scheme.is_some() {
             denoised_for_plot.push((label, y));
@@ -439,7 +439,7 @@ fn outage_errors(
         let r = k0..k0 + len + 1;
         let att = [0, 1, 2].map(|i| nav.attitude_deg[i][k0].to_radians());
         let st = State::new(
-            quat_from_euler(att[0], att[1], att[2]),
+            UnitQuaternion::from_euler_angles(att[0], att[1], att[2]),
             [0, 1, 2].map(|i| nav.velocity_m_per_s[i][k0]),
             [0, 1, 2].map(|i| nav.position_m[i][k0]),
         );

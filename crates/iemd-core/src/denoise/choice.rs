@@ -740,7 +740,7 @@ pub fn fractional_shift(
         } else {
             k as f64 - l as f64
         };
-        if l % 2 == 0 && k == l / 2 {
+        if l.is_multiple_of(2) && k == l / 2 {
             *c = Complex::new(0.0, 0.0);
             continue;
         }

@@ -162,14 +162,18 @@ pub fn gate(
         }
         // Mean gain over all L bins: 0 and (L even) L/2 once, the others twice.
         let twice: f64 = gains[1..bins - 1 + (l % 2)].iter().sum();
-        let last = if l % 2 == 0 { gains[bins - 1] } else { 0.0 };
+        let last = if l.is_multiple_of(2) {
+            gains[bins - 1]
+        } else {
+            0.0
+        };
         df += (gains[0] + 2.0 * twice + last) / l as f64 * inside(f * hop) / 2.0;
         // Frame f's spectrum is not read again (its powers are kept apart):
         // gated and inverted in place.
         let y = &mut spec[f % 3];
         y.iter_mut().zip(&gains).for_each(|(c, g)| *c *= g);
         y[0].im = 0.0;
-        if l % 2 == 0 {
+        if l.is_multiple_of(2) {
             y[bins - 1].im = 0.0;
         }
         inv.process(y, &mut frame_out)

@@ -1,23 +1,38 @@
 use super::*;
 use crate::simulate::{AccelErrorModel, GRAVITY, GyroErrorModel, Profile, Simulation, simulate};
 
-fn mat_vec_t(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
-    rotate(quat_conj(q), v)
+fn euler(r: f64, p: f64, y: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_euler_angles(r, p, y)
 }
 
+/// The conventions of the module doc hold for nalgebra's quaternions: ZYX Euler
+/// angles are Rz(yaw) Ry(pitch) Rx(roll), `q * v` takes body vectors to NED, and the
+/// rotation vector gives the rotation of its length.
 #[test]
-fn quaternion_helpers_agree_with_euler_angles() {
+fn quaternions_follow_the_module_conventions() {
     let (r, p, y) = (0.3, -0.2, 2.5);
-    let q = quat_from_euler(r, p, y);
-    let e = euler_from_quat(q);
-    assert!((e[0] - r).abs() < 1e-12 && (e[1] - p).abs() < 1e-12 && (e[2] - y).abs() < 1e-12);
+    let q = euler(r, p, y);
+    let (er, ep, ey) = q.euler_angles();
+    assert!((er - r).abs() < 1e-12 && (ep - p).abs() < 1e-12 && (ey - y).abs() < 1e-12);
+    let zyx = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, y))
+        * UnitQuaternion::from_scaled_axis(Vector3::new(0.0, p, 0.0))
+        * UnitQuaternion::from_scaled_axis(Vector3::new(r, 0.0, 0.0));
+    assert!(q.angle_to(&zyx) < 1e-12);
+    let [w, x, yq, z] = [q.w, q.i, q.j, q.k];
+    assert!((w * w + x * x + yq * yq + z * z - 1.0).abs() < 1e-15 && w > 0.0);
     // Body x axis in NED: (cos y cos p, sin y cos p, -sin p).
-    let x = rotate(q, [1.0, 0.0, 0.0]);
+    let x = q * Vector3::x();
     assert!((x[0] - y.cos() * p.cos()).abs() < 1e-12);
     assert!((x[1] - y.sin() * p.cos()).abs() < 1e-12);
     assert!((x[2] + p.sin()).abs() < 1e-12);
-    assert!((rotation_angle(quat_from_rotvec([0.0, 0.0, 3.0])) - 3.0).abs() < 1e-12);
-    assert!((rotation_angle(quat_mul(q, quat_conj(q)))).abs() < 1e-12);
+    assert!(
+        (UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, 3.0_f64)).angle() - 3.0).abs()
+            < 1e-12
+    );
+    assert!(q.angle_to(&q) < 1e-12);
+    // Small rotation vectors keep their full precision.
+    let tiny = UnitQuaternion::from_scaled_axis(Vector3::new(3e-12_f64, -4e-12, 0.0));
+    assert!((tiny.angle() - 5e-12).abs() < 1e-24);
 }
 
 #[test]
@@ -34,17 +49,17 @@ fn somigliana_gravity_matches_published_values() {
 
 /// The perfect readings of an IMU at rest with attitude `q` at latitude `lat`,
 /// height `h`: omega_ib^b = C_bn omega_ie^n and f^b = C_bn (0, 0, -gamma).
-fn at_rest(ins: &Ins, q: [f64; 4], pos: [f64; 3]) -> ([f64; 3], [f64; 3]) {
-    let w = mat_vec_t(q, ins.earth_rate_at(&pos));
-    let f = mat_vec_t(q, [0.0, 0.0, -ins.gravity_at(&pos)]);
+fn at_rest(ins: &Ins, q: UnitQuaternion<f64>, pos: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let w = q.inverse() * ins.earth_rate_at(&pos);
+    let f = q.inverse() * Vector3::new(0.0, 0.0, -ins.gravity_at(&pos));
     (w, f)
 }
 
 #[test]
 fn stationary_imu_with_perfect_data_stays_put() {
     let ins = Ins::new(InsConfig::default()).unwrap();
-    let pos = [0.8, 0.2, 250.0];
-    let q0 = quat_from_euler(0.05, -0.1, 1.2);
+    let pos = Vector3::new(0.8, 0.2, 250.0);
+    let q0 = euler(0.05, -0.1, 1.2);
     let (w, f) = at_rest(&ins, q0, pos);
     let mut st = State::new(q0, [0.0; 3], pos);
     let fs = 100.0;
@@ -53,9 +68,9 @@ fn stationary_imu_with_perfect_data_stays_put() {
         ins.step(&mut st, w, f, 1.0 / fs);
     }
     let d = ned_offset(pos, st.position);
-    let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let dist = d.norm();
     assert!(dist < 1e-3, "moved {dist} m: {d:?}");
-    let att = rotation_angle(quat_mul(quat_conj(q0), st.attitude));
+    let att = q0.angle_to(&st.attitude);
     assert!(att < 1e-9, "attitude moved {att} rad");
     // Without Earth rate in the mechanisation the same readings do drift: the test
     // can fail.
@@ -82,7 +97,7 @@ fn constant_rate_turn_gives_the_right_heading() {
     })
     .unwrap();
     // Level, 10 deg/s about body down for 9 s -> heading 90 deg; then 36 s more -> 450.
-    let mut st = State::new([1.0, 0.0, 0.0, 0.0], [0.0; 3], [0.0; 3]);
+    let mut st = State::new(UnitQuaternion::identity(), [0.0; 3], [0.0; 3]);
     let f = [0.0, 0.0, -GRAVITY];
     let w = [0.0, 0.0, 10.0];
     st.prime(&ins, w, f);
@@ -90,9 +105,9 @@ fn constant_rate_turn_gives_the_right_heading() {
     for _ in 0..(9.0 * fs) as usize {
         ins.step(&mut st, w, f, 1.0 / fs);
     }
-    let e = euler_from_quat(st.attitude);
-    assert!((e[2] - std::f64::consts::FRAC_PI_2).abs() < 1e-10, "{e:?}");
-    assert!(e[0].abs() < 1e-12 && e[1].abs() < 1e-12);
+    let e = st.attitude.euler_angles();
+    assert!((e.2 - std::f64::consts::FRAC_PI_2).abs() < 1e-10, "{e:?}");
+    assert!(e.0.abs() < 1e-12 && e.1.abs() < 1e-12);
     assert!(
         st.position.iter().all(|p| p.abs() < 1e-9),
         "{:?}",
@@ -107,10 +122,8 @@ fn constant_rate_turn_gives_the_right_heading() {
 fn rotation_about_a_moving_axis_is_second_order() {
     let (a, b) = (0.7, 1.3);
     let truth = |t: f64| {
-        quat_mul(
-            quat_from_rotvec([0.0, 0.0, a * t]),
-            quat_from_rotvec([b * t, 0.0, 0.0]),
-        )
+        UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, a * t))
+            * UnitQuaternion::from_scaled_axis(Vector3::new(b * t, 0.0, 0.0))
     };
     let dur = 30.0;
     let err = |fs: f64, coning: bool| {
@@ -120,20 +133,21 @@ fn rotation_about_a_moving_axis_is_second_order() {
         let wy: Vec<f64> = t.iter().map(|&t| a * (b * t).sin()).collect();
         let wz: Vec<f64> = t.iter().map(|&t| a * (b * t).cos()).collect();
         let q = if coning {
-            integrate_attitude([1.0, 0.0, 0.0, 0.0], [&wx, &wy, &wz], 1.0 / fs)
+            integrate_attitude(UnitQuaternion::identity(), [&wx, &wy, &wz], 1.0 / fs)
         } else {
-            let mut q = [1.0, 0.0, 0.0, 0.0];
+            let mut q = UnitQuaternion::identity();
             for k in 1..n {
-                let phi = [
+                let phi = Vector3::new(
                     0.5 * (wx[k - 1] + wx[k]) / fs,
                     0.5 * (wy[k - 1] + wy[k]) / fs,
                     0.5 * (wz[k - 1] + wz[k]) / fs,
-                ];
-                q = normalise(quat_mul(q, quat_from_rotvec(phi)));
+                );
+                q *= UnitQuaternion::from_scaled_axis(phi);
+                q.renormalize();
             }
             q
         };
-        rotation_angle(quat_mul(quat_conj(truth(t[n - 1])), q))
+        truth(t[n - 1]).angle_to(&q)
     };
     let (e1, e2) = (err(50.0, true), err(100.0, true));
     // Measured: 1.18e-3 and 2.96e-4 rad after 30 s at |omega| = 1.5 rad/s; 2.37e-3
@@ -169,7 +183,7 @@ fn simulated_vehicle_with_perfect_sensors_reproduces_its_trajectory() {
     .unwrap();
     let a0 = [0, 1, 2].map(|i| nav.attitude_deg[i][0].to_radians());
     let st = State::new(
-        quat_from_euler(a0[0], a0[1], a0[2]),
+        euler(a0[0], a0[1], a0[2]),
         [0, 1, 2].map(|i| nav.velocity_m_per_s[i][0]),
         [0, 1, 2].map(|i| nav.position_m[i][0]),
     );
@@ -201,7 +215,7 @@ fn simulated_vehicle_with_perfect_sensors_reproduces_its_trajectory() {
     println!("max position error {max_err} m over {path} m driven");
     assert!(max_err < 0.1, "max position error {max_err} m");
     assert!(path > 3000.0 && dist > 100.0, "{path} {dist}");
-    let yaw = euler_from_quat(tr.attitude[last])[2];
+    let yaw = tr.attitude[last].euler_angles().2;
     let dyaw =
         (yaw - nav.attitude_deg[2][last].to_radians()).rem_euclid(2.0 * std::f64::consts::PI);
     assert!(dyaw.min(2.0 * std::f64::consts::PI - dyaw) < 1e-6, "{dyaw}");
@@ -218,7 +232,7 @@ fn bad_options_and_records_are_errors() {
     );
     assert!(Ins::new(InsConfig::flat(f64::NAN)).is_err());
     let ins = Ins::new(InsConfig::flat(GRAVITY)).unwrap();
-    let st = State::new([1.0, 0.0, 0.0, 0.0], [0.0; 3], [0.0; 3]);
+    let st = State::new(UnitQuaternion::identity(), [0.0; 3], [0.0; 3]);
     let a = [0.0; 4];
     let b = [0.0; 3];
     assert!(matches!(
