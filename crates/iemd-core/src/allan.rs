@@ -54,6 +54,7 @@
 //! See [`fit_coefficients`] for the weighting and how a negative `C_n` is handled,
 //! and [`slope_readings`] for the graphical readings.
 
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ChiSquared, ContinuousCDF, Normal};
 
@@ -530,88 +531,61 @@ pub fn fit_coefficients(av: &AllanDeviation) -> Result<NoiseCoefficients, Error>
     })
 }
 
-/// One weighted least-squares solve over the active powers tau^-2..tau^2.
-/// Normal equations of the column-equilibrated design, solved by Cholesky: a
-/// 5x5 SPD system does not justify a linear-algebra dependency, and after the
-/// equilibration its squared condition number stays far from 1/eps for tau
-/// ranges of a few decades. Inactive (and numerically dependent) terms are zero.
+/// One weighted least-squares solve over the active powers tau^-2..tau^2, by a
+/// Householder QR (nalgebra) of the column-equilibrated weighted design. QR rather
+/// than Cholesky of the normal equations: the powers of tau over several decades
+/// make columns that are far from orthogonal even after equilibration, and the
+/// normal equations would square that condition number, where QR works with it as
+/// it is; the design is at most a few hundred rows by 5, so the cost is nothing
+/// beside the Allan deviation it fits. Inactive terms are zero, and so is a term whose
+/// column is numerically dependent on the ones before it (|R_jj|^2 <= 1e-13, the
+/// columns having unit norm): it is dropped and the rest solved again.
 fn solve_weighted(
     pts: &[(f64, f64, f64)],
     active: &[bool; 5],
     model: Option<&[f64; 5]>,
 ) -> [f64; 5] {
-    let idx: Vec<usize> = (0..5).filter(|&i| active[i]).collect();
-    let p = idx.len();
-    let mut rows: Vec<(Vec<f64>, f64)> = Vec::with_capacity(pts.len());
-    for &(t, s2, edf) in pts {
-        let scale = match model {
-            Some(c) => {
-                let m: f64 = (0..5).map(|i| c[i] * t.powi(i as i32 - 2)).sum();
-                if m > 0.0 { m } else { s2 }
-            }
-            None => s2,
-        };
-        let w = edf.sqrt() / scale;
-        rows.push((
-            idx.iter().map(|&i| w * t.powi(i as i32 - 2)).collect(),
-            w * s2,
-        ));
-    }
-    let norms: Vec<f64> = (0..p)
-        .map(|j| rows.iter().map(|(a, _)| a[j] * a[j]).sum::<f64>().sqrt())
+    let mut idx: Vec<usize> = (0..5).filter(|&i| active[i]).collect();
+    // Row weights sqrt(edf) / sigma_i^2 (fit_coefficients) and the weighted powers.
+    let w: Vec<f64> = pts
+        .iter()
+        .map(|&(t, s2, edf)| {
+            let scale = match model {
+                Some(c) => {
+                    let m: f64 = (0..5).map(|i| c[i] * t.powi(i as i32 - 2)).sum();
+                    if m > 0.0 { m } else { s2 }
+                }
+                None => s2,
+            };
+            edf.sqrt() / scale
+        })
         .collect();
-    let mut ata = vec![vec![0.0; p]; p];
-    let mut atb = vec![0.0; p];
-    for (a, b) in &rows {
-        for j in 0..p {
-            let aj = a[j] / norms[j];
-            atb[j] += aj * b;
-            for k in 0..=j {
-                ata[j][k] += aj * a[k] / norms[k];
-            }
-        }
-    }
-    // Cholesky L L^T = A (lower triangle), then two triangular solves.
-    let mut l = vec![vec![0.0; p]; p];
-    let mut ok = vec![true; p];
-    for j in 0..p {
-        let d = ata[j][j] - l[j][..j].iter().map(|v| v * v).sum::<f64>();
-        if d <= 1e-13 {
-            // Numerically dependent column: leave this term at zero.
-            ok[j] = false;
-            continue;
-        }
-        l[j][j] = d.sqrt();
-        for i in j + 1..p {
-            let s = ata[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
-            l[i][j] = s / l[j][j];
-        }
-    }
-    let mut z = vec![0.0; p];
-    for i in 0..p {
-        if !ok[i] {
-            continue;
-        }
-        let mut s = atb[i];
-        for k in 0..i {
-            s -= l[i][k] * z[k];
-        }
-        z[i] = s / l[i][i];
-    }
-    let mut sol = vec![0.0; p];
-    for i in (0..p).rev() {
-        if !ok[i] {
-            continue;
-        }
-        let mut s = z[i];
-        for k in i + 1..p {
-            s -= l[k][i] * sol[k];
-        }
-        sol[i] = s / l[i][i];
-    }
+    let design = DMatrix::from_fn(pts.len(), 5, |r, i| w[r] * pts[r].0.powi(i as i32 - 2));
+    let norms: Vec<f64> = design.column_iter().map(|col| col.norm()).collect();
+    let rhs = DVector::from_iterator(pts.len(), pts.iter().zip(&w).map(|(p, w)| w * p.1));
     let mut c = [0.0; 5];
-    for (j, &i) in idx.iter().enumerate() {
-        c[i] = sol[j] / norms[j];
+    while !idx.is_empty() {
+        if idx.len() > pts.len() {
+            // More terms than points: the last ones are dependent on the first.
+            idx.truncate(pts.len());
+        }
+        let p = idx.len();
+        let a = DMatrix::from_fn(pts.len(), p, |r, j| design[(r, idx[j])] / norms[idx[j]]);
+        let qr = a.qr();
+        let r = qr.r();
+        if let Some(j) = (0..p).find(|&j| r[(j, j)] * r[(j, j)] <= 1e-13) {
+            idx.remove(j);
+            continue;
+        }
+        let mut qtb = rhs.clone();
+        qr.q_tr_mul(&mut qtb);
+        let Some(sol) = r.solve_upper_triangular(&qtb.rows(0, p)) else {
+            break;
+        };
+        for (j, &i) in idx.iter().enumerate() {
+            c[i] = sol[j] / norms[i];
+        }
+        break;
     }
     c
 }

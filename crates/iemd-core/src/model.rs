@@ -12,8 +12,9 @@
 //!
 //! * Least squares (the paper): regress x_t on x_{t-1..t-p} over the common
 //!   sample t = p_max..N-1 for every order, so the BIC values compare like with
-//!   like; the p_max x p_max normal equations are formed once (O(N p_max)) and
-//!   each order solved by Cholesky (O(p^3)).
+//!   like; the p_max x p_max normal equations are formed once (O(N p_max^2)) and
+//!   each order solved by Cholesky (nalgebra, O(p^3); why Cholesky of the normal
+//!   equations rather than QR: the comment in [`least_squares`]).
 //! * Yule-Walker: biased autocovariances gamma_0..gamma_pmax (O(N p_max)), then
 //!   Levinson-Durbin, which yields phi and sigma_a^2 for every order 1..p_max in
 //!   one O(p_max^2) pass, and the partial autocorrelations as reflection
@@ -24,6 +25,7 @@
 //!   the Ljung-Box statistic Q = N (N+2) sum_k rho_k^2 / (N-k) against
 //!   chi^2(lags) (the p-value from statrs).
 
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
@@ -160,22 +162,28 @@ pub fn least_squares(x: &[f64], pmax: usize) -> (Vec<(usize, ArModel)>, usize) {
             g[i][j] = g[j][i];
         }
     }
+    // Cholesky of the normal equations (nalgebra), each order's system being the leading
+    // p x p block of G. Why not QR of the N x p design, which would keep cond(X) where
+    // the normal equations square it: G is formed once in O(N p_max^2) and shared by
+    // every order, where a QR costs about four times the flops and N p_max values of
+    // memory (115 MB for an hour at 100 Hz and p_max = 40); G is a (windowed)
+    // autocovariance matrix, whose condition is the spread of the IMF's spectrum over
+    // its band, and an order whose pivot falls below 1e-13 of the largest diagonal
+    // (a condition number near 1/eps, where the fit would be noise) is left out rather
+    // than solved; the orders kept are compared by BIC, which needs sigma^2 to a few
+    // digits, not phi to full precision.
+    let g = DMatrix::from_fn(pmax, pmax, |i, j| g[i][j]);
     let mut out = Vec::new();
     for p in 1..=pmax {
-        let sub: Vec<Vec<f64>> = (0..p).map(|i| g[i][..p].to_vec()).collect();
-        if let Some(phi) = cholesky_solve(&sub, &b[..p]) {
+        let sub = g.view((0, 0), (p, p));
+        let rhs = DVector::from_column_slice(&b[..p]);
+        if let Some(phi) = spd_solve(sub.clone_owned(), &rhs) {
             // Residual sum of squares: yy - 2 phi.b + phi' G phi.
-            let mut rss = yy;
-            for i in 0..p {
-                rss -= 2.0 * phi[i] * b[i];
-                for j in 0..p {
-                    rss += phi[i] * sub[i][j] * phi[j];
-                }
-            }
+            let rss = yy - 2.0 * phi.dot(&rhs) + phi.dot(&(sub * &phi));
             out.push((
                 p,
                 ArModel {
-                    phi,
+                    phi: phi.as_slice().to_vec(),
                     sigma2: (rss / neq as f64).max(0.0),
                 },
             ));
@@ -184,34 +192,17 @@ pub fn least_squares(x: &[f64], pmax: usize) -> (Vec<(usize, ArModel)>, usize) {
     (out, neq)
 }
 
-/// Solves the symmetric positive definite system A x = b by Cholesky; `None`
-/// when A is not numerically positive definite. O(p^3) for tiny p; written out
-/// because p <= a few tens and a dense LA crate would add nothing here.
-pub fn cholesky_solve(a: &[Vec<f64>], b: &[f64]) -> Option<Vec<f64>> {
-    let p = b.len();
-    let mut l = vec![vec![0.0; p]; p];
-    let scale = (0..p).map(|i| a[i][i].abs()).fold(0.0, f64::max);
-    for i in 0..p {
-        for j in 0..=i {
-            let s: f64 = a[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
-            if i == j {
-                if !(s > 1e-13 * scale) {
-                    return None;
-                }
-                l[i][i] = s.sqrt();
-            } else {
-                l[i][j] = s / l[j][j];
-            }
-        }
+/// Solves the symmetric positive definite system A x = b by Cholesky (nalgebra); `None`
+/// when A is not numerically positive definite (a pivot at or below 1e-13 of the
+/// largest diagonal of A) or the solution is not finite.
+fn spd_solve(a: DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
+    let scale = a.diagonal().iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+    let chol = a.cholesky()?;
+    let l = chol.l_dirty();
+    if !(0..b.len()).all(|i| l[(i, i)] * l[(i, i)] > 1e-13 * scale) {
+        return None;
     }
-    let mut y = vec![0.0; p];
-    for i in 0..p {
-        y[i] = (b[i] - (0..i).map(|k| l[i][k] * y[k]).sum::<f64>()) / l[i][i];
-    }
-    let mut x = vec![0.0; p];
-    for i in (0..p).rev() {
-        x[i] = (y[i] - (i + 1..p).map(|k| l[k][i] * x[k]).sum::<f64>()) / l[i][i];
-    }
+    let x = chol.solve(b);
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
