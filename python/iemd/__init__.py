@@ -622,7 +622,7 @@ class Stream:
     Each axis is an AR(p) signal plus white noise; the output for sample t is
     the fixed-lag Kalman smoother's estimate from the samples up to t + lag
     (at lag 0 the causal Kalman filter), taken beside faster variants of the
-    same model (gains 0.5, 0.9, 0.99 on the observation) and weighted by the
+    same model (gains 0.5, 0.9, 0.99, 0.999 on the observation) and weighted by the
     evidence of their recent innovations, so that motion the model has not
     seen (a turn after a still start, a step) is followed rather than
     smoothed into a ramp (``ladder=False``: the fitted model alone). A model

@@ -25,14 +25,16 @@
 //! A model fitted on the past knows only the motion it has seen: one fitted on
 //! a still stretch smooths the first turn, step or burst that follows into a
 //! slow ramp (measured before this ladder: 10-35x the raw error on walks,
-//! steps and turns). So each fitted model runs beside up to three faster
-//! variants of itself: the same AR part, the process noise q raised (by
-//! factors of 2) until the filter's gain on the observation reaches 0.5, 0.9
-//! and 0.99 (the last is nearly the input). Each filter i keeps the evidence
-//! of its recent innovations, Lambda_i = sum_s lambda^(t-s) l_i(s), l the
-//! Gaussian log-likelihood of the innovation and lambda = 1 - 1/M (M = 0.5 s,
-//! at least 16 samples), and has the share w_i ~ exp(Lambda_i + pi_i), with
-//! a prior pi of ln 100 in favour of the fitted model. When the fitted
+//! steps and turns). So each fitted model runs beside up to four faster
+//! variants of itself: the same AR part, the process noise q raised (by factors
+//! of 2) until the filter's gain on the observation reaches 0.5, 0.9, 0.99 and
+//! 0.999 (the last two are nearly the input: on a hand-turned rotation of 300
+//! deg/s, 0.99 still left 2-4 deg/s of lag, 0.999 0.4-0.6). Each filter i keeps
+//! the evidence of its recent innovations, Lambda_i = sum_s lambda^(t-s)
+//! l_i(s), l the Gaussian log-likelihood of the innovation and lambda = 1 - 1/M
+//! (M = 0.5 s, at least 16 samples), and has the share w_i ~ exp(Lambda_i +
+//! pi_i), with a prior pi of ln 100 in favour of the fitted model (measured:
+//! ln 1e4 followed turns later). When the fitted
 //! model's share falls below 1e-3, it and every filter slower than the
 //! likeliest restart from that one's state (same AR part, so the states are
 //! interchangeable) with its evidence. The output for tau is the filters'
@@ -40,7 +42,7 @@
 //! filter's smoothing sum is only as good as its model over every
 //! innovation it adds up, so one that lost the evidence (or restarted)
 //! anywhere after tau drops out (a monotone queue keeps that minimum in
-//! O(1) per sample). Cost: up to 4 filters per sample.
+//! O(1) per sample). Cost: up to 5 filters per sample.
 //!
 //! Why this estimator: it is the one candidate of the offline choice whose
 //! exact fixed-lag form costs O(1) in the record's length per sample and that
@@ -274,7 +276,7 @@ impl Filter {
 
 /// Gains on the observation of the fitted model's faster variants (the same
 /// AR part, the process noise raised until the gain is reached).
-const LADDER: [f64; 3] = [0.5, 0.9, 0.99];
+const LADDER: [f64; 4] = [0.5, 0.9, 0.99, 0.999];
 /// Prior log-odds of the fitted model against each faster variant.
 const PRIOR_LOG_ODDS: f64 = 4.6; // ln 100
 /// A fit's white level may exceed the least one fitted before by this
@@ -316,9 +318,14 @@ impl Estimator {
             if gain >= target {
                 continue;
             }
-            // The process noise raised by factors of 2 until the gain is reached.
+            // The process noise raised by factors of 2 until the gain is
+            // reached, from at least 1e-6 R: a model fitted on a still
+            // stretch may have q ~ 0, from which a bound relative to q alone
+            // would never get there.
+            let r = fit.model.r.max(f64::MIN_POSITIVE);
+            model.ar.sigma2 = model.ar.sigma2.max(1e-6 * r);
             let mut f = Filter::new(&model, fit.mean, lag);
-            while f.ss.gain() < target && model.ar.sigma2 < 1e12 * fit.model.ar.sigma2.max(1e-300) {
+            while f.ss.gain() < target && model.ar.sigma2 < 1e12 * r {
                 model.ar.sigma2 *= 2.0;
                 f = Filter::new(&model, fit.mean, lag);
             }
