@@ -476,7 +476,7 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     // added once.
     let (mut ss_e2, mut ss_count) = (0.0f64, 0usize);
     for (t, &yt) in y.iter().enumerate().skip(t_exact) {
-        if smooth && (t - t_exact) % BLOCK == 0 {
+        if smooth && (t - t_exact).is_multiple_of(BLOCK) {
             checkpoints.extend_from_slice(&xp);
         }
         let e = filter_step(&ss.phi, &ss.k, yt, &mut xp, &mut xf);
@@ -832,12 +832,12 @@ pub fn fit_spectrum(
         if r <= fit.model.r {
             break;
         }
-        if fine(p, r) >= fit.loglik - SMOOTH_TOLERANCE {
-            if let Some(ar) = nc_yule_walker(gamma, r, p) {
-                fit.loglik = whittle.loglik(&ar, r);
-                fit.model = StateSpace { ar, r };
-                break;
-            }
+        if fine(p, r) >= fit.loglik - SMOOTH_TOLERANCE
+            && let Some(ar) = nc_yule_walker(gamma, r, p)
+        {
+            fit.loglik = whittle.loglik(&ar, r);
+            fit.model = StateSpace { ar, r };
+            break;
         }
     }
     match r_cap {

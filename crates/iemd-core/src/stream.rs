@@ -704,7 +704,7 @@ impl Stream {
             return Err(Error::StreamFinished);
         }
         let n = self.axes.len();
-        if values.len() % n != 0 {
+        if !values.len().is_multiple_of(n) {
             return Err(Error::SampleWidth {
                 axes: n,
                 got: values.len() % n,
@@ -785,7 +785,7 @@ impl Stream {
         for (a, axis) in self.axes.iter_mut().enumerate() {
             axis.window.push(sample[a]);
             axis.history.push(sample[a]);
-            if (t + 1) % sizes.block as u64 == 0 {
+            if (t + 1).is_multiple_of(sizes.block as u64) {
                 axis.add_block(sizes);
             }
             if let Some(e) = axis.current.as_mut() {
