@@ -149,11 +149,13 @@ pub fn least_squares(x: &[f64], pmax: usize) -> (Vec<(usize, ArModel)>, usize) {
     for t in pmax..n {
         let yt = c[t];
         yy += yt * yt;
-        for i in 0..pmax {
-            let xi = c[t - 1 - i];
+        // lags[pmax - 1 - i] = x_{t-1-i}; row i of G takes x_{t-1-j}, j = i..pmax.
+        let lags = &c[t - pmax..t];
+        for (i, gi) in g.iter_mut().enumerate() {
+            let xi = lags[pmax - 1 - i];
             b[i] += yt * xi;
-            for j in i..pmax {
-                g[i][j] += xi * c[t - 1 - j];
+            for (gij, &xj) in gi[i..].iter_mut().zip(lags[..pmax - i].iter().rev()) {
+                *gij += xi * xj;
             }
         }
     }
