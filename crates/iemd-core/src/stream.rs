@@ -322,15 +322,16 @@ impl Estimator {
             // reached, from at least 1e-6 R: a model fitted on a still
             // stretch may have q ~ 0, from which a bound relative to q alone
             // would never get there.
+            // Only the steady state is solved in the search; the filter
+            // (lag weights, rings) is built once at the end.
             let r = fit.model.r.max(f64::MIN_POSITIVE);
             model.ar.sigma2 = model.ar.sigma2.max(1e-6 * r);
-            let mut f = Filter::new(&model, fit.mean, lag);
-            while f.ss.gain() < target && model.ar.sigma2 < 1e12 * r {
+            gain = model.steady_state().gain();
+            while gain < target && model.ar.sigma2 < 1e12 * r {
                 model.ar.sigma2 *= 2.0;
-                f = Filter::new(&model, fit.mean, lag);
+                gain = model.steady_state().gain();
             }
-            gain = f.ss.gain();
-            filters.push(f);
+            filters.push(Filter::new(&model, fit.mean, lag));
         }
         let k = filters.len();
         let mut prior = vec![-PRIOR_LOG_ODDS; k];
@@ -364,7 +365,8 @@ impl Estimator {
         let top = self.w[best];
         let mut total = 0.0;
         for v in self.w.iter_mut() {
-            *v = (*v - top).exp();
+            // exp(-700) is 0 in f64 terms beside the best's 1: no call.
+            *v = if *v - top > -700.0 { (*v - top).exp() } else { 0.0 };
             total += *v;
         }
         for v in self.w.iter_mut() {
