@@ -31,6 +31,7 @@
 //!   the order p by the state-space BIC -2 ll + (p + 2) ln N.
 
 use crate::model::{ArModel, autocovariance, levinson_durbin, mean};
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 /// An AR(p) signal plus white noise, ready to filter.
@@ -169,29 +170,23 @@ fn stationary_covariance(ar: &ArModel) -> Vec<f64> {
     eye
 }
 
+// The dense p x p products and the inverse below are nalgebra's; the
+// Riccati code keeps row-major slices, converted at these few calls (p <= 40,
+// a few tens of calls per model).
+fn mat(a: &[f64], p: usize) -> DMatrix<f64> {
+    DMatrix::from_row_slice(p, p, a)
+}
+
+fn flat(m: &DMatrix<f64>) -> Vec<f64> {
+    m.transpose().as_slice().to_vec()
+}
+
 fn matmul(a: &[f64], b: &[f64], p: usize) -> Vec<f64> {
-    let mut c = vec![0.0; p * p];
-    for i in 0..p {
-        for k in 0..p {
-            let aik = a[i * p + k];
-            if aik != 0.0 {
-                for j in 0..p {
-                    c[i * p + j] += aik * b[k * p + j];
-                }
-            }
-        }
-    }
-    c
+    flat(&(mat(a, p) * mat(b, p)))
 }
 
 fn transpose(a: &[f64], p: usize) -> Vec<f64> {
-    let mut t = vec![0.0; p * p];
-    for i in 0..p {
-        for j in 0..p {
-            t[j * p + i] = a[i * p + j];
-        }
-    }
-    t
+    flat(&mat(a, p).transpose())
 }
 
 /// Steady-state prediction covariance by the structure-preserving doubling
@@ -249,40 +244,16 @@ fn doubling(phi: &[f64], q: f64, r: f64) -> Option<Vec<f64>> {
     None
 }
 
-/// Inverts a small matrix (p <= ~20) by Gauss-Jordan with partial pivoting;
-/// `None` when singular.
+/// Inverts a small matrix by LU with partial pivoting (nalgebra); `None` when
+/// a pivot is below 1e-14 of the largest diagonal entry (numerically singular).
 fn invert(m: &[f64], p: usize) -> Option<Vec<f64>> {
-    let mut a = m.to_vec();
-    let mut inv = vec![0.0; p * p];
-    (0..p).for_each(|i| inv[i * p + i] = 1.0);
-    let scale = (0..p).map(|i| a[i * p + i].abs()).fold(0.0, f64::max);
-    for c in 0..p {
-        let piv = (c..p).max_by(|&x, &y| a[x * p + c].abs().total_cmp(&a[y * p + c].abs()))?;
-        if !(a[piv * p + c].abs() > 1e-14 * scale) {
-            return None;
-        }
-        for k in 0..p {
-            a.swap(c * p + k, piv * p + k);
-            inv.swap(c * p + k, piv * p + k);
-        }
-        let d = a[c * p + c];
-        for k in 0..p {
-            a[c * p + k] /= d;
-            inv[c * p + k] /= d;
-        }
-        for r in 0..p {
-            if r != c {
-                let f = a[r * p + c];
-                if f != 0.0 {
-                    for k in 0..p {
-                        a[r * p + k] -= f * a[c * p + k];
-                        inv[r * p + k] -= f * inv[c * p + k];
-                    }
-                }
-            }
-        }
+    let a = mat(m, p);
+    let scale = a.diagonal().iter().fold(0.0f64, |x, v| x.max(v.abs()));
+    let lu = a.lu();
+    if !lu.u().diagonal().iter().all(|u| u.abs() > 1e-14 * scale) {
+        return None;
     }
-    Some(inv)
+    lu.try_inverse().map(|i| flat(&i))
 }
 
 impl StateSpace {
