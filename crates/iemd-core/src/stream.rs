@@ -366,7 +366,11 @@ impl Estimator {
         let mut total = 0.0;
         for v in self.w.iter_mut() {
             // exp(-700) is 0 in f64 terms beside the best's 1: no call.
-            *v = if *v - top > -700.0 { (*v - top).exp() } else { 0.0 };
+            *v = if *v - top > -700.0 {
+                (*v - top).exp()
+            } else {
+                0.0
+            };
             total += *v;
         }
         for v in self.w.iter_mut() {
