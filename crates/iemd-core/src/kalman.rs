@@ -599,7 +599,7 @@ fn loglik_at(y: &[f64], gamma: &[f64], r: f64, p: usize) -> Option<(f64, ArModel
 /// against O(n p^2) for an exact pass.
 ///
 /// A periodogram may also be the weighted average of the periodograms of
-/// several blocks of the same length ([`Whittle::merge`], Bartlett's
+/// several blocks of the same length ([`Whittle::add_spectrum`], Bartlett's
 /// estimate); its likelihood is then that of `weight` blocks.
 #[derive(Debug, Clone)]
 pub struct Whittle {
@@ -667,22 +667,6 @@ impl Whittle {
         self.weight
     }
 
-    /// Folds a newer block's periodogram in, the weight of the older ones
-    /// multiplied by `keep` (an exponential memory). Blocks of another length
-    /// replace the average.
-    pub fn merge(&mut self, newer: &Whittle, keep: f64) {
-        if newer.len != self.len {
-            *self = newer.clone();
-            return;
-        }
-        let old = keep * self.weight;
-        let total = old + newer.weight;
-        for (a, b) in self.bins.iter_mut().zip(&newer.bins) {
-            a.2 = (old * a.2 + newer.weight * b.2) / total;
-        }
-        self.weight = total;
-    }
-
     /// The samples the likelihood stands for: weight x block length.
     pub fn samples(&self) -> f64 {
         self.weight * self.len as f64
@@ -743,7 +727,7 @@ pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) ->
 /// [`fit_ar_plus_noise`] with the AR parts taken from `gamma` (autocovariances
 /// at lags 0..=pmax from any source, e.g. a stream's long memory) and the
 /// likelihood on `yc` (a series with `mu` removed).
-pub fn fit_with_autocovariance(
+fn fit_with_autocovariance(
     yc: &[f64],
     mu: f64,
     gamma: &[f64],
@@ -767,7 +751,7 @@ pub fn fit_with_autocovariance(
 /// the orders and sets R, as in [`fit_ar_plus_noise`] with Whittle's
 /// likelihood in place of the exact one in the golden-section refinement;
 /// the AR parts come from `gamma` (lags 0..=pmax). With `white` = Some(R),
-/// R is that ([`fit_ar_given_noise`]); a fitted R above `r_cap` is lowered
+/// R is that; a fitted R above `r_cap` is lowered
 /// to it (the AR part refitted there). Cost O(n p) per evaluation, n the
 /// block length, whatever the number of blocks.
 pub fn fit_spectrum(
@@ -933,45 +917,11 @@ fn profile_orders(
     })
 }
 
-/// Fits y = AR(p) + white(R) with R known (the white level of a noise model)
-/// for p = pmin..=pmax and keeps the order of least BIC, -2 ll + (p + 1) ln N,
-/// ll Whittle's likelihood on the first `fit_len` samples. The AR part is the
-/// noise-compensated Yule-Walker fit at R; where the record holds less power
-/// than R allows (R above R_max of that order), R is lowered to just below
-/// R_max. Cost: one FFT and one O(fit_len p) evaluation per order.
-pub fn fit_ar_given_noise(
-    y: &[f64],
-    pmin: usize,
-    pmax: usize,
-    r: f64,
-    fit_len: usize,
-) -> Option<NoiseFit> {
-    let mu = mean(y);
-    let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
-    let gamma = autocovariance(&yc, pmax);
-    fit_given_noise_with_autocovariance(&yc, mu, &gamma, pmin, pmax, r, fit_len)
-}
-
-/// [`fit_ar_given_noise`] with the AR parts taken from `gamma` (lags
-/// 0..=pmax) and the likelihood on `yc` (a series with `mu` removed).
-pub fn fit_given_noise_with_autocovariance(
-    yc: &[f64],
-    mu: f64,
-    gamma: &[f64],
-    pmin: usize,
-    pmax: usize,
-    r: f64,
-    fit_len: usize,
-) -> Option<NoiseFit> {
-    let pmax = pmax.min(yc.len().saturating_sub(1) / 4).max(1);
-    if !(gamma[0] > 0.0) {
-        return None;
-    }
-    let yfit = &yc[..yc.len().min(fit_len.max(1))];
-    given_noise(&Whittle::new(yfit), gamma, mu, pmin, pmax, r)
-}
-
-/// The order scan at a known R of [`fit_ar_given_noise`].
+/// The order scan at a known R (the white level of a noise model) of
+/// [`fit_spectrum`]: for p = pmin..=pmax the noise-compensated Yule-Walker
+/// AR part at R (R lowered to just below R_max of that order where the
+/// record holds less power than R allows), the order of least BIC,
+/// -2 ll + (p + 1) ln N, ll Whittle's likelihood.
 fn given_noise(
     whittle: &Whittle,
     gamma: &[f64],
@@ -1015,6 +965,44 @@ fn given_noise(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One block folded into an empty average is that block's periodogram;
+    /// two blocks with keep = 1 are their mean, and the likelihood counts both.
+    #[test]
+    fn the_average_periodogram_is_the_mean_of_its_blocks() {
+        let n = 256;
+        let a: Vec<f64> = (0..n)
+            .map(|k| ((k * 7919) % 97) as f64 / 97.0 - 0.5)
+            .collect();
+        let b: Vec<f64> = (0..n).map(|k| (k as f64 * 0.3).sin()).collect();
+        let mut planner = realfft::RealFftPlanner::<f64>::new();
+        let fft = planner.plan_fft_forward(n);
+        let spec = |y: &[f64]| {
+            let (mut i, mut o) = (y.to_vec(), fft.make_output_vec());
+            fft.process(&mut i, &mut o).unwrap();
+            o
+        };
+        let mut avg = Whittle::empty(n);
+        avg.add_spectrum(&spec(&a), 1.0);
+        let one = Whittle::new(&a);
+        for (x, y) in avg.bins.iter().zip(&one.bins) {
+            assert!((x.2 - y.2).abs() <= 1e-12 * y.2.max(1e-12), "{x:?} {y:?}");
+        }
+        avg.add_spectrum(&spec(&b), 1.0);
+        let two = Whittle::new(&b);
+        for ((m, x), y) in avg.bins.iter().zip(&one.bins).zip(&two.bins) {
+            let want = 0.5 * (x.2 + y.2);
+            assert!((m.2 - want).abs() <= 1e-12 * want.max(1e-12));
+        }
+        assert_eq!(avg.weight(), 2.0);
+        assert_eq!(avg.samples(), 2.0 * n as f64);
+        let ar = ArModel {
+            phi: vec![0.5],
+            sigma2: 1.0,
+        };
+        let ll = avg.loglik(&ar, 0.1);
+        assert!((ll - (one.loglik(&ar, 0.1) + two.loglik(&ar, 0.1))).abs() < 1e-9 * ll.abs());
+    }
 
     /// Dense reference: the textbook time-varying Kalman filter and RTS smoother
     /// with full matrices, from the stationary covariance (found by iterating
