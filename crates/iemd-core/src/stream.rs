@@ -186,14 +186,16 @@ impl MinWindow {
     #[inline]
     fn push(&mut self, v: f64) {
         let cap = self.ring.len();
-        while self.len > 0 && self.ring[(self.front + self.len - 1) % cap].1 >= v {
+        // Indices below 2 cap wrap by one subtraction (no division per sample).
+        let at = |i: usize| if i >= cap { i - cap } else { i };
+        while self.len > 0 && self.ring[at(self.front + self.len - 1)].1 >= v {
             self.len -= 1;
         }
         if self.len > 0 && self.ring[self.front].0 + cap as u64 <= self.pushed {
-            self.front = (self.front + 1) % cap;
+            self.front = at(self.front + 1);
             self.len -= 1;
         }
-        self.ring[(self.front + self.len) % cap] = (self.pushed, v);
+        self.ring[at(self.front + self.len)] = (self.pushed, v);
         self.len += 1;
         self.pushed += 1;
     }
