@@ -1,5 +1,5 @@
 //! Throughput of the streaming denoiser (`iemd_core::stream`) on one core,
-//! refits included: default settings (30 s window refitted every 30 s, inline),
+//! refits included: default settings (a fit every 30 s after the first, inline),
 //! 1 and 3 axes at 100 Hz and 1 kHz, lag 0 and 0.25 s. Each measurement pushes
 //! 10 minutes of a simulated swing (`3dm-10a` gyros) one sample at a time into
 //! a stream already past its first model (the first minute, untimed), so it

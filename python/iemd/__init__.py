@@ -707,7 +707,7 @@ class Stream:
     pushed and in :meth:`finish`. A push of a few samples keeps it
     (releasing it per sample would cost more than the sample), so with
     ``refit="inline"`` the push that completes a fit's samples holds it for
-    the fit (tens of milliseconds per axis for a 30 s window at 100 Hz);
+    the fit (10-15 ms per axis at 100 Hz: a few Whittle scans of one block's periodogram);
     ``refit="thread"`` fits on a thread of its own, without it. One stream serves one thread at a time: a call on a stream
     that another thread is pushing to raises ``RuntimeError``.
 

@@ -9,7 +9,7 @@
 //! releasing and taking it back costs more than a sample, and while another
 //! thread runs Python it can cost up to the interpreter's switch interval
 //! (5 ms) per push. Such a push that completes an inline fit's window holds
-//! it for the fit (tens of milliseconds per axis for a 30 s window at 100 Hz);
+//! it for the fit (10-15 ms per axis at 100 Hz: a few Whittle scans of one block's periodogram);
 //! with `refit = "thread"` the fit runs on its own thread, which never needs
 //! the GIL.
 
