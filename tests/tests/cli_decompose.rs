@@ -5,11 +5,10 @@
 //! Tests on recordings skip, saying so, when `../shared/data/` is absent.
 
 mod common;
-use common::{data, iemd, iemd_bin, read_csv, stderr};
+use common::{data, iemd, iemd_with_stdin, read_csv, stderr};
 
 use std::fs;
 use std::path::Path;
-use std::process::{Command, Stdio};
 
 use std::io::Write;
 
@@ -147,13 +146,6 @@ fn decompose_single_row_file_as_one_column() {
 
 #[test]
 fn stdin_to_stdout() {
-    let mut child = Command::new(iemd_bin())
-        .args(["decompose", "-", "-o", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
     let x: Vec<f64> = (0..2000)
         .map(|i| (i as f64 * 0.31).sin() + 0.3 * (i as f64 * 0.017).sin())
         .collect();
@@ -161,13 +153,7 @@ fn stdin_to_stdout() {
         .chain(x.iter().map(|v| format!("{v}")))
         .collect::<Vec<_>>()
         .join("\n");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(text.as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o = iemd_with_stdin(&["decompose", "-", "-o", "-"], text.as_bytes());
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8(o.stdout).unwrap();
     let mut lines = out.lines();

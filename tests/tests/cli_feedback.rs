@@ -3,7 +3,7 @@
 //! and every subcommand on every real recording and on bad files.
 
 mod common;
-use common::{data, iemd, iemd_bin, read_csv, stderr};
+use common::{data, iemd, iemd_bin, iemd_with_stdin, read_csv, stderr};
 
 use std::fs;
 use std::io::Write;
@@ -423,20 +423,7 @@ fn denoise_and_allan_pipe_through_standard_input_and_output() {
         text.push_str(&format!("{v}\n"));
     }
     let pipe = |args: &[&str]| {
-        let mut child = Command::new(iemd_bin())
-            .args(args)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(text.as_bytes())
-            .unwrap();
-        let o = child.wait_with_output().unwrap();
+        let o = iemd_with_stdin(args, text.as_bytes());
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
         String::from_utf8(o.stdout).unwrap()
     };

@@ -3,7 +3,7 @@
 //! column copied, one output row per input row, and bad input refused.
 
 mod common;
-use common::{iemd, iemd_bin, stderr};
+use common::{iemd, iemd_bin, iemd_with_stdin, stderr};
 
 use std::fmt::Write as _;
 use std::io::{BufRead, BufReader, Write};
@@ -322,20 +322,10 @@ fn every_input_row_has_an_output_row() {
     for r in &rows {
         writeln!(text, "{}", r[1]).unwrap();
     }
-    let mut child = Command::new(iemd_bin())
-        .args(["stream", "-", "--lag", "0.05", "--config", &config])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(text.as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o = iemd_with_stdin(
+        &["stream", "-", "--lag", "0.05", "--config", &config],
+        text.as_bytes(),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8(o.stdout).unwrap();
     let mut lines = out.lines();

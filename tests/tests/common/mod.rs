@@ -3,8 +3,9 @@
 #![allow(dead_code)]
 
 use std::fs;
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
 
 /// The `iemd` binary that `cargo test --workspace` builds for iemd-cli, beside
 /// this test's own executable: target/<profile>/deps/<test>-<hash> ->
@@ -24,6 +25,20 @@ pub fn iemd_bin() -> PathBuf {
 /// Runs the binary with `args`.
 pub fn iemd(args: &[&str]) -> Output {
     Command::new(iemd_bin()).args(args).output().unwrap()
+}
+
+/// Runs the binary with `args`, `input` on its standard input (written
+/// whole, then closed).
+pub fn iemd_with_stdin(args: &[&str], input: &[u8]) -> Output {
+    let mut child = Command::new(iemd_bin())
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(input).unwrap();
+    child.wait_with_output().unwrap()
 }
 
 pub fn stderr(o: &Output) -> String {
