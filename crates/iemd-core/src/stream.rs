@@ -257,16 +257,9 @@ impl Filter {
     /// innovation up to the newest (back <= L, back < samples stepped).
     #[inline]
     fn estimate(&self, back: usize) -> f64 {
-        self.estimate_upto(back, back + 1)
-    }
-
-    /// [`Filter::estimate`] from the first `upto` innovations only (those
-    /// before a restart).
-    #[inline]
-    fn estimate_upto(&self, back: usize, upto: usize) -> f64 {
         let x0 = self.pred.last(back + 1)[0];
         let e = self.innov.last(back + 1);
-        let m = self.weights.len().min(back + 1).min(upto);
+        let m = self.weights.len().min(back + 1);
         let s: f64 = self.weights[..m]
             .iter()
             .zip(&e[..m])
@@ -302,9 +295,6 @@ struct Estimator {
     /// of them.
     shares: Vec<Recent>,
     least: Vec<MinWindow>,
-    /// Samples stepped, and the sample of each filter's newest restart.
-    steps: u64,
-    restarted: Vec<Option<u64>>,
     /// Scratch: the shares of this sample.
     w: Vec<f64>,
 }
@@ -346,8 +336,6 @@ impl Estimator {
             forget: 1.0 - 1.0 / memory as f64,
             shares: (0..k).map(|_| Recent::new(lag + 1)).collect(),
             least: (0..k).map(|_| MinWindow::new(lag + 1)).collect(),
-            steps: 0,
-            restarted: vec![None; k],
             w: vec![0.0; k],
         }
     }
@@ -387,7 +375,6 @@ impl Estimator {
             for (i, f) in slower.iter_mut().enumerate() {
                 f.xp.copy_from_slice(&rest[0].xp);
                 self.ll[i] = self.ll[best];
-                self.restarted[i] = Some(self.steps);
                 self.w[best] += self.w[i];
                 self.w[i] = 0.0;
             }
@@ -396,7 +383,6 @@ impl Estimator {
             r.push(v);
             m.push(v);
         }
-        self.steps += 1;
     }
 
     /// The estimate of the sample `back` steps before the newest: the
@@ -506,6 +492,8 @@ impl History {
 /// one block.
 struct Blocks {
     average: Whittle,
+    /// The Hann window w_k = sin^2(pi k / n) of a block.
+    taper: Vec<f64>,
     fft: std::sync::Arc<dyn realfft::RealToComplex<f64>>,
     input: Vec<f64>,
     output: Vec<rustfft::num_complex::Complex<f64>>,
@@ -517,6 +505,9 @@ impl Blocks {
         let fft = realfft::RealFftPlanner::<f64>::new().plan_fft_forward(n);
         Blocks {
             average: Whittle::empty(n),
+            taper: (0..n)
+                .map(|k| (std::f64::consts::PI * k as f64 / n as f64).sin().powi(2))
+                .collect(),
             input: fft.make_input_vec(),
             output: fft.make_output_vec(),
             scratch: fft.make_scratch_vec(),
@@ -841,8 +832,7 @@ impl Axis {
         let m = y.iter().sum::<f64>() / n as f64;
         let scale = (8.0f64 / 3.0).sqrt();
         let b = &mut self.blocks;
-        for (k, (dst, v)) in b.input.iter_mut().zip(y).enumerate() {
-            let w = (std::f64::consts::PI * k as f64 / n as f64).sin().powi(2);
+        for ((dst, v), w) in b.input.iter_mut().zip(y).zip(&b.taper) {
             *dst = (v - m) * w * scale;
         }
         b.fft
