@@ -609,6 +609,8 @@ pub struct Whittle {
     len: usize,
     /// The number of blocks the periodogram stands for.
     weight: f64,
+    /// The bins each entry of `bins` stands for (1; g when [`Whittle::grouped`]).
+    per_bin: f64,
 }
 
 impl Whittle {
@@ -631,6 +633,7 @@ impl Whittle {
             bins,
             len: n,
             weight: 1.0,
+            per_bin: 1.0,
         }
     }
 
@@ -646,6 +649,7 @@ impl Whittle {
             bins,
             len: n,
             weight: 0.0,
+            per_bin: 1.0,
         }
     }
 
@@ -662,6 +666,35 @@ impl Whittle {
         self.weight = total;
     }
 
+    /// The periodogram averaged over groups of `g` consecutive bins, each
+    /// group at its centre frequency and counted g times (a last partial
+    /// group dropped): Whittle's likelihood at 1/g of the cost, for a
+    /// spectrum smooth over g bins. The fits scan the orders and the R grid
+    /// on it ([`COARSE_GROUP`]) and refine on the whole periodogram.
+    pub fn grouped(&self, g: usize) -> Self {
+        let g = g.max(1);
+        let n = self.len as f64;
+        let bins = self
+            .bins
+            .chunks_exact(g)
+            .enumerate()
+            .map(|(j, chunk)| {
+                // Bin k (from 1) sits at w_k = 2 pi k / n; the group j holds
+                // k = j g + 1 .. j g + g.
+                let k = (j * g) as f64 + 1.0 + 0.5 * (g - 1) as f64;
+                let w = 2.0 * std::f64::consts::PI * k / n;
+                let i = chunk.iter().map(|b| b.2).sum::<f64>() / g as f64;
+                (w.cos(), w.sin(), i)
+            })
+            .collect();
+        Whittle {
+            bins,
+            len: self.len,
+            weight: self.weight,
+            per_bin: self.per_bin * g as f64,
+        }
+    }
+
     /// The number of blocks the average stands for.
     pub fn weight(&self) -> f64 {
         self.weight
@@ -672,23 +705,47 @@ impl Whittle {
         self.weight * self.len as f64
     }
 
+    /// The bins are taken [`LN_CHUNK`] at a time: A(e^{-iw}) = 1 - sum phi_j
+    /// e^{-i w j} of the chunk's bins side by side (the powers by rotation,
+    /// one rotation chain per bin, which the compiler runs in vector lanes),
+    /// and the sum of ln S(w_k) as the logarithm of the chunk's product (one
+    /// `ln` per chunk: per bin, the `ln` calls were half the cost of an
+    /// evaluation), one `ln` per bin where the product leaves the normal range.
     fn loglik(&self, ar: &ArModel, r: f64) -> f64 {
-        let mut sum = 0.0;
-        for &(c, s, i) in &self.bins {
-            // A(e^{-iw}) = 1 - sum phi_j e^{-i w j}, the powers by rotation.
-            let (mut zr, mut zi) = (1.0, 0.0);
-            let (mut ar_re, mut ar_im) = (1.0, 0.0);
-            for &phi in &ar.phi {
-                (zr, zi) = (zr * c + zi * s, zi * c - zr * s);
-                ar_re -= phi * zr;
-                ar_im -= phi * zi;
+        let (mut sum, mut fit) = (0.0, 0.0);
+        for chunk in self.bins.chunks(LN_CHUNK) {
+            let (mut c, mut s, mut i) = ([1.0; LN_CHUNK], [0.0; LN_CHUNK], [0.0; LN_CHUNK]);
+            for (m, &(cm, sm, im)) in chunk.iter().enumerate() {
+                (c[m], s[m], i[m]) = (cm, sm, im);
             }
-            let spec = ar.sigma2 / (ar_re * ar_re + ar_im * ar_im) + r;
-            sum += spec.ln() + i / spec;
+            let (mut zr, mut zi) = ([1.0; LN_CHUNK], [0.0; LN_CHUNK]);
+            let (mut ar_re, mut ar_im) = ([1.0; LN_CHUNK], [0.0; LN_CHUNK]);
+            for &phi in &ar.phi {
+                for m in 0..LN_CHUNK {
+                    (zr[m], zi[m]) = (zr[m] * c[m] + zi[m] * s[m], zi[m] * c[m] - zr[m] * s[m]);
+                    ar_re[m] -= phi * zr[m];
+                    ar_im[m] -= phi * zi[m];
+                }
+            }
+            let mut spec = [1.0; LN_CHUNK];
+            for m in 0..chunk.len() {
+                spec[m] = ar.sigma2 / (ar_re[m] * ar_re[m] + ar_im[m] * ar_im[m]) + r;
+                fit += i[m] / spec[m];
+            }
+            let prod: f64 = spec.iter().product();
+            sum += if prod.is_normal() {
+                prod.ln()
+            } else {
+                spec.iter().map(|v| v.ln()).sum()
+            };
         }
-        -self.weight * sum
+        -self.weight * self.per_bin * (sum + fit)
     }
 }
+
+/// Bins per `ln` call in [`Whittle::loglik`]: a product of 8 spectral values
+/// stays in f64's normal range for values between 1e-38 and 1e38.
+const LN_CHUNK: usize = 8;
 
 /// Grid of alpha = R / R_max of the order scan: dense in log(1 - alpha) near
 /// 1, where the likelihood peak is sharp (a nearly deterministic signal
@@ -774,7 +831,16 @@ pub fn fit_spectrum(
     let fine = |p: usize, r: f64| {
         nc_yule_walker(gamma, r, p).map_or(f64::NEG_INFINITY, |ar| whittle.loglik(&ar, r))
     };
-    let mut fit = profile_orders(gamma, mu, pmin, pmax, whittle, whittle.samples(), fine)?;
+    // The scan on groups of COARSE_GROUP bins where that leaves
+    // COARSE_MIN_BINS of them, the refinement on the whole periodogram.
+    let grouped;
+    let scan = if whittle.bins.len() / COARSE_GROUP >= COARSE_MIN_BINS {
+        grouped = whittle.grouped(COARSE_GROUP);
+        &grouped
+    } else {
+        whittle
+    };
+    let mut fit = profile_orders(gamma, mu, pmin, pmax, scan, whittle.samples(), fine)?;
     // Where the likelihood cannot tell the white noise from a white AR part
     // (a still record: R -> 0 and "signal" = noise, or R -> R_max and a
     // constant signal fit almost equally), the largest R within
@@ -800,6 +866,11 @@ pub fn fit_spectrum(
         _ => Some(fit),
     }
 }
+
+/// Bins per group of the order and R scan in [`fit_spectrum`], and the
+/// fewest groups it is used with (below, the scan runs on every bin).
+const COARSE_GROUP: usize = 4;
+const COARSE_MIN_BINS: usize = 256;
 
 /// Log-likelihood (nats) a smoother model of [`fit_spectrum`] may give up.
 const SMOOTH_TOLERANCE: f64 = 1.0;
@@ -965,6 +1036,90 @@ fn given_noise(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The chunked evaluation (one `ln` per chunk of bins, the bins' rotations
+    /// side by side) is the plain per-bin sum, to rounding, for a smooth and
+    /// a sharply peaked model, with a bin count that leaves a partial chunk,
+    /// and for a spectrum whose chunk products underflow (the per-bin fallback).
+    #[test]
+    fn chunked_whittle_is_the_per_bin_sum() {
+        let n = 1001;
+        let y: Vec<f64> = (0..n)
+            .map(|k| (k as f64 * 0.37).sin() + ((k * 7919) % 97) as f64 / 97.0 - 0.5)
+            .collect();
+        let w = Whittle::new(&y);
+        let naive = |ar: &ArModel, r: f64| {
+            -w.bins
+                .iter()
+                .map(|&(c, s, i)| {
+                    let wk = s.atan2(c);
+                    let (mut re, mut im) = (1.0, 0.0);
+                    for (j, phi) in ar.phi.iter().enumerate() {
+                        let a = wk * (j + 1) as f64;
+                        re -= phi * a.cos();
+                        im += phi * a.sin();
+                    }
+                    let spec = ar.sigma2 / (re * re + im * im) + r;
+                    spec.ln() + i / spec
+                })
+                .sum::<f64>()
+        };
+        let models = [
+            (
+                ArModel {
+                    phi: vec![0.5],
+                    sigma2: 1.0,
+                },
+                0.3,
+            ),
+            (
+                ArModel {
+                    phi: vec![1.9 * 0.37f64.cos(), -0.9025],
+                    sigma2: 1e-3,
+                },
+                0.1,
+            ),
+            (
+                ArModel {
+                    phi: vec![0.2, 0.1],
+                    sigma2: 1e-80,
+                },
+                1e-60,
+            ),
+        ];
+        for (ar, r) in &models {
+            let (a, b) = (w.loglik(ar, *r), naive(ar, *r));
+            assert!((a - b).abs() <= 1e-9 * b.abs(), "{a} against {b}");
+        }
+        assert_eq!(w.bins.len() % LN_CHUNK, 500 % LN_CHUNK);
+    }
+
+    /// Grouped bins: for a white model (a flat spectrum) the likelihood is the
+    /// whole periodogram's exactly when the groups tile the bins; for a smooth
+    /// AR(1) it is within 0.2% (the scan's use).
+    #[test]
+    fn grouped_whittle_matches_on_smooth_spectra() {
+        let n = 4098; // 2048 bins: 512 groups of 4
+        let y: Vec<f64> = (0..n)
+            .map(|k| ((k * 7919) % 1009) as f64 / 1009.0 - 0.5 + 0.3 * (k as f64 * 0.05).sin())
+            .collect();
+        let w = Whittle::new(&y);
+        let g = w.grouped(4);
+        assert_eq!((w.bins.len(), g.bins.len()), (2048, 512));
+        let flat = ArModel {
+            phi: vec![0.0],
+            sigma2: 0.0,
+        };
+        let (a, b) = (g.loglik(&flat, 0.1), w.loglik(&flat, 0.1));
+        assert!((a - b).abs() <= 1e-10 * b.abs(), "{a} against {b}");
+        let smooth = ArModel {
+            phi: vec![0.6],
+            sigma2: 0.05,
+        };
+        let (a, b) = (g.loglik(&smooth, 0.05), w.loglik(&smooth, 0.05));
+        assert!((a - b).abs() <= 2e-3 * b.abs(), "{a} against {b}");
+        assert_eq!(g.samples(), w.samples());
+    }
 
     /// One block folded into an empty average is that block's periodogram;
     /// two blocks with keep = 1 are their mean, and the likelihood counts both.

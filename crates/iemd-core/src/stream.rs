@@ -82,9 +82,13 @@
 //! With a noise model (`denoise.noise`) R is its white level N^2 fs.
 //!
 //! The fitted model takes over `handover` samples after the last sample it
-//! was fitted on: it is first run over the whole window (up to the current
-//! sample) so that its state and its last L + 1 innovations are those of a
-//! filter that had always run, and the output then fades linearly from the
+//! was fitted on: it is first run over the end of the window (up to the
+//! current sample) so that its state, evidence and last L + 1 innovations are
+//! those of a filter that had always run: over the span in which a start
+//! from state 0 decays to 1e-12 (its closed loop's, as the lag weights are
+//! cut, or 28 evidence memories, the longer; plus L + 1), the whole window
+//! when that is longer (measured: warming over the whole 90 s window at each
+//! 30 s refit tripled the per-sample cost), and the output then fades linearly from the
 //! old model's estimate to the new one's over `blend` samples (both run
 //! meanwhile), so a change of model is no step in the output.
 //!
@@ -95,7 +99,7 @@
 //! # Refit cost and where it runs
 //! A fit costs a Whittle evaluation (O(B p)) per order and grid point, and a
 //! golden-section refinement of the two best orders (the same cost per
-//! step); taking over costs O(window p). With `refit = inline` the fit runs
+//! step); taking over costs O(p) per sample of the span it is warmed over. With `refit = inline` the fit runs
 //! inside the push that starts it and that push takes its time (bounded by B
 //! and the window, never by the stream's length); with `refit = thread` it
 //! runs on a `std` thread started at that push, and the push `handover`
@@ -383,6 +387,16 @@ impl Estimator {
             r.push(v);
             m.push(v);
         }
+    }
+
+    /// Samples (at most `cap`) after which a start from state 0 and no
+    /// evidence is forgotten to 1e-12: the slowest filter's closed-loop decay
+    /// (the span of its lag weights, cut at 1e-12 of the first; the fitted
+    /// model is the slowest), or 28 evidence memories (e^-28 < 1e-12),
+    /// whichever is longer, plus the L + 1 samples the shares are kept over.
+    fn settling(&self, cap: usize, lag: usize, memory: usize) -> usize {
+        let decay = self.filters[0].ss.lag_weights(cap).len();
+        (decay.max(28 * memory) + lag + 1).min(cap)
     }
 
     /// The estimate of the sample `back` steps before the newest: the
@@ -884,7 +898,8 @@ impl Axis {
             self.r_floor = Some(self.r_floor.map_or(fit.model.r, |f| f.min(fit.model.r)));
         }
         let mut est = Estimator::new(fit, sizes.lag, sizes.evidence, sizes.ladder);
-        for &y in self.window.last(self.window.len) {
+        let warm = est.settling(self.window.len, sizes.lag, sizes.evidence);
+        for &y in self.window.last(warm) {
             est.step(y);
         }
         let old = self.current.replace(est);

@@ -1,0 +1,42 @@
+//! One stream run to profile: 11 minutes of a simulated swing (`3dm-10a`) at
+//! `FS` Hz (default 1000), one axis, pushed one sample at a time at lag `LAG`
+//! seconds (default 0); prints the throughput of the last 10 minutes.
+//! `cargo run --release -p iemd-benches --example stream_profile [FS] [LAG]`
+
+use iemd_core::simulate::{Profile, Simulation, simulate};
+use iemd_core::{Config, Stream};
+use std::time::Instant;
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let fs: f64 = args
+        .next()
+        .map_or(1000.0, |a| a.parse().expect("FS: a number"));
+    let lag: f64 = args
+        .next()
+        .map_or(0.0, |a| a.parse().expect("LAG: a number"));
+    let profile = Profile::named("swing").unwrap();
+    let sim = Simulation::from_preset(profile, "3dm-10a", fs, 660.0, 1, 3).unwrap();
+    let g = simulate(&sim).unwrap().gyro.remove(0);
+    let mut cfg = Config::default();
+    cfg.stream.lag = lag;
+    let mut s = Stream::new(1, fs, &cfg).unwrap();
+    let warm = (60.0 * fs) as usize;
+    for v in &g[..warm] {
+        s.push(std::slice::from_ref(v)).unwrap();
+    }
+    let t0 = Instant::now();
+    let mut acc = 0.0;
+    for v in &g[warm..] {
+        if let Some(out) = s.push(std::slice::from_ref(v)).unwrap() {
+            acc += out[0];
+        }
+    }
+    let dt = t0.elapsed().as_secs_f64();
+    println!(
+        "{} samples in {dt:.3} s: {:.3e} samples/s (refits {}, checksum {acc:.6e})",
+        g.len() - warm,
+        (g.len() - warm) as f64 / dt,
+        s.refits(0)
+    );
+}
