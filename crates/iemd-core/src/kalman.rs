@@ -609,8 +609,6 @@ pub struct Whittle {
     len: usize,
     /// The number of blocks the periodogram stands for.
     weight: f64,
-    /// The bins each entry of `bins` stands for (1; g when [`Whittle::grouped`]).
-    per_bin: f64,
 }
 
 impl Whittle {
@@ -633,7 +631,6 @@ impl Whittle {
             bins,
             len: n,
             weight: 1.0,
-            per_bin: 1.0,
         }
     }
 
@@ -649,7 +646,6 @@ impl Whittle {
             bins,
             len: n,
             weight: 0.0,
-            per_bin: 1.0,
         }
     }
 
@@ -664,35 +660,6 @@ impl Whittle {
             a.2 = (old * a.2 + spec[k + 1].norm_sqr() / n) / total;
         }
         self.weight = total;
-    }
-
-    /// The periodogram averaged over groups of `g` consecutive bins, each
-    /// group at its centre frequency and counted g times (a last partial
-    /// group dropped): Whittle's likelihood at 1/g of the cost, for a
-    /// spectrum smooth over g bins. The fits scan the orders and the R grid
-    /// on it ([`COARSE_GROUP`]) and refine on the whole periodogram.
-    pub fn grouped(&self, g: usize) -> Self {
-        let g = g.max(1);
-        let n = self.len as f64;
-        let bins = self
-            .bins
-            .chunks_exact(g)
-            .enumerate()
-            .map(|(j, chunk)| {
-                // Bin k (from 1) sits at w_k = 2 pi k / n; the group j holds
-                // k = j g + 1 .. j g + g.
-                let k = (j * g) as f64 + 1.0 + 0.5 * (g - 1) as f64;
-                let w = 2.0 * std::f64::consts::PI * k / n;
-                let i = chunk.iter().map(|b| b.2).sum::<f64>() / g as f64;
-                (w.cos(), w.sin(), i)
-            })
-            .collect();
-        Whittle {
-            bins,
-            len: self.len,
-            weight: self.weight,
-            per_bin: self.per_bin * g as f64,
-        }
     }
 
     /// The number of blocks the average stands for.
@@ -739,7 +706,7 @@ impl Whittle {
                 spec.iter().map(|v| v.ln()).sum()
             };
         }
-        -self.weight * self.per_bin * (sum + fit)
+        -self.weight * (sum + fit)
     }
 }
 
@@ -831,16 +798,7 @@ pub fn fit_spectrum(
     let fine = |p: usize, r: f64| {
         nc_yule_walker(gamma, r, p).map_or(f64::NEG_INFINITY, |ar| whittle.loglik(&ar, r))
     };
-    // The scan on groups of COARSE_GROUP bins where that leaves
-    // COARSE_MIN_BINS of them, the refinement on the whole periodogram.
-    let grouped;
-    let scan = if whittle.bins.len() / COARSE_GROUP >= COARSE_MIN_BINS {
-        grouped = whittle.grouped(COARSE_GROUP);
-        &grouped
-    } else {
-        whittle
-    };
-    let mut fit = profile_orders(gamma, mu, pmin, pmax, scan, whittle.samples(), fine)?;
+    let mut fit = profile_orders(gamma, mu, pmin, pmax, whittle, whittle.samples(), fine)?;
     // Where the likelihood cannot tell the white noise from a white AR part
     // (a still record: R -> 0 and "signal" = noise, or R -> R_max and a
     // constant signal fit almost equally), the largest R within
@@ -866,11 +824,6 @@ pub fn fit_spectrum(
         _ => Some(fit),
     }
 }
-
-/// Bins per group of the order and R scan in [`fit_spectrum`], and the
-/// fewest groups it is used with (below, the scan runs on every bin).
-const COARSE_GROUP: usize = 4;
-const COARSE_MIN_BINS: usize = 256;
 
 /// Log-likelihood (nats) a smoother model of [`fit_spectrum`] may give up.
 const SMOOTH_TOLERANCE: f64 = 1.0;
@@ -1092,33 +1045,6 @@ mod tests {
             assert!((a - b).abs() <= 1e-9 * b.abs(), "{a} against {b}");
         }
         assert_eq!(w.bins.len() % LN_CHUNK, 500 % LN_CHUNK);
-    }
-
-    /// Grouped bins: for a white model (a flat spectrum) the likelihood is the
-    /// whole periodogram's exactly when the groups tile the bins; for a smooth
-    /// AR(1) it is within 0.2% (the scan's use).
-    #[test]
-    fn grouped_whittle_matches_on_smooth_spectra() {
-        let n = 4098; // 2048 bins: 512 groups of 4
-        let y: Vec<f64> = (0..n)
-            .map(|k| ((k * 7919) % 1009) as f64 / 1009.0 - 0.5 + 0.3 * (k as f64 * 0.05).sin())
-            .collect();
-        let w = Whittle::new(&y);
-        let g = w.grouped(4);
-        assert_eq!((w.bins.len(), g.bins.len()), (2048, 512));
-        let flat = ArModel {
-            phi: vec![0.0],
-            sigma2: 0.0,
-        };
-        let (a, b) = (g.loglik(&flat, 0.1), w.loglik(&flat, 0.1));
-        assert!((a - b).abs() <= 1e-10 * b.abs(), "{a} against {b}");
-        let smooth = ArModel {
-            phi: vec![0.6],
-            sigma2: 0.05,
-        };
-        let (a, b) = (g.loglik(&smooth, 0.05), w.loglik(&smooth, 0.05));
-        assert!((a - b).abs() <= 2e-3 * b.abs(), "{a} against {b}");
-        assert_eq!(g.samples(), w.samples());
     }
 
     /// One block folded into an empty average is that block's periodogram;

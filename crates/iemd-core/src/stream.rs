@@ -264,13 +264,30 @@ impl Filter {
         let x0 = self.pred.last(back + 1)[0];
         let e = self.innov.last(back + 1);
         let m = self.weights.len().min(back + 1);
-        let s: f64 = self.weights[..m]
-            .iter()
-            .zip(&e[..m])
-            .map(|(w, e)| w * e)
-            .sum();
-        self.mean + x0 + s
+        self.mean + x0 + dot(&self.weights[..m], &e[..m])
     }
+}
+
+/// sum_k a_k b_k in four partial sums (k mod 4), added in a fixed order: a
+/// single running sum is a chain of dependent additions (at a lag of 250
+/// samples, 250 of them per filter and sample), the four chains run side by
+/// side. Deterministic, like every sum here.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Gains on the observation of the fitted model's faster variants (the same
