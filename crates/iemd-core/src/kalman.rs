@@ -716,13 +716,23 @@ const LN_CHUNK: usize = 8;
 
 /// Grid of alpha = R / R_max of the order scan: dense in log(1 - alpha) near
 /// 1, where the likelihood peak is sharp (a nearly deterministic signal
-/// part: q falls steeply as R approaches the true noise variance); 13
-/// points, half a decade apart near 1.
-fn alpha_grid() -> Vec<f64> {
+/// part: q falls steeply as R approaches the true noise variance); points
+/// half a decade apart near 1, up to 1 - 10^-4.1 (13 points) for the
+/// spectrum fits of the stream, up to 1 - 10^-6.1 (17 points) with
+/// [`EXACT_GRID`] for the exact fits of a record: on a real MEMS record with
+/// almost no signal part (fast-foav, static) the exact likelihood peaks at
+/// alpha = 1 - 1e-6, and a grid that stopped at 1 - 10^-4.1 left that order
+/// out of the refinement (p = 10 kept, RMSE 0.061 deg/s, against p = 2 and
+/// 0.044 with the longer grid, as the exact profile of every order gives).
+fn alpha_grid(exact: bool) -> Vec<f64> {
     let mut g = vec![1e-3, 0.1, 0.3, 0.5, 0.7];
-    g.extend((0..=7).map(|i| 1.0 - 10f64.powf(-(0.6 + 0.5 * i as f64))));
+    let top = if exact { EXACT_GRID } else { 7 };
+    g.extend((0..=top).map(|i| 1.0 - 10f64.powf(-(0.6 + 0.5 * i as f64))));
     g
 }
+
+/// Index of the last point of the grid of the exact fits.
+const EXACT_GRID: usize = 11;
 
 /// Golden-section steps of the exact refinement: 0.618^14 of a decade in
 /// log10(1 - alpha), under 0.2% of R near R_max.
@@ -733,14 +743,18 @@ const GOLDEN_STEPS: usize = 14;
 /// order is profiled over R on a coarse grid of alpha = R / R_max with
 /// Whittle's likelihood ([`Whittle`]; the BIC is not unimodal in p: a swing
 /// in real noise measured p = 3 best over 4..6 and p = 10 best overall, RMSE
-/// 0.060 against 0.038 deg/s, so no early stop); the two orders of least
-/// coarse BIC are then profiled with the exact likelihood by golden-section
-/// search between the coarse optimum's grid neighbours, and the better of
-/// those two is kept. The likelihood is evaluated on at most `fit_len` samples (the start
-/// of the record), the autocovariances on all of it. `bic` holds each
-/// order's coarse (Whittle) value, the exact one for the two refined. Cost:
-/// one FFT, 13 Whittle evaluations of O(fit_len p) per order, and 2 x 17
-/// exact passes of O(fit_len p^2).
+/// 0.060 against 0.038 deg/s, so no early stop); each order's exact
+/// likelihood at its coarse optimum ranks the orders (Whittle's ranking on
+/// the untapered periodogram of a record with a strong slow wander favours
+/// high orders: real-noise slow sweeps, RMSE 0.065 and 0.075 deg/s against
+/// 0.060 and 0.071 with this ranking), and the two best are profiled with
+/// the exact likelihood by golden-section search between the coarse
+/// optimum's grid neighbours, the better of those two kept. The likelihood
+/// is evaluated on at most `fit_len` samples (the start of the record), the
+/// autocovariances on all of it. `bic` holds each order's coarse (Whittle)
+/// value, the exact one for the two refined. Cost: one FFT, 17 Whittle
+/// evaluations of O(fit_len p) and one exact pass of O(fit_len p) per
+/// order, and 2 x 17 exact passes.
 pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) -> Option<NoiseFit> {
     let mu = mean(y);
     let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
@@ -767,7 +781,16 @@ fn fit_with_autocovariance(
     let pmax = pmax.min(yc.len().saturating_sub(1) / 4).max(1);
     let whittle = Whittle::new(yfit);
     let exact = |p: usize, r: f64| loglik_at(yfit, gamma, r, p).map_or(f64::NEG_INFINITY, |v| v.0);
-    profile_orders(gamma, mu, pmin, pmax, &whittle, yfit.len() as f64, exact)
+    profile_orders(
+        gamma,
+        mu,
+        pmin,
+        pmax,
+        &whittle,
+        yfit.len() as f64,
+        exact,
+        true,
+    )
 }
 
 /// y = AR(p) + white(R) fitted to a spectrum alone: Whittle's likelihood of
@@ -798,7 +821,16 @@ pub fn fit_spectrum(
     let fine = |p: usize, r: f64| {
         nc_yule_walker(gamma, r, p).map_or(f64::NEG_INFINITY, |ar| whittle.loglik(&ar, r))
     };
-    let mut fit = profile_orders(gamma, mu, pmin, pmax, whittle, whittle.samples(), fine)?;
+    let mut fit = profile_orders(
+        gamma,
+        mu,
+        pmin,
+        pmax,
+        whittle,
+        whittle.samples(),
+        fine,
+        false,
+    )?;
     // Where the likelihood cannot tell the white noise from a white AR part
     // (a still record: R -> 0 and "signal" = noise, or R -> R_max and a
     // constant signal fit almost equally), the largest R within
@@ -806,7 +838,7 @@ pub fn fit_spectrum(
     // do not reject.
     let p = fit.model.ar.order();
     let rmax = noise_bound(&gamma[..=p]);
-    for &a in alpha_grid().iter().rev() {
+    for &a in alpha_grid(false).iter().rev() {
         let r = a * rmax;
         if r <= fit.model.r {
             break;
@@ -831,7 +863,12 @@ const SMOOTH_TOLERANCE: f64 = 1.0;
 /// The order scan of [`fit_ar_plus_noise`]: every order profiled over R on
 /// the coarse grid with Whittle's likelihood, the two best refined by
 /// golden-section search of `fine(p, R)` (a log-likelihood, -inf where R is
-/// invalid); BIC with `nfit` samples.
+/// invalid); BIC with `nfit` samples. With `fine_is_exact` (`fine` the exact
+/// likelihood), the longer grid of [`alpha_grid`], and the two to refine
+/// are those of least BIC by `fine` at each order's coarse optimum.
+// The scan's inputs are one set (autocovariances, mean, order range,
+// spectrum, sample count, refinement); a struct would only rename them.
+#[allow(clippy::too_many_arguments)]
 fn profile_orders(
     gamma: &[f64],
     mu: f64,
@@ -840,9 +877,10 @@ fn profile_orders(
     whittle: &Whittle,
     nfit: f64,
     fine: impl Fn(usize, f64) -> f64,
+    fine_is_exact: bool,
 ) -> Option<NoiseFit> {
     let bic_of = |ll: f64, p: usize| -2.0 * ll + (p as f64 + 2.0) * nfit.ln();
-    let grid = alpha_grid();
+    let grid = alpha_grid(fine_is_exact);
     // The coarse profile of order p with Whittle's likelihood: (ll, index of
     // the best alpha on the grid, R_max).
     let coarse = |p: usize| -> Option<(f64, usize, f64)> {
@@ -910,8 +948,33 @@ fn profile_orders(
         .zip(&scans)
         .map(|(&p, sc)| sc.map_or(f64::NAN, |(ll, _, _)| bic_of(ll, p)))
         .collect();
-    let mut ranked: Vec<usize> = (0..orders.len()).filter(|&i| bics[i].is_finite()).collect();
-    ranked.sort_by(|&a, &b| bics[a].total_cmp(&bics[b]));
+    // With a likelihood other than Whittle's for the refinement, the orders
+    // are ranked by it at each one's coarse optimum (one evaluation per
+    // order): on coloured noise with a strong slow wander (a real MEMS
+    // record) Whittle's untapered periodogram leaks that wander's power
+    // into every frequency, and its ranking favoured high orders that fit
+    // the leakage (real-noise static, seed 2: p = 10, RMSE 0.061 deg/s,
+    // against p = 2, 0.044, by the exact BIC of every order).
+    let rank: Vec<f64> = if fine_is_exact {
+        orders
+            .iter()
+            .zip(&scans)
+            .map(|(&p, sc)| {
+                sc.map_or(f64::NAN, |(_, ic, rmax)| {
+                    let ll = fine(p, grid[ic] * rmax);
+                    if ll.is_finite() {
+                        bic_of(ll, p)
+                    } else {
+                        f64::NAN
+                    }
+                })
+            })
+            .collect()
+    } else {
+        bics.clone()
+    };
+    let mut ranked: Vec<usize> = (0..orders.len()).filter(|&i| rank[i].is_finite()).collect();
+    ranked.sort_by(|&a, &b| rank[a].total_cmp(&rank[b]));
     let mut best: Option<(f64, f64, f64, ArModel)> = None;
     for &i in ranked.iter().take(2) {
         let p = orders[i];
@@ -958,7 +1021,7 @@ fn given_noise(
         return None;
     }
     let nfit = whittle.samples();
-    let top = *alpha_grid().last().expect("the grid is not empty");
+    let top = *alpha_grid(false).last().expect("the grid is not empty");
     let mut best: Option<(f64, f64, f64, ArModel)> = None;
     let mut bics = Vec::new();
     for p in pmin.clamp(1, pmax)..=pmax {
@@ -1238,6 +1301,55 @@ mod tests {
         let raw = (y.iter().zip(&x).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / n as f64).sqrt();
         let (rf, rs) = (rmse(&out.filtered), rmse(out.smoothed.as_ref().unwrap()));
         assert!(rs < rf && rf < raw, "raw {raw} filter {rf} smoother {rs}");
+    }
+
+    /// A real static MEMS record (../shared/data/fast-foav, the quality
+    /// benchmark's real-noise static segment of seed 2; skipped when absent):
+    /// white noise around a slow wander that is almost no signal part. The
+    /// fit's exact BIC is within 2 nats of the least exact BIC of every order,
+    /// each profiled on a fine grid of 60 points in -log10(1 - alpha) up to
+    /// 1 - 1e-7, so neither the grid nor the ranking misses the order whose
+    /// likelihood peaks next to R = R_max (with the grid up to 1 - 10^-4.1 the
+    /// fit kept p = 10, 30 nats of BIC above p = 2).
+    #[test]
+    fn the_fit_finds_the_least_exact_bic_on_a_real_static_record() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../../shared/data/fast-foav/gyro2_x.txt");
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            println!(
+                "SKIP: {} not found (the shared recordings are not beside this clone)",
+                path.display()
+            );
+            return;
+        };
+        let g: Vec<f64> = text
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let n = 60000;
+        let y = &g[22741..22741 + n];
+        let pmax = 10;
+        let fit = fit_ar_plus_noise(y, 1, pmax, n).unwrap();
+        let mu = mean(y);
+        let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
+        let gamma = autocovariance(&yc, pmax);
+        let bic = |ll: f64, p: usize| -2.0 * ll + (p as f64 + 2.0) * (n as f64).ln();
+        let mut least = f64::INFINITY;
+        for p in 1..=pmax {
+            let rmax = noise_bound(&gamma[..=p]);
+            for k in 0..60 {
+                let a = 1.0 - 10f64.powf(-(0.05 + 7.0 * k as f64 / 59.0));
+                if let Some((ll, _)) = loglik_at(&yc, &gamma, a * rmax, p) {
+                    least = least.min(bic(ll, p));
+                }
+            }
+        }
+        let got = bic(fit.loglik, fit.model.ar.order());
+        assert!(
+            got <= least + 2.0,
+            "fit BIC {got} (p = {}), least {least}",
+            fit.model.ar.order()
+        );
     }
 
     #[test]
