@@ -1,6 +1,7 @@
 //! One stream run to profile: 11 minutes of a simulated swing (`3dm-10a`) at
 //! `FS` Hz (default 1000), one axis, pushed one sample at a time at lag `LAG`
-//! seconds (default 0); prints the throughput of the last 10 minutes.
+//! seconds (default 0); prints the throughput of the last 10 minutes and the
+//! longest single push (with `refit = inline`, a push that runs a fit).
 //! `cargo run --release -p iemd-benches --example stream_profile [FS] [LAG]`
 
 use iemd_core::simulate::{Profile, Simulation, simulate};
@@ -27,16 +28,20 @@ fn main() {
     }
     let t0 = Instant::now();
     let mut acc = 0.0;
+    let mut longest = 0.0f64;
     for v in &g[warm..] {
+        let t = Instant::now();
         if let Some(out) = s.push(std::slice::from_ref(v)).unwrap() {
             acc += out[0];
         }
+        longest = longest.max(t.elapsed().as_secs_f64());
     }
     let dt = t0.elapsed().as_secs_f64();
     println!(
-        "{} samples in {dt:.3} s: {:.3e} samples/s (refits {}, checksum {acc:.6e})",
+        "{} samples in {dt:.3} s: {:.3e} samples/s (refits {}, longest push {:.1} ms, checksum {acc:.6e})",
         g.len() - warm,
         (g.len() - warm) as f64 / dt,
-        s.refits(0)
+        s.refits(0),
+        longest * 1e3
     );
 }
