@@ -1,5 +1,6 @@
-//! Prints the IMF count, siftings per IMF and the time of one EMD of 1 h at 100 Hz.
-//! `cargo run --release -p iemd-benches --example emd_profile`
+//! Prints the IMF count, siftings per IMF and the time of one EMD of 1 h at 100 Hz,
+//! by the default rule or, with an argument N, exactly N siftings per IMF.
+//! `cargo run --release -p iemd-benches --example emd_profile [N]`
 
 use iemd_core::{EmdConfig, decompose};
 use std::time::Instant;
@@ -7,7 +8,12 @@ use std::time::Instant;
 fn main() {
     let n = 360_000;
     let x = iemd_benches::gyro_like(n, 7);
-    let cfg = EmdConfig::default();
+    let mut cfg = EmdConfig::default();
+    if let Some(k) = std::env::args().nth(1) {
+        cfg.stop = iemd_core::StopRule::Fixed {
+            siftings: k.parse().expect("N: a number of siftings"),
+        };
+    }
     let t0 = Instant::now();
     let d = decompose(&x, &cfg).unwrap();
     let dt = t0.elapsed().as_secs_f64();

@@ -387,29 +387,43 @@ impl<'a> Sifter<'a> {
         self.lower.eval(n);
         let mut st = EnvelopeStats::default();
         let (u, l) = (&mut self.upper.values[..n], &self.lower.values[..n]);
-        if let StopRule::Cauchy { .. } = self.cfg.stop {
-            // Four partial sums in a fixed order: vectorises, and stays
-            // deterministic.
-            let (mut me, mut en) = ([0.0f64; 4], [0.0f64; 4]);
-            for (i, (uv, &lv)) in u.iter().zip(l).enumerate() {
-                let mv = 0.5 * (uv + lv);
-                me[i % 4] += mv * mv;
-                en[i % 4] += self.h[i] * self.h[i];
+        // One pass per rule over U and L, leaving m in U: Rilling's counts, or
+        // Cauchy's energies (four partial sums in a fixed order: vectorises and
+        // stays deterministic), or nothing for the rules that count siftings
+        // or extrema. (One pass more, for every rule, had cost 5-10% of a
+        // sifting at 360,000 samples.)
+        match self.cfg.stop {
+            StopRule::Rilling { .. } => {
+                let (mut above1, mut above2) = (0usize, 0usize);
+                for (uv, &lv) in u.iter_mut().zip(l) {
+                    let m = 0.5 * (*uv + lv);
+                    let a = 0.5 * (*uv - lv).abs();
+                    // |m| > theta a is sigma = |m|/a > theta without the
+                    // division; a = 0 with m != 0 counts as above (sigma =
+                    // inf), 0/0 does not.
+                    above1 += (m.abs() > theta1 * a) as usize;
+                    above2 += (m.abs() > theta2 * a) as usize;
+                    *uv = m;
+                }
+                (st.above1, st.above2) = (above1, above2);
             }
-            st.mean_energy = me.iter().sum();
-            st.energy = en.iter().sum();
+            StopRule::Cauchy { .. } => {
+                let (mut me, mut en) = ([0.0f64; 4], [0.0f64; 4]);
+                for (i, (uv, &lv)) in u.iter_mut().zip(l).enumerate() {
+                    let mv = 0.5 * (*uv + lv);
+                    me[i % 4] += mv * mv;
+                    en[i % 4] += self.h[i] * self.h[i];
+                    *uv = mv;
+                }
+                st.mean_energy = me.iter().sum();
+                st.energy = en.iter().sum();
+            }
+            StopRule::SNumber { .. } | StopRule::Fixed { .. } => {
+                for (uv, &lv) in u.iter_mut().zip(l) {
+                    *uv = 0.5 * (*uv + lv);
+                }
+            }
         }
-        let (mut above1, mut above2) = (0usize, 0usize);
-        for (uv, &lv) in u.iter_mut().zip(l) {
-            let m = 0.5 * (*uv + lv);
-            let a = 0.5 * (*uv - lv).abs();
-            // |m| > theta a is sigma = |m|/a > theta without the division; a = 0
-            // with m != 0 counts as above (sigma = inf), 0/0 does not.
-            above1 += (m.abs() > theta1 * a) as usize;
-            above2 += (m.abs() > theta2 * a) as usize;
-            *uv = m;
-        }
-        (st.above1, st.above2) = (above1, above2);
         st
     }
 }
