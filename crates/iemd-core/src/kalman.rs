@@ -953,8 +953,8 @@ fn profile_orders(
     // order): on coloured noise with a strong slow wander (a real MEMS
     // record) Whittle's untapered periodogram leaks that wander's power
     // into every frequency, and its ranking favoured high orders that fit
-    // the leakage (real-noise static, seed 2: p = 10, RMSE 0.061 deg/s,
-    // against p = 2, 0.044, by the exact BIC of every order).
+    // the leakage (real-noise slow sweeps, scheme ar: RMSE 0.065 and 0.075
+    // deg/s, against 0.060 and 0.071 ranked exactly).
     let rank: Vec<f64> = if fine_is_exact {
         orders
             .iter()
