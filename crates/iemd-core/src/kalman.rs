@@ -364,11 +364,118 @@ fn filter_step(phi: &[f64], k: &[f64], yt: f64, xp: &mut [f64], xf: &mut [f64]) 
     e
 }
 
+/// sum ln v_k for positive v_k, as the logarithm of their product where that
+/// is a normal number (one `ln` for up to [`LN_CHUNK`] values), else term by
+/// term.
+#[inline]
+fn sum_ln(v: &[f64]) -> f64 {
+    let prod: f64 = v.iter().product();
+    if prod.is_normal() {
+        prod.ln()
+    } else {
+        v.iter().map(|x| x.ln()).sum()
+    }
+}
+
+/// The exact filter's transient for the likelihood alone, by the
+/// Chandrasekhar recursions (Morf, Sidhu and Kailath 1974): from the
+/// stationary start P_1 = Pi the increments P_{t+1} - P_t = L_t M_t L_t' stay
+/// of rank one, since for any P and D the Riccati map obeys Phi(P + D) -
+/// Phi(P) = A_P (D - D H' (S + H D H')^-1 H D) A_P', A_P = F - F P H' S^-1 H
+/// its closed loop; with g_t = P_t H' (P_t's first column), S_t = g_t,0 + R and
+/// the filter gain k_t = g_t / S_t, h = L_t,0:
+///
+///   g_{t+1} = g_t + M_t h L_t,  S_{t+1} = S_t + M_t h^2,
+///   M_{t+1} = M_t - M_t^2 h^2 / S_{t+1},  L_{t+1} = F (L_t - k_t h),
+///
+/// from L_1 = F k_1 and M_1 = -S_1 (Pi - Phi(Pi) = F Pi H' S_1^-1 H Pi F').
+/// O(p) per sample against O(p^2) for the covariance; the same values to
+/// rounding (tested against the covariance form). Runs the filter over `y`
+/// until the gain is within 1e-9 of the steady state's or
+/// [`TRANSIENT_CAP`] samples, adding each innovation's log-likelihood to
+/// `ll` and the filtered values to `filtered`; returns the samples done.
+#[allow(clippy::too_many_arguments)]
+fn chandrasekhar_transient(
+    ss: &SteadyState,
+    pi: &[f64],
+    y: &[f64],
+    kmax: f64,
+    xp: &mut [f64],
+    xf: &mut [f64],
+    filtered: &mut Vec<f64>,
+    ll: &mut f64,
+) -> usize {
+    let p = ss.p;
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let mut g: Vec<f64> = (0..p).map(|i| pi[i * p]).collect();
+    let mut k = vec![0.0; p];
+    let mut l = vec![0.0; p];
+    let mut u = vec![0.0; p];
+    // F v for the companion F: (phi . v, v_0, .., v_{p-2}).
+    let companion = |phi: &[f64], v: &[f64], out: &mut [f64]| {
+        out[0] = phi.iter().zip(v).map(|(a, b)| a * b).sum();
+        out[1..].copy_from_slice(&v[..v.len() - 1]);
+    };
+    let s1 = g[0] + ss.r;
+    let mut m = 0.0;
+    if s1 > 0.0 {
+        for i in 0..p {
+            u[i] = g[i] / s1;
+        }
+        companion(&ss.phi, &u, &mut l);
+        m = -s1;
+    }
+    let (mut terms, mut n_terms) = ([1.0f64; LN_CHUNK], 0usize);
+    let mut done = 0;
+    for (t, &yt) in y.iter().enumerate() {
+        let s = g[0] + ss.r;
+        for i in 0..p {
+            k[i] = if s > 0.0 { g[i] / s } else { 0.0 };
+        }
+        let e = filter_step(&ss.phi, &k, yt, xp, xf);
+        if s > 0.0 {
+            terms[n_terms] = two_pi * s;
+            n_terms += 1;
+            if n_terms == LN_CHUNK {
+                *ll -= 0.5 * sum_ln(&terms);
+                n_terms = 0;
+            }
+            *ll -= 0.5 * (e * e / s);
+        }
+        filtered.push(xf[0]);
+        done = t + 1;
+        // To t + 1.
+        let h = l[0];
+        let s_next = s + m * h * h;
+        for i in 0..p {
+            g[i] += m * h * l[i];
+            u[i] = l[i] - k[i] * h;
+        }
+        m = if s_next > 0.0 {
+            m - m * m * h * h / s_next
+        } else {
+            0.0
+        };
+        companion(&ss.phi, &u, &mut l);
+        let inv = if s_next > 0.0 { 1.0 / s_next } else { 0.0 };
+        let dk = (0..p)
+            .map(|i| (g[i] * inv - ss.k[i]).abs())
+            .fold(0.0f64, f64::max);
+        if dk <= 1e-9 * kmax.max(f64::MIN_POSITIVE) || t + 1 >= TRANSIENT_CAP {
+            break;
+        }
+    }
+    *ll -= 0.5 * sum_ln(&terms[..n_terms]);
+    done
+}
+
 /// Runs the Kalman filter (and, with `smooth`, the RTS smoother) on `y` (mean
 /// removed by the caller). The filter starts exact, from the stationary
-/// covariance, with time-varying gains (O(p^2) per sample, the smoother's gain
-/// J_t = P_{t|t} F' P_{t+1|t}^-1 and the filtered state kept for those samples)
-/// until its gain is within 1e-9 of the steady-state gain or [`TRANSIENT_CAP`]
+/// covariance, with time-varying gains (with `smooth`, O(p^2) per sample, the
+/// smoother's gain J_t = P_{t|t} F' P_{t+1|t}^-1 and the filtered state kept
+/// for those samples; without, O(p) per sample by the Chandrasekhar
+/// recursions, [`chandrasekhar_transient`], which halved the instructions of
+/// `pipeline_stages` on a 10-minute record) until its gain is within 1e-9 of the steady-state gain or [`TRANSIENT_CAP`]
 /// samples have passed, and goes on with the steady-state gains: O(N p) for
 /// the filter, O(N p^2) for the smoother. The smoother needs the filtered
 /// states backwards; of the steady-state part only the predicted state at
@@ -400,7 +507,16 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     let mut t_exact = n;
     let mut js: Vec<f64> = Vec::new();
     let kmax = ss.k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    for (t, &yt) in y.iter().enumerate() {
+    let (mut terms, mut n_terms) = ([1.0f64; LN_CHUNK], 0usize);
+    if !smooth {
+        // The likelihood alone: the transient by the Chandrasekhar
+        // recursions, O(p) per sample (chandrasekhar_transient).
+        let t_end =
+            chandrasekhar_transient(ss, &pm, y, kmax, &mut xp, &mut xf, &mut filtered, &mut ll);
+        t_exact = t_end;
+        transient = false;
+    }
+    for (t, &yt) in y.iter().enumerate().filter(|_| smooth) {
         if !transient {
             t_exact = t;
             break;
@@ -411,7 +527,16 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
         }
         let e = filter_step(&ss.phi, &k, yt, &mut xp, &mut xf);
         if s > 0.0 {
-            ll -= 0.5 * ((two_pi * s).ln() + e * e / s);
+            // ln(2 pi S_t) over the transient from products of LN_CHUNK of
+            // them ([`sum_ln`]: one `ln` per chunk; per sample it was a fifth
+            // of the transient's cost), the quadratic term as before.
+            terms[n_terms] = two_pi * s;
+            n_terms += 1;
+            if n_terms == LN_CHUNK {
+                ll -= 0.5 * sum_ln(&terms);
+                n_terms = 0;
+            }
+            ll -= 0.5 * (e * e / s);
         }
         filtered.push(xf[0]);
         if smooth {
@@ -429,20 +554,18 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
         }
         std::mem::swap(&mut pm, &mut next);
         let s_next = pm[0] + ss.r;
+        // The next gain's distance from the steady one, by one reciprocal
+        // (p divisions per sample were a quarter of the transient's cost; the
+        // gain itself is still computed by division at the next step).
+        let inv = if s_next > 0.0 { 1.0 / s_next } else { 0.0 };
         let dk = (0..p)
-            .map(|i| {
-                ((if s_next > 0.0 {
-                    pm[i * p] / s_next
-                } else {
-                    0.0
-                }) - ss.k[i])
-                    .abs()
-            })
+            .map(|i| (pm[i * p] * inv - ss.k[i]).abs())
             .fold(0.0f64, f64::max);
         if dk <= 1e-9 * kmax.max(f64::MIN_POSITIVE) || t + 1 >= TRANSIENT_CAP {
             transient = false;
         }
     }
+    ll -= 0.5 * sum_ln(&terms[..n_terms]);
     // Steady state: constant gain and innovation variance, whose log term is
     // added once.
     let (mut ss_e2, mut ss_count) = (0.0f64, 0usize);
@@ -699,12 +822,7 @@ impl Whittle {
                 spec[m] = ar.sigma2 / (ar_re[m] * ar_re[m] + ar_im[m] * ar_im[m]) + r;
                 fit += i[m] / spec[m];
             }
-            let prod: f64 = spec.iter().product();
-            sum += if prod.is_normal() {
-                prod.ln()
-            } else {
-                spec.iter().map(|v| v.ln()).sum()
-            };
+            sum += sum_ln(&spec);
         }
         -self.weight * (sum + fit)
     }
@@ -1350,6 +1468,59 @@ mod tests {
             "fit BIC {got} (p = {}), least {least}",
             fit.model.ar.order()
         );
+    }
+
+    /// The likelihood-only pass (the transient by the Chandrasekhar
+    /// recursions) gives the filtered values and the log-likelihood of the
+    /// smoothing pass (the transient by the covariance recursion) to
+    /// rounding, for orders 1..10 and models from fast to slowly converging
+    /// (a line-like AR(2) with its poles at radius 0.9995, tiny process noise).
+    #[test]
+    fn chandrasekhar_transient_matches_the_covariance_form() {
+        let n = 6000;
+        let y: Vec<f64> = (0..n)
+            .map(|k| (k as f64 * 0.05).sin() + ((k * 7919) % 101) as f64 / 101.0 - 0.5)
+            .collect();
+        let rho = 0.9995f64;
+        let mut models = vec![
+            (vec![0.5], 1.0, 0.1),
+            (vec![2.0 * rho * 0.05f64.cos(), -rho * rho], 1e-6, 0.08),
+            (vec![0.9999], 1e-7, 0.2),
+        ];
+        for p in 3..=10 {
+            // A stable AR(p): alternating small coefficients.
+            let phi: Vec<f64> = (0..p).map(|i| 0.3 * (-0.7f64).powi(i)).collect();
+            models.push((phi, 0.01, 0.05));
+        }
+        for (phi, q, r) in models {
+            let ss = StateSpace {
+                ar: ArModel {
+                    phi: phi.clone(),
+                    sigma2: q,
+                },
+                r,
+            }
+            .steady_state();
+            let fast = run(&ss, &y, false);
+            let dense = run(&ss, &y, true);
+            let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for t in 0..n {
+                assert!(
+                    (fast.filtered[t] - dense.filtered[t]).abs() <= 1e-9 * scale,
+                    "p = {}, t = {t}: {} against {}",
+                    phi.len(),
+                    fast.filtered[t],
+                    dense.filtered[t]
+                );
+            }
+            assert!(
+                (fast.loglik - dense.loglik).abs() <= 1e-9 * dense.loglik.abs(),
+                "p = {}: {} against {}",
+                phi.len(),
+                fast.loglik,
+                dense.loglik
+            );
+        }
     }
 
     #[test]

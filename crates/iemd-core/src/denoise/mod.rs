@@ -71,7 +71,7 @@
 //! for its Stein risk (the band's outputs kept, so the winner is not
 //! recomputed), and the few candidates the rule may pick applied to each
 //! half; the gates are O(N log N) each, the AR fits one FFT plus a Whittle
-//! scan and a few exact passes of O(N_fit p^2), N_fit <= `ml_max_samples`.
+//! scan and a few exact passes of O(N_fit p), N_fit <= `ml_max_samples`.
 //! The halves are decomposed beside the record's decomposition, side by side
 //! ([`crate::parallel::join`]), and their two folds run side by side; each is
 //! sequential code, so the result does not depend on the number of threads.

@@ -2,8 +2,8 @@
 //! and `emd` (scheme 2). See the parent module for what each computes.
 //!
 //! Cost: `paper` one maximum-likelihood AR + noise fit per mixed IMF
-//! (O(N_fit p_max^2) per likelihood pass, N_fit <= `ml_max_samples`) and an
-//! O(p N) smoother pass; `ar` one such fit on the whole signal; `emd` O(N)
+//! (O(N_fit p_max) per likelihood pass, N_fit <= `ml_max_samples`) and an
+//! O(p^2 N) smoother pass; `ar` one such fit on the whole signal; `emd` O(N)
 //! per IMF.
 
 use crate::config::DenoiseConfig;
