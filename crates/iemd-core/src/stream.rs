@@ -88,9 +88,10 @@
 //! from state 0 decays to 1e-12 (its closed loop's, as the lag weights are
 //! cut, or 28 evidence memories, the longer; plus L + 1), the whole window
 //! when that is longer (measured: warming over the whole 90 s window at each
-//! 30 s refit tripled the per-sample cost), and the output then fades linearly from the
-//! old model's estimate to the new one's over `blend` samples (both run
-//! meanwhile), so a change of model is no step in the output.
+//! 30 s refit tripled the per-sample cost), and the output then fades
+//! linearly from the old model's estimate to the new one's over `blend`
+//! samples (both run meanwhile), so a change of model is no step in the
+//! output.
 //!
 //! Until the first model takes over (`warmup + handover` samples), the output
 //! is the input, delayed by L: never worse than raw, and it fades into the
@@ -99,8 +100,8 @@
 //! # Refit cost and where it runs
 //! A fit costs a Whittle evaluation (O(B p)) per order and grid point, and a
 //! golden-section refinement of the two best orders (the same cost per
-//! step); taking over costs O(p) per sample of the span it is warmed over. With `refit = inline` the fit runs
-//! inside the push that starts it and that push takes its time (bounded by B
+//! step); taking over costs O(p) per sample of the span it is warmed over.
+//! With `refit = inline` the fit runs inside the push that starts it and that push takes its time (bounded by B
 //! and the window, never by the stream's length); with `refit = thread` it
 //! runs on a `std` thread started at that push, and the push `handover`
 //! later joins it (waiting only if it has not finished). Both give the same
