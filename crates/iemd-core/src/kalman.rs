@@ -651,6 +651,22 @@ fn smoother_gain(phi: &[f64], pf: &[f64], pnext: &[f64]) -> Vec<f64> {
             pff[i * p + j] = pf[i * p + j - 1];
         }
     }
+    // J = (P_f F') P^-1, i.e. J' = P^-1 (F P_f) with P and P_f symmetric: one
+    // Cholesky solve with p right-hand sides where P is positive definite
+    // (a third of the work of the inverse and the product), else the LU
+    // inverse.
+    let pn = mat(pnext, p);
+    let scale = pn.diagonal().iter().fold(0.0f64, |x, v| x.max(v.abs()));
+    if let Some(ch) = pn.cholesky()
+        && ch.l().diagonal().iter().all(|d| d * d > 1e-14 * scale)
+    {
+        // (P_f F')' = F P_f, column-major of the row-major P_f F' is its
+        // transpose: the row-major slice read as column-major.
+        let rhs = DMatrix::from_column_slice(p, p, &pff);
+        let jt = ch.solve(&rhs);
+        // J = jt', row-major: jt column-major read row by row.
+        return jt.as_slice().to_vec();
+    }
     match invert(pnext, p) {
         Some(inv) => matmul(&pff, &inv, p),
         None => vec![0.0; p * p],
