@@ -1188,16 +1188,21 @@ fn given_noise(
 mod tests {
     use super::*;
 
+    /// A sine of `w` rad per sample plus a deterministic sawtooth-like
+    /// scramble of period `m` (uniform on [-0.5, 0.5)): a test series.
+    fn wavy(n: usize, w: f64, m: usize) -> Vec<f64> {
+        (0..n)
+            .map(|k| (k as f64 * w).sin() + ((k * 7919) % m) as f64 / m as f64 - 0.5)
+            .collect()
+    }
+
     /// The chunked evaluation (one `ln` per chunk of bins, the bins' rotations
     /// side by side) is the plain per-bin sum, to rounding, for a smooth and
     /// a sharply peaked model, with a bin count that leaves a partial chunk,
     /// and for a spectrum whose chunk products underflow (the per-bin fallback).
     #[test]
     fn chunked_whittle_is_the_per_bin_sum() {
-        let n = 1001;
-        let y: Vec<f64> = (0..n)
-            .map(|k| (k as f64 * 0.37).sin() + ((k * 7919) % 97) as f64 / 97.0 - 0.5)
-            .collect();
+        let y = wavy(1001, 0.37, 97);
         let w = Whittle::new(&y);
         let naive = |ar: &ArModel, r: f64| {
             -w.bins
@@ -1495,9 +1500,7 @@ mod tests {
     #[test]
     fn chandrasekhar_transient_matches_the_covariance_form() {
         let n = 6000;
-        let y: Vec<f64> = (0..n)
-            .map(|k| (k as f64 * 0.05).sin() + ((k * 7919) % 101) as f64 / 101.0 - 0.5)
-            .collect();
+        let y = wavy(n, 0.05, 101);
         let rho = 0.9995f64;
         let mut models = vec![
             (vec![0.5], 1.0, 0.1),
