@@ -377,6 +377,37 @@ fn sum_ln(v: &[f64]) -> f64 {
     }
 }
 
+/// ln v over positive values v taken one at a time, [`sum_ln`] of each
+/// [`LN_CHUNK`] of them: `push` returns a full chunk's sum, `rest` that of the
+/// values left over.
+struct LnChunks {
+    terms: [f64; LN_CHUNK],
+    len: usize,
+}
+
+impl LnChunks {
+    fn new() -> Self {
+        LnChunks {
+            terms: [1.0; LN_CHUNK],
+            len: 0,
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, v: f64) -> Option<f64> {
+        self.terms[self.len] = v;
+        self.len += 1;
+        (self.len == LN_CHUNK).then(|| {
+            self.len = 0;
+            sum_ln(&self.terms)
+        })
+    }
+
+    fn rest(&self) -> f64 {
+        sum_ln(&self.terms[..self.len])
+    }
+}
+
 /// The exact filter's transient for the likelihood alone, by the
 /// Chandrasekhar recursions (Morf, Sidhu and Kailath 1974): from the
 /// stationary start P_1 = Pi the increments P_{t+1} - P_t = L_t M_t L_t' stay
@@ -425,7 +456,7 @@ fn chandrasekhar_transient(
         companion(&ss.phi, &u, &mut l);
         m = -s1;
     }
-    let (mut terms, mut n_terms) = ([1.0f64; LN_CHUNK], 0usize);
+    let mut log_s = LnChunks::new();
     let mut done = 0;
     for (t, &yt) in y.iter().enumerate() {
         let s = g[0] + ss.r;
@@ -434,11 +465,8 @@ fn chandrasekhar_transient(
         }
         let e = filter_step(&ss.phi, &k, yt, xp, xf);
         if s > 0.0 {
-            terms[n_terms] = two_pi * s;
-            n_terms += 1;
-            if n_terms == LN_CHUNK {
-                *ll -= 0.5 * sum_ln(&terms);
-                n_terms = 0;
+            if let Some(v) = log_s.push(two_pi * s) {
+                *ll -= 0.5 * v;
             }
             *ll -= 0.5 * (e * e / s);
         }
@@ -465,7 +493,7 @@ fn chandrasekhar_transient(
             break;
         }
     }
-    *ll -= 0.5 * sum_ln(&terms[..n_terms]);
+    *ll -= 0.5 * log_s.rest();
     done
 }
 
@@ -497,74 +525,64 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     let two_pi = 2.0 * std::f64::consts::PI;
     let mut xf = vec![0.0; p];
     // Exact start: the prediction covariance, the gain, and the smoother gains.
-    let mut pm = stationary_covariance(&ArModel {
+    let pi = stationary_covariance(&ArModel {
         phi: ss.phi.clone(),
         sigma2: ss.q,
     });
-    let mut pf = vec![0.0; p * p];
-    let mut next = vec![0.0; p * p];
-    let mut k = ss.k.clone();
-    let mut transient = true;
     let mut t_exact = n;
     let mut js: Vec<f64> = Vec::new();
     let kmax = ss.k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let (mut terms, mut n_terms) = ([1.0f64; LN_CHUNK], 0usize);
     if !smooth {
         // The likelihood alone: the transient by the Chandrasekhar
-        // recursions, O(p) per sample (chandrasekhar_transient).
-        let t_end =
-            chandrasekhar_transient(ss, &pm, y, kmax, &mut xp, &mut xf, &mut filtered, &mut ll);
-        t_exact = t_end;
-        transient = false;
-    }
-    // With `smooth`: the transient by the covariance recursion, keeping the
-    // filtered states and the smoother gains.
-    for (t, &yt) in y.iter().enumerate().filter(|_| smooth) {
-        if !transient {
-            t_exact = t;
-            break;
-        }
-        let s = pm[0] + ss.r;
-        for i in 0..p {
-            k[i] = if s > 0.0 { pm[i * p] / s } else { 0.0 };
-        }
-        let e = filter_step(&ss.phi, &k, yt, &mut xp, &mut xf);
-        if s > 0.0 {
-            // ln(2 pi S_t) over the transient from products of LN_CHUNK of
-            // them ([`sum_ln`]: one `ln` per chunk), the quadratic term per
-            // sample.
-            terms[n_terms] = two_pi * s;
-            n_terms += 1;
-            if n_terms == LN_CHUNK {
-                ll -= 0.5 * sum_ln(&terms);
-                n_terms = 0;
+        // recursions, O(p) per sample.
+        t_exact =
+            chandrasekhar_transient(ss, &pi, y, kmax, &mut xp, &mut xf, &mut filtered, &mut ll);
+    } else {
+        // The transient by the covariance recursion, keeping the filtered
+        // states and the smoother gains.
+        let mut pm = pi;
+        let mut pf = vec![0.0; p * p];
+        let mut next = vec![0.0; p * p];
+        let mut k = ss.k.clone();
+        let mut log_s = LnChunks::new();
+        for (t, &yt) in y.iter().enumerate() {
+            let s = pm[0] + ss.r;
+            for i in 0..p {
+                k[i] = if s > 0.0 { pm[i * p] / s } else { 0.0 };
             }
-            ll -= 0.5 * (e * e / s);
-        }
-        filtered.push(xf[0]);
-        states.extend_from_slice(&xf);
-        for i in 0..p {
-            for j in 0..p {
-                pf[i * p + j] = pm[i * p + j] - k[i] * pm[j];
+            let e = filter_step(&ss.phi, &k, yt, &mut xp, &mut xf);
+            if s > 0.0 {
+                if let Some(v) = log_s.push(two_pi * s) {
+                    ll -= 0.5 * v;
+                }
+                ll -= 0.5 * (e * e / s);
+            }
+            filtered.push(xf[0]);
+            states.extend_from_slice(&xf);
+            for i in 0..p {
+                for j in 0..p {
+                    pf[i * p + j] = pm[i * p + j] - k[i] * pm[j];
+                }
+            }
+            companion_sandwich(&ss.phi, &pf, &mut next);
+            next[0] += ss.q;
+            js.extend(smoother_gain(&ss.phi, &pf, &next));
+            std::mem::swap(&mut pm, &mut next);
+            let s_next = pm[0] + ss.r;
+            // The next gain's distance from the steady one, by one reciprocal
+            // instead of p divisions (the gain itself is still computed by
+            // division at the next step).
+            let inv = if s_next > 0.0 { 1.0 / s_next } else { 0.0 };
+            let dk = (0..p)
+                .map(|i| (pm[i * p] * inv - ss.k[i]).abs())
+                .fold(0.0f64, f64::max);
+            if dk <= 1e-9 * kmax.max(f64::MIN_POSITIVE) || t + 1 >= TRANSIENT_CAP {
+                t_exact = t + 1;
+                break;
             }
         }
-        companion_sandwich(&ss.phi, &pf, &mut next);
-        next[0] += ss.q;
-        js.extend(smoother_gain(&ss.phi, &pf, &next));
-        std::mem::swap(&mut pm, &mut next);
-        let s_next = pm[0] + ss.r;
-        // The next gain's distance from the steady one, by one reciprocal
-        // instead of p divisions (the gain itself is still computed by
-        // division at the next step).
-        let inv = if s_next > 0.0 { 1.0 / s_next } else { 0.0 };
-        let dk = (0..p)
-            .map(|i| (pm[i * p] * inv - ss.k[i]).abs())
-            .fold(0.0f64, f64::max);
-        if dk <= 1e-9 * kmax.max(f64::MIN_POSITIVE) || t + 1 >= TRANSIENT_CAP {
-            transient = false;
-        }
+        ll -= 0.5 * log_s.rest();
     }
-    ll -= 0.5 * sum_ln(&terms[..n_terms]);
     // Steady state: constant gain and innovation variance, whose log term is
     // added once.
     let (mut ss_e2, mut ss_count) = (0.0f64, 0usize);
@@ -1035,7 +1053,8 @@ fn profile_orders(
     // The exact profile of order p: golden-section search of the exact
     // log-likelihood between the coarse optimum's grid neighbours, in u =
     // -log10(1 - alpha), which spreads the points near 1: (ll, alpha).
-    let exact = |p: usize, ic: usize, rmax: f64| -> Option<(f64, f64)> {
+    // `at_ic` is fine's value at grid[ic], known already.
+    let exact = |p: usize, ic: usize, rmax: f64, at_ic: f64| -> Option<(f64, f64)> {
         let eval = |a: f64| fine(p, a * rmax);
         let to_u = |a: f64| -(1.0 - a).max(1e-15).log10();
         let to_a = |u: f64| 1.0 - 10f64.powf(-u);
@@ -1047,7 +1066,7 @@ fn profile_orders(
                 1.0 - 1e-6
             }),
         );
-        let (mut ba, mut bl) = (grid[ic], eval(grid[ic]));
+        let (mut ba, mut bl) = (grid[ic], at_ic);
         // Each step keeps one interior point (g^2 = 1 - g) and evaluates one new one.
         let g = 0.618_033_988_749_895;
         let ll = |u: f64| eval(to_a(u));
@@ -1083,31 +1102,38 @@ fn profile_orders(
         .zip(&scans)
         .map(|(&p, sc)| sc.map_or(f64::NAN, |(ll, _, _)| bic_of(ll, p)))
         .collect();
-    // With a likelihood other than Whittle's for the refinement, the orders
-    // are ranked by it at each one's coarse optimum (one evaluation per
-    // order): on coloured noise with a strong slow wander (a real MEMS
-    // record) Whittle's untapered periodogram leaks that wander's power
+    // `fine` at each order's coarse optimum: with the exact likelihood one
+    // evaluation per order, else the coarse value itself (`fine` is then
+    // Whittle's likelihood of the same spectrum, at the same R). The orders
+    // are ranked by it: on coloured noise with a strong slow wander (a real
+    // MEMS record) Whittle's untapered periodogram leaks that wander's power
     // into every frequency, and its ranking favoured high orders that fit
     // the leakage (real-noise slow sweeps, scheme ar: RMSE 0.065 and 0.075
     // deg/s, against 0.060 and 0.071 ranked exactly).
-    let rank: Vec<f64> = if fine_is_exact {
-        orders
-            .iter()
-            .zip(&scans)
-            .map(|(&p, sc)| {
-                sc.map_or(f64::NAN, |(_, ic, rmax)| {
-                    let ll = fine(p, grid[ic] * rmax);
-                    if ll.is_finite() {
-                        bic_of(ll, p)
-                    } else {
-                        f64::NAN
-                    }
-                })
+    let at_opt: Vec<f64> = orders
+        .iter()
+        .zip(&scans)
+        .map(|(&p, sc)| {
+            sc.map_or(f64::NAN, |(ll, ic, rmax)| {
+                if fine_is_exact {
+                    fine(p, grid[ic] * rmax)
+                } else {
+                    ll
+                }
             })
-            .collect()
-    } else {
-        bics.clone()
-    };
+        })
+        .collect();
+    let rank: Vec<f64> = orders
+        .iter()
+        .zip(&at_opt)
+        .map(|(&p, &ll)| {
+            if ll.is_finite() {
+                bic_of(ll, p)
+            } else {
+                f64::NAN
+            }
+        })
+        .collect();
     let mut ranked: Vec<usize> = (0..orders.len()).filter(|&i| rank[i].is_finite()).collect();
     ranked.sort_by(|&a, &b| rank[a].total_cmp(&rank[b]));
     let mut best: Option<(f64, f64, f64, ArModel)> = None;
@@ -1116,7 +1142,7 @@ fn profile_orders(
         let Some((_, ic, rmax)) = scans[i] else {
             continue;
         };
-        let Some((ll, alpha)) = exact(p, ic, rmax) else {
+        let Some((ll, alpha)) = exact(p, ic, rmax, at_opt[i]) else {
             continue;
         };
         // The AR part at the best R (the likelihood there is known already).
