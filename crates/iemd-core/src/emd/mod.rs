@@ -323,11 +323,7 @@ impl<'a> Sifter<'a> {
                 break SiftStop::FewExtrema;
             }
             let proper = n_ext.abs_diff(n_zc) <= 1;
-            let (theta1, theta2) = match self.cfg.stop {
-                StopRule::Rilling { theta1, theta2, .. } => (theta1, theta2),
-                _ => (f64::INFINITY, f64::INFINITY),
-            };
-            let st = self.envelope_mean(theta1, theta2);
+            let st = self.envelope_mean();
             let done = match self.cfg.stop {
                 StopRule::Rilling { alpha, .. } => {
                     proper && st.above2 == 0 && st.above1 as f64 <= alpha * self.h.len() as f64
@@ -369,7 +365,7 @@ impl<'a> Sifter<'a> {
     /// Builds both envelopes of `self.h` (end mirroring, splines), leaves the
     /// envelope mean m = (U + L)/2 in `self.upper`, and measures what the stop
     /// rules need, in a last pass over U, L and h that vectorises.
-    fn envelope_mean(&mut self, theta1: f64, theta2: f64) -> EnvelopeStats {
+    fn envelope_mean(&mut self) -> EnvelopeStats {
         let k = self.cfg.mirror_extrema;
         let (maxima, minima) = (self.ext.maxima(), self.ext.minima());
         let (lsym, lmax, lmin) = mirror_plan(&self.h, maxima, minima, k, End::Left);
@@ -390,10 +386,9 @@ impl<'a> Sifter<'a> {
         // One pass per rule over U and L, leaving m in U: Rilling's counts, or
         // Cauchy's energies (four partial sums in a fixed order: vectorises and
         // stays deterministic), or nothing for the rules that count siftings
-        // or extrema. (One pass more, for every rule, had cost 5-10% of a
-        // sifting at 360,000 samples.)
+        // or extrema.
         match self.cfg.stop {
-            StopRule::Rilling { .. } => {
+            StopRule::Rilling { theta1, theta2, .. } => {
                 let (mut above1, mut above2) = (0usize, 0usize);
                 for (uv, &lv) in u.iter_mut().zip(l) {
                     let m = 0.5 * (*uv + lv);
