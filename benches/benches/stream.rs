@@ -10,7 +10,6 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use iemd_core::simulate::{Profile, Simulation, simulate};
 use iemd_core::{Config, Stream};
 
 const WARM_S: f64 = 60.0;
@@ -18,10 +17,7 @@ const MEASURED_S: f64 = 600.0;
 
 /// Rows of `axes` values, row-major, WARM_S + MEASURED_S seconds at `fs`.
 fn record(fs: f64, axes: usize) -> Vec<f64> {
-    let profile = Profile::named("swing").unwrap();
-    let sim =
-        Simulation::from_preset(profile, "3dm-10a", fs, WARM_S + MEASURED_S, axes, 3).unwrap();
-    let g = simulate(&sim).unwrap().gyro;
+    let g = iemd_benches::swing_gyros(fs, WARM_S + MEASURED_S, axes);
     (0..g[0].len())
         .flat_map(|k| g.iter().map(move |a| a[k]))
         .collect()

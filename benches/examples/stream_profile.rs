@@ -4,7 +4,6 @@
 //! longest single push (with `refit = inline`, a push that runs a fit).
 //! `cargo run --release -p iemd-benches --example stream_profile [FS] [LAG]`
 
-use iemd_core::simulate::{Profile, Simulation, simulate};
 use iemd_core::{Config, Stream};
 use std::time::Instant;
 
@@ -16,9 +15,7 @@ fn main() {
     let lag: f64 = args
         .next()
         .map_or(0.0, |a| a.parse().expect("LAG: a number"));
-    let profile = Profile::named("swing").unwrap();
-    let sim = Simulation::from_preset(profile, "3dm-10a", fs, 660.0, 1, 3).unwrap();
-    let g = simulate(&sim).unwrap().gyro.remove(0);
+    let g = iemd_benches::swing_gyros(fs, 660.0, 1).remove(0);
     let mut cfg = Config::default();
     cfg.stream.lag = lag;
     let mut s = Stream::new(1, fs, &cfg).unwrap();

@@ -25,3 +25,14 @@ pub fn gyro_like(n: usize, seed: u64) -> Vec<f64> {
         })
         .collect()
 }
+
+/// The simulated swing the stream bench and `stream_profile` push: `axes`
+/// gyros of the `3dm-10a` preset (seed 3) at `fs` Hz over `seconds`, one
+/// vector per axis.
+pub fn swing_gyros(fs: f64, seconds: f64, axes: usize) -> Vec<Vec<f64>> {
+    use iemd_core::simulate::{Profile, Simulation, simulate};
+    let profile = Profile::named("swing").expect("a built-in profile");
+    let sim = Simulation::from_preset(profile, "3dm-10a", fs, seconds, axes, 3)
+        .expect("valid simulation settings");
+    simulate(&sim).expect("the simulation runs").gyro
+}

@@ -101,10 +101,10 @@
 //! A fit costs a Whittle evaluation (O(B p)) per order and grid point, and a
 //! golden-section refinement of the two best orders (the same cost per
 //! step); taking over costs O(p) per sample of the span it is warmed over.
-//! With `refit = inline` the fit runs inside the push that starts it and that push takes its time (bounded by B
-//! and the window, never by the stream's length); with `refit = thread` it
-//! runs on a `std` thread started at that push, and the push `handover`
-//! later joins it (waiting only if it has not finished). Both give the same
+//! With `refit = inline` the fit runs inside the push that starts it and
+//! that push takes its time (bounded by B and the window, never by the
+//! stream's length); with `refit = thread` it runs on a `std` thread started
+//! at that push, and the push `handover` later joins it (waiting only if it has not finished). Both give the same
 //! bits: the model and the sample at which it takes over depend on the data
 //! alone.
 //!
