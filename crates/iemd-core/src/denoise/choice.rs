@@ -46,6 +46,29 @@
 //! rule (least cross-validated risk, guard, drift preference on that risk
 //! alone) 5 worse than raw and 0.87; this one none and 0.85.
 //!
+//! Ties: the cross-validated risks of two candidates that differ only in
+//! how they treat a slow line or a few jumps can differ by less than their
+//! scatter, while Stein's estimate, on twice the samples and without the
+//! halves' interpolation, tells them apart. So both risks are summed over
+//! [`CV_BLOCKS`] = 32 consecutive blocks, and two candidates' difference gets
+//! the paired standard error of its block sums ([`paired_se`]). A member i
+//! of the band replaces the cross-validation's choice c when its
+//! cross-validated risk is within [`CV_TIE_SE`] = 1 paired standard error
+//! of c's and its Stein risk is below c's by more than [`SURE_SWITCH_SE`] =
+//! 2 (the least such Stein risk wins). The paired errors cancel the noise
+//! the two outputs share, so they are far smaller than the band's
+//! sigma^2 sqrt(2 / n). Records whose test blocks would hold fewer than
+//! [`MIN_BLOCK`] = 64 samples keep the plain choice: there the block sums
+//! are too few and too short for their scatter to be trusted (on the
+//! 501-sample Fusion stills, two standard errors on the cross-validation let
+//! an interval threshold of optimistic Stein risk replace the exact `mean`).
+//! Measured over `benches/quality.py`, blind: rate steps 0.54 -> 0.44 times
+//! the best peer (interval thresholding, whose Stein risk is lower by 4-5
+//! standard errors, over a short-time gate the cross-validation could not
+//! reject), real-noise swings 1.12 -> 0.97 (`ar_rts` over `stft_1024`, 5.6
+//! standard errors on one seed), bursts (consumer) 0.970 -> 0.969; every
+//! other case within 0.0005 of its ratio, with the noise model too.
+//!
 //! The one exception, which only a user's noise model can trigger: without
 //! a model the record's slow wander (bias instability, rate random walk) is
 //! predictable from neighbouring samples and smooth, so both risks keep it
@@ -472,10 +495,21 @@ pub(crate) fn halves(
 /// mean((x - y)^2) may not exceed on the record (module doc).
 pub const REMOVED_POWER_LIMIT: f64 = 2.0;
 
-/// The mean power of the part `x - y` a candidate removed, mean((x - y)^2):
-/// what both the guard and Stein's estimate read.
-pub(crate) fn removed_power(x: &[f64], y: &[f64]) -> f64 {
-    x.iter().zip(y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / x.len() as f64
+/// The mean power of the part `x - y` a candidate removed, mean((x - y)^2),
+/// what both the guard and Stein's estimate read: its share from each of
+/// [`CV_BLOCKS`] consecutive blocks of the record (they sum to it), for the
+/// paired standard errors of Stein's estimates ([`decide`]).
+pub(crate) fn removed_blocks(x: &[f64], y: &[f64]) -> [f64; CV_BLOCKS] {
+    let n = x.len();
+    std::array::from_fn(|k| {
+        let (lo, hi) = (k * n / CV_BLOCKS, (k + 1) * n / CV_BLOCKS);
+        x[lo..hi]
+            .iter()
+            .zip(&y[lo..hi])
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            / n as f64
+    })
 }
 
 /// Whether the part a candidate removed (mean power `removed`) is no more
@@ -497,6 +531,42 @@ pub(crate) fn sure(removed: f64, df: f64, sigma: f64, n: usize) -> f64 {
 /// within which the cross-validation ranks (module doc).
 pub const SURE_BAND: f64 = 4.0;
 
+/// Blocks of the cross-validation's test halves over which the prediction
+/// errors are summed, so that two candidates' risks can be compared with the
+/// standard error of their paired difference ([`paired_se`]).
+pub const CV_BLOCKS: usize = 32;
+
+/// Fewest test samples per block for the tie rule of [`decide`]: a block must
+/// be long against the correlation of two candidates' error difference (the
+/// finest short-time gate has 64-sample windows) for the block sums to be
+/// nearly independent; shorter records keep the plain cross-validated choice.
+pub const MIN_BLOCK: usize = 64;
+
+/// Within this many paired standard errors of the least cross-validated risk,
+/// the cross-validation is taken as unable to tell two candidates apart.
+pub const CV_TIE_SE: f64 = 1.0;
+
+/// How many paired standard errors lower Stein's estimate must be for a tie
+/// to go to another candidate than the cross-validation's choice.
+pub const SURE_SWITCH_SE: f64 = 2.0;
+
+/// A candidate's cross-validated risk and its share from each block.
+pub(crate) struct CvRisk {
+    pub risk: f64,
+    pub blocks: [f64; CV_BLOCKS],
+}
+
+/// Standard error of the difference of two cross-validated risks from their
+/// per-block shares: the blocks' differences d_k, each summing some hundreds of
+/// samples, are nearly independent, so Var(sum d_k) = B Var(d) with the sample
+/// variance over the B blocks.
+pub(crate) fn paired_se(a: &[f64; CV_BLOCKS], b: &[f64; CV_BLOCKS]) -> f64 {
+    let d: [f64; CV_BLOCKS] = std::array::from_fn(|k| a[k] - b[k]);
+    let mean = d.iter().sum::<f64>() / CV_BLOCKS as f64;
+    let var = d.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (CV_BLOCKS - 1) as f64;
+    (CV_BLOCKS as f64 * var).sqrt()
+}
+
 /// The band's upper limit: [`SURE_BAND`] sigma^2 sqrt(2 / n) above the least
 /// Stein risk of the candidates that set the band, and at most sigma^2.
 fn band_limit(cands: &[Cand], sure_risk: &[Option<f64>], sigma: f64, n: usize) -> f64 {
@@ -513,6 +583,10 @@ fn band_limit(cands: &[Cand], sure_risk: &[Option<f64>], sigma: f64, n: usize) -
 /// cross-validated risk among those eligible whose Stein risk is within
 /// [`SURE_BAND`] sigma^2 sqrt(2 / n) of the least of those that set the band
 /// and at most sigma^2 (b);
+/// with per-block shares of both risks (`blocks`: cross-validated, Stein's
+/// removed power) on a record of at least 2 [`CV_BLOCKS`] [`MIN_BLOCK`]
+/// samples, the tie rule of the module doc may replace it by a member of
+/// the band of significantly lower Stein risk;
 /// with a drift allowance D_t > 0, the drift-rejecting eligible candidate of
 /// least cross-validated risk (r) instead when both its risks exceed b's by
 /// no more than 2 D_t. None (raw) if no candidate is eligible.
@@ -521,22 +595,39 @@ pub(crate) fn decide(
     sure_risk: &[Option<f64>],
     ok: &[bool],
     cv: &[f64],
+    blocks: Option<(&[[f64; CV_BLOCKS]], &[[f64; CV_BLOCKS]])>,
     sigma: f64,
     n: usize,
     drift_variance: Option<f64>,
 ) -> Option<usize> {
     let limit = band_limit(cands, sure_risk, sigma, n);
+    let usable = |i: usize| ok[i] && sure_risk[i].is_some() && cv[i].is_finite();
     let argmin_cv = |keep: &dyn Fn(usize) -> bool| {
         (0..cv.len())
-            .filter(|&i| ok[i] && sure_risk[i].is_some() && cv[i].is_finite() && keep(i))
+            .filter(|&i| usable(i) && keep(i))
             .min_by(|&a, &b| cv[a].total_cmp(&cv[b]))
     };
-    let b = argmin_cv(&|i| sure_risk[i].is_some_and(|s| s <= limit))?;
+    let in_band = |i: usize| sure_risk[i].is_some_and(|s| s <= limit);
+    let c = argmin_cv(&in_band)?;
+    let sure_of = |i: usize| sure_risk[i].unwrap_or(f64::INFINITY);
+    // The tie rule: within the cross-validation's noise of c, a candidate
+    // whose Stein risk is significantly lower than c's is taken instead (the
+    // least such Stein risk).
+    let b = match blocks {
+        Some((cvb, sb)) if n >= 2 * CV_BLOCKS * MIN_BLOCK => (0..cv.len())
+            .filter(|&i| usable(i) && in_band(i))
+            .filter(|&i| cv[i] - cv[c] <= CV_TIE_SE * paired_se(&cvb[i], &cvb[c]))
+            .filter(|&i| {
+                i == c || sure_of(i) < sure_of(c) - SURE_SWITCH_SE * paired_se(&sb[i], &sb[c])
+            })
+            .min_by(|&a, &b| sure_of(a).total_cmp(&sure_of(b)))
+            .unwrap_or(c),
+        _ => c,
+    };
     let Some(d) = drift_variance.filter(|&d| d > 0.0) else {
         return Some(b);
     };
     let allowance = 2.0 * d;
-    let sure_of = |i: usize| sure_risk[i].unwrap_or(f64::INFINITY);
     match argmin_cv(&|i| cands[i].drift_rejecting()) {
         Some(r) if cv[r] <= cv[b] + allowance && sure_of(r) <= sure_of(b) + allowance => Some(r),
         _ => Some(b),
@@ -568,6 +659,7 @@ pub(crate) fn pick(
         source: Source::Imf1Median,
     };
     let mut sure_risk = vec![None; cands.len()];
+    let mut sure_blocks = vec![[0.0; CV_BLOCKS]; cands.len()];
     // Every candidate on the record, one output at a time: its Stein risk at
     // the white level, and the guard. The outputs that may still win are
     // kept: the band's limit only falls as candidates come in, so one
@@ -584,7 +676,8 @@ pub(crate) fn pick(
         } else {
             apply(cand, inp, cfg, planner)?
         };
-        let removed = removed_power(x, &r.y);
+        sure_blocks[i] = removed_blocks(x, &r.y);
+        let removed = sure_blocks[i].iter().sum();
         sure_risk[i] = Some(sure(removed, r.df, sigma, x.len()));
         ok[i] = admissible(removed, sigma, drift);
         if !lean {
@@ -610,17 +703,20 @@ pub(crate) fn pick(
         .collect();
     let subset: Vec<Cand> = ranked.iter().map(|&i| cands[i]).collect();
     let mut risks = vec![f64::NAN; cands.len()];
+    let mut blocks = vec![[0.0; CV_BLOCKS]; cands.len()];
     for (&i, r) in ranked
         .iter()
         .zip(cross_validate(h, inp, &subset, cfg, lean)?)
     {
-        risks[i] = r;
+        risks[i] = r.risk;
+        blocks[i] = r.blocks;
     }
     let winner = decide(
         &cands,
         &sure_risk,
         &ok,
         &risks,
+        Some((&blocks, &sure_blocks)),
         sigma,
         x.len(),
         drift_variance,
@@ -655,7 +751,7 @@ fn cross_validate(
     cands: &[Cand],
     cfg: &Config,
     lean: bool,
-) -> Result<Vec<f64>, Error> {
+) -> Result<Vec<CvRisk>, Error> {
     if cands.is_empty() {
         return Ok(Vec::new());
     }
@@ -669,29 +765,37 @@ fn cross_validate(
             (r1?, r2?)
         }
         None => {
-            let one = |which: usize| -> Result<Vec<f64>, Error> {
+            let one = |which: usize| -> Result<Vec<[f64; CV_BLOCKS]>, Error> {
                 let f = fold(x, which, fs, cfg, model, lean)?;
                 fold_errors(&f, fs / 2.0, cands, cfg, model)
             };
             (one(0)?, one(1)?)
         }
     };
+    let n = x.len() as f64;
     Ok(r1
         .iter()
         .zip(&r2)
-        .map(|(a, b)| (a + b) / x.len() as f64)
+        .map(|(a, b)| {
+            let blocks: [f64; CV_BLOCKS] = std::array::from_fn(|k| (a[k] + b[k]) / n);
+            CvRisk {
+                risk: blocks.iter().sum(),
+                blocks,
+            }
+        })
         .collect())
 }
 
-/// Sum of squared prediction errors of each candidate fitted on the fold's
-/// half (at `fs` Hz) and shifted onto its test half.
+/// Sums of squared prediction errors of each candidate fitted on the fold's
+/// half (at `fs` Hz) and shifted onto its test half, over each of
+/// [`CV_BLOCKS`] consecutive blocks of the test half.
 fn fold_errors(
     f: &Fold,
     fs: f64,
     cands: &[Cand],
     cfg: &Config,
     model: Option<&NoiseModel>,
-) -> Result<Vec<f64>, Error> {
+) -> Result<Vec<[f64; CV_BLOCKS]>, Error> {
     let inp = Inputs {
         x: &f.train,
         fs,
@@ -707,11 +811,15 @@ fn fold_errors(
         .map(|&c| {
             let est = apply(c, &inp, cfg, &mut real)?.y;
             let pred = fractional_shift(&est, f.shift, f.test.len(), &mut planner);
-            Ok(f.test
-                .iter()
-                .zip(&pred)
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>())
+            let m = f.test.len();
+            Ok(std::array::from_fn(|k| {
+                let (lo, hi) = (k * m / CV_BLOCKS, (k + 1) * m / CV_BLOCKS);
+                f.test[lo..hi]
+                    .iter()
+                    .zip(&pred[lo..hi])
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+            }))
         })
         .collect()
 }

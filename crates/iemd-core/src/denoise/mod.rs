@@ -50,7 +50,9 @@
 //!   IMF_1 (a walk's first seconds); with a sensor noise model, its level
 //!   and drift spectrum only. The choice ([`choice`]): the least even/odd
 //!   cross-validated risk among the candidates whose Stein unbiased risk on
-//!   the record is within a few standard errors of the least; with a noise
+//!   the record is within a few standard errors of the least (where the
+//!   cross-validation cannot tell two apart, the one of significantly lower
+//!   Stein risk); with a noise
 //!   model a drift-rejecting candidate (`mean`, `spectral` at the model's
 //!   density) is preferred while both its risks exceed those of that choice
 //!   by no more than twice the drift variance the model predicts a tracking

@@ -337,7 +337,7 @@ fn the_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
         c(Kind::Raw, Source::Imf1Median),
     ];
     let rule = |sure: &[Option<f64>], ok: &[bool], cv: &[f64]| {
-        decide(&cands, sure, ok, cv, 1.0, 200, None)
+        decide(&cands, sure, ok, cv, None, 1.0, 200, None)
     };
     // sigma = 1, n = 200: the band is 4 sqrt(2 / 200) = 0.4 wide.
     let cv = [5.0, 3.0, 4.0, 1.0];
@@ -369,7 +369,8 @@ fn with_a_model_drift_rejection_wins_only_within_twice_d_on_both_risks() {
     let cv = [1.0, 1.3, 1.2, 2.0];
     let sure = [Some(0.10), Some(0.25), Some(0.15), Some(1.0)];
     let ok = [true; 4];
-    let rule = |d: Option<f64>, sure: &[Option<f64>]| decide(&cands, sure, &ok, &cv, 1.0, 200, d);
+    let rule =
+        |d: Option<f64>, sure: &[Option<f64>]| decide(&cands, sure, &ok, &cv, None, 1.0, 200, d);
     // No allowance (blind, or D = 0): the band's least CV risk, even against a constant.
     assert_eq!(rule(None, &sure), Some(0));
     assert_eq!(rule(Some(0.0), &sure), Some(0));
@@ -380,6 +381,69 @@ fn with_a_model_drift_rejection_wins_only_within_twice_d_on_both_risks() {
     // Its Stein risk too far above (0.35 vs 0.10 with 2 D = 0.2): not taken.
     let far = [Some(0.10), Some(0.25), Some(0.35), Some(1.0)];
     assert_eq!(rule(Some(0.1), &far), Some(0));
+}
+
+#[test]
+fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
+    use choice::{CV_BLOCKS, Cand, Kind, MIN_BLOCK, decide};
+    let c = |kind, source| Cand { kind, source };
+    let cands = [
+        c(Kind::Stft(1024), Source::StillWindows),
+        c(Kind::ArRts, Source::Imf1Median),
+        c(Kind::Raw, Source::Imf1Median),
+    ];
+    let n = 2 * CV_BLOCKS * MIN_BLOCK;
+    let ok = [true; 3];
+    // Block shares with a given total and a given scatter of the paired
+    // difference against candidate 0 (alternating +-spread about the mean).
+    let blocks = |total: f64, spread: f64| -> [f64; CV_BLOCKS] {
+        std::array::from_fn(|k| {
+            total / CV_BLOCKS as f64 + if k % 2 == 0 { spread } else { -spread }
+        })
+    };
+    // Paired SE of alternating +-s over 32 blocks: sqrt(32 * 32 s^2 / 31).
+    let se = |s: f64| (CV_BLOCKS as f64 * CV_BLOCKS as f64 * s * s / (CV_BLOCKS - 1) as f64).sqrt();
+    let spread = 1e-4;
+    let rule = |cv1: f64, sure1: f64, n: usize| {
+        let cv = [1.0, cv1, 2.0];
+        let cvb = [blocks(1.0, 0.0), blocks(cv1, spread), blocks(2.0, 0.0)];
+        let sure = [Some(0.010), Some(sure1), Some(1.0)];
+        let sb = [
+            blocks(0.5, 0.0),
+            blocks(0.5 - (0.010 - sure1), spread),
+            blocks(0.9, 0.0),
+        ];
+        decide(&cands, &sure, &ok, &cv, Some((&cvb, &sb)), 1.0, n, None)
+    };
+    let (tie, apart) = (1.0 + 0.9 * se(spread), 1.0 + 1.1 * se(spread));
+    let (far, near) = (0.010 - 2.1 * se(spread), 0.010 - 1.9 * se(spread));
+    // Within one SE on the cross-validation, more than two lower on Stein's: 1.
+    assert_eq!(rule(tie, far, n), Some(1));
+    // Stein's lower, but not by two SE: the cross-validation's choice stays.
+    assert_eq!(rule(tie, near, n), Some(0));
+    // The cross-validation tells them apart: its choice stays.
+    assert_eq!(rule(apart, far, n), Some(0));
+    // Too short a record for the blocks: the plain rule.
+    assert_eq!(rule(tie, far, n - 1), Some(0));
+    // Without block shares: the plain rule.
+    let cv = [1.0, tie, 2.0];
+    let sure = [Some(0.010), Some(far), Some(1.0)];
+    assert_eq!(decide(&cands, &sure, &ok, &cv, None, 1.0, n, None), Some(0));
+}
+
+#[test]
+fn paired_standard_error_is_that_of_the_block_differences() {
+    use choice::{CV_BLOCKS, paired_se};
+    let a: [f64; CV_BLOCKS] = std::array::from_fn(|k| ((k * 7919) % 13) as f64 * 0.1);
+    let b: [f64; CV_BLOCKS] = std::array::from_fn(|k| ((k * 104729) % 11) as f64 * 0.05);
+    let d: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x - y).collect();
+    let m = d.iter().sum::<f64>() / d.len() as f64;
+    let var = d.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (d.len() - 1) as f64;
+    let expect = (d.len() as f64 * var).sqrt();
+    assert!((paired_se(&a, &b) - expect).abs() < 1e-12 * expect);
+    // Shared noise cancels: a constant offset between the two has no scatter.
+    let shifted: [f64; CV_BLOCKS] = std::array::from_fn(|k| a[k] + 0.3);
+    assert!(paired_se(&a, &shifted) < 1e-12);
 }
 
 #[test]
@@ -433,7 +497,7 @@ fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
             &r.y, y,
             "{name}: candidate_outputs applies the same candidate"
         );
-        let est = choice::sure(choice::removed_power(&x, &r.y), r.df, sd, n);
+        let est = choice::sure(choice::removed_blocks(&x, &r.y).iter().sum(), r.df, sd, n);
         let truth_mse = rmse(&r.y, &truth).powi(2);
         assert!(
             (est - truth_mse).abs() <= 4.0 * se + 0.15 * truth_mse,
