@@ -1,26 +1,23 @@
-//! Kalman filter and Rauch-Tung-Striebel smoother for an AR(p) signal observed
-//! in white noise, in companion form, with steady-state gains.
+//! Kalman filter and fixed-interval smoother for an AR(p) signal observed
+//! in white noise, in companion form.
 //!
 //! State s_t = (x_t, x_{t-1}, ..., x_{t-p+1}); s_{t+1} = F s_t + (a_t, 0, .., 0),
 //! F the companion matrix (first row phi, ones below the diagonal), process
 //! noise Q = q e_1 e_1'; observation y_t = H s_t + v_t, H = e_1', v_t ~ N(0, R).
 //!
 //! * The steady-state prediction covariance P solves the Riccati equation
-//!   P = F (P - P H' H P / (H P H' + R)) F' + Q, found by iterating it from the
-//!   stationary covariance of the AR model (a fixed point; each iteration is
-//!   O(p^2) thanks to the companion structure: (F M F')_{ij} needs only shifts
-//!   and one row product). Gain K = P H' / (P_00 + R); filtered covariance
-//!   P_f = P - K H P; smoother gain J = P_f F' P^-1.
+//!   P = F (P - P H' H P / (H P H' + R)) F' + Q, found by doubling and
+//!   confirmed by iterating it (each iteration O(p^2) thanks to the
+//!   companion structure: (F M F')_{ij} needs only shifts and one row
+//!   product). Gain K = P H' / (P_00 + R).
 //! * Filter: s_{t|t} = s_{t|t-1} + K (y_t - s_{t|t-1,0}), s_{t+1|t} = F s_{t|t}
-//!   (O(p) per sample). Smoother, backwards: s_{t|N} = s_{t|t} + J (s_{t+1|N} -
-//!   F s_{t|t}) (O(p^2) per sample: one matrix-vector product, no matrix-matrix
-//!   product and no covariance stored per sample). The filtered states are
-//!   not kept: the filter stores its predicted state every 4096 samples and the
-//!   smoother recomputes each block of states from it, so memory is
-//!   O(p (N / 4096 + 4096)) for one more O(N p) filter pass.
-//! * Steady-state gains are used from the first sample on, with the state
-//!   started at its mean 0; the exact filter differs only over the first few
-//!   correlation times.
+//!   (O(p) per sample), started exact from the stationary covariance with
+//!   time-varying gains by the Chandrasekhar recursions (O(p) per sample)
+//!   until they reach the steady state ([`run`]).
+//! * Smoother: de Jong's backward recursion on r_t (Durbin and Koopman,
+//!   sec. 4.4), of which only the first smoothed component is formed: O(p)
+//!   per sample, transient included; memory N values plus p + 1 per
+//!   transient sample ([`run`]).
 //! * Log-likelihood over the innovations e_t with variance S = P_00 + R:
 //!   ll = -1/2 sum (ln 2 pi S + e_t^2 / S).
 //! * R by maximum likelihood ([`fit_ar_plus_noise`]): for each R the AR part
@@ -50,8 +47,6 @@ pub struct SteadyState {
     phi: Vec<f64>,
     /// Kalman gain K (p).
     k: Vec<f64>,
-    /// Smoother gain J (p x p, row-major).
-    j: Vec<f64>,
     /// Innovation variance S = P_00 + R.
     s: f64,
     /// Steady-state prediction covariance P (p x p, row-major).
@@ -311,17 +306,10 @@ impl StateSpace {
         let k: Vec<f64> = (0..p)
             .map(|i| if s > 0.0 { pm[i * p] / s } else { 0.0 })
             .collect();
-        for i in 0..p {
-            for j in 0..p {
-                pf[i * p + j] = pm[i * p + j] - k[i] * pm[j];
-            }
-        }
-        let j = smoother_gain(&phi, &pf, &pm);
         SteadyState {
             p,
             phi,
             k,
-            j,
             s,
             pm,
             q: self.ar.sigma2,
@@ -344,10 +332,6 @@ pub struct Filtered {
 
 /// Longest exact (time-varying) start of [`run`], in samples.
 pub const TRANSIENT_CAP: usize = 50_000;
-
-/// Samples between the smoother's checkpoints of the steady-state part of
-/// [`run`]: memory p (N / BLOCK + BLOCK) values instead of p N.
-const BLOCK: usize = 4096;
 
 /// One steady-state filter step from the prediction `xp` = s_{t|t-1}: the
 /// innovation e, s_{t|t} into `xf`, and s_{t+1|t} back into `xp`. The forward
@@ -435,6 +419,7 @@ fn chandrasekhar_transient(
     xf: &mut [f64],
     filtered: &mut Vec<f64>,
     ll: &mut f64,
+    mut trace: Option<&mut Trace>,
 ) -> usize {
     let p = ss.p;
     let two_pi = 2.0 * std::f64::consts::PI;
@@ -462,6 +447,11 @@ fn chandrasekhar_transient(
         let s = g[0] + ss.r;
         for i in 0..p {
             k[i] = if s > 0.0 { g[i] / s } else { 0.0 };
+        }
+        if let Some(tr) = trace.as_deref_mut() {
+            tr.predicted.push(xp[0]);
+            tr.column.extend_from_slice(&g);
+            tr.column.push(s);
         }
         let e = filter_step(&ss.phi, &k, yt, xp, xf);
         if s > 0.0 {
@@ -497,98 +487,77 @@ fn chandrasekhar_transient(
     done
 }
 
-/// Runs the Kalman filter (and, with `smooth`, the RTS smoother) on `y` (mean
-/// removed by the caller). The filter starts exact, from the stationary
-/// covariance, with time-varying gains (with `smooth`, O(p^2) per sample, the
-/// smoother's gain J_t = P_{t|t} F' P_{t+1|t}^-1 and the filtered state kept
-/// for those samples; without, O(p) per sample by the Chandrasekhar
-/// recursions, [`chandrasekhar_transient`], which halved the instructions of
-/// `pipeline_stages` on a 10-minute record) until its gain is within 1e-9 of
-/// the steady-state gain or [`TRANSIENT_CAP`]
-/// samples have passed, and goes on with the steady-state gains: O(N p) for
-/// the filter, O(N p^2) for the smoother. The smoother needs the filtered
-/// states backwards; of the steady-state part only the predicted state at
-/// every `BLOCK`-th sample is kept, and each block's filtered states are
-/// recomputed from it (the same arithmetic, so the same values) as the
-/// smoother reaches it: one more filter pass, memory O(p (N / BLOCK + BLOCK))
-/// plus the transient's gains and states.
+/// What the smoother of [`run`] keeps of the forward pass: the predicted
+/// observation s_{t|t-1,0} at every sample, and for each sample of the exact
+/// transient the first column g_t = P_t H' of its prediction covariance and
+/// its innovation variance S_t (p + 1 values).
+struct Trace {
+    predicted: Vec<f64>,
+    column: Vec<f64>,
+}
+
+/// Runs the Kalman filter (and, with `smooth`, the fixed-interval smoother)
+/// on `y` (mean removed by the caller).
+///
+/// The filter starts exact, from the stationary covariance, with
+/// time-varying gains by the Chandrasekhar recursions
+/// ([`chandrasekhar_transient`], O(p) per sample) until its gain is within
+/// 1e-9 of the steady-state gain or [`TRANSIENT_CAP`] samples have passed,
+/// and goes on with the steady-state gains: O(N p).
+///
+/// The smoother is de Jong's backward recursion (Durbin and Koopman, "Time
+/// Series Analysis by State Space Methods", 2nd ed., sec. 4.4): with the
+/// innovation v_t, its variance S_t, the gain k_t = P_t H' / S_t and the
+/// closed loop L_t = F (I - k_t H),
+///
+///   r_{t-1} = H' v_t / S_t + L_t' r_t,  r_{N-1} = 0,
+///   s_{t|N} = s_{t|t-1} + P_t r_{t-1},
+///
+/// the same smoothed states as Rauch-Tung-Striebel's. Only the first
+/// component is output, s_{t|N,0} = s_{t|t-1,0} + g_t' r_{t-1} with g_t =
+/// P_t H' the first column, which the Chandrasekhar recursions carry (and
+/// the steady state's P gives after the transient); and L_t' r = u - H' (k_t'
+/// u) with u = F' r, (F' r)_i = phi_i r_0 + r_{i+1}. So the backward pass is
+/// O(p) per sample, the transient included, with no matrix inverted and no
+/// covariance matrix kept: memory N predicted values plus (p + 1) per
+/// transient sample. (The Rauch-Tung-Striebel form this replaced needed the
+/// state vector backwards, O(p^2) per sample, and a p x p solve per
+/// transient sample for its gain: under callgrind 1.1e9 instructions per
+/// smoothing pass of a one-hour record.)
 pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     let p = ss.p;
     let n = y.len();
     let mut xp = vec![0.0; p]; // s_{t|t-1}
-    // Filtered states of the transient, and predicted states at the steady
-    // part's checkpoints (every BLOCK samples from its first).
-    let mut states: Vec<f64> = Vec::new();
-    let mut checkpoints: Vec<f64> = Vec::new();
+    let mut xf = vec![0.0; p];
     let mut filtered = Vec::with_capacity(n);
     let mut ll = 0.0;
     let two_pi = 2.0 * std::f64::consts::PI;
-    let mut xf = vec![0.0; p];
-    // Exact start: the prediction covariance, the gain, and the smoother gains.
     let pi = stationary_covariance(&ArModel {
         phi: ss.phi.clone(),
         sigma2: ss.q,
     });
-    let mut t_exact = n;
-    let mut js: Vec<f64> = Vec::new();
     let kmax = ss.k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if !smooth {
-        // The likelihood alone: the transient by the Chandrasekhar
-        // recursions, O(p) per sample.
-        t_exact =
-            chandrasekhar_transient(ss, &pi, y, kmax, &mut xp, &mut xf, &mut filtered, &mut ll);
-    } else {
-        // The transient by the covariance recursion, keeping the filtered
-        // states and the smoother gains.
-        let mut pm = pi;
-        let mut pf = vec![0.0; p * p];
-        let mut next = vec![0.0; p * p];
-        let mut k = ss.k.clone();
-        let mut log_s = LnChunks::new();
-        for (t, &yt) in y.iter().enumerate() {
-            let s = pm[0] + ss.r;
-            for i in 0..p {
-                k[i] = if s > 0.0 { pm[i * p] / s } else { 0.0 };
-            }
-            let e = filter_step(&ss.phi, &k, yt, &mut xp, &mut xf);
-            if s > 0.0 {
-                if let Some(v) = log_s.push(two_pi * s) {
-                    ll -= 0.5 * v;
-                }
-                ll -= 0.5 * (e * e / s);
-            }
-            filtered.push(xf[0]);
-            states.extend_from_slice(&xf);
-            for i in 0..p {
-                for j in 0..p {
-                    pf[i * p + j] = pm[i * p + j] - k[i] * pm[j];
-                }
-            }
-            companion_sandwich(&ss.phi, &pf, &mut next);
-            next[0] += ss.q;
-            js.extend(smoother_gain(&ss.phi, &pf, &next));
-            std::mem::swap(&mut pm, &mut next);
-            let s_next = pm[0] + ss.r;
-            // The next gain's distance from the steady one, by one reciprocal
-            // instead of p divisions (the gain itself is still computed by
-            // division at the next step).
-            let inv = if s_next > 0.0 { 1.0 / s_next } else { 0.0 };
-            let dk = (0..p)
-                .map(|i| (pm[i * p] * inv - ss.k[i]).abs())
-                .fold(0.0f64, f64::max);
-            if dk <= 1e-9 * kmax.max(f64::MIN_POSITIVE) || t + 1 >= TRANSIENT_CAP {
-                t_exact = t + 1;
-                break;
-            }
-        }
-        ll -= 0.5 * log_s.rest();
-    }
+    let mut trace = smooth.then(|| Trace {
+        predicted: Vec::with_capacity(n),
+        column: Vec::new(),
+    });
+    let t_exact = chandrasekhar_transient(
+        ss,
+        &pi,
+        y,
+        kmax,
+        &mut xp,
+        &mut xf,
+        &mut filtered,
+        &mut ll,
+        trace.as_mut(),
+    );
     // Steady state: constant gain and innovation variance, whose log term is
     // added once.
     let (mut ss_e2, mut ss_count) = (0.0f64, 0usize);
-    for (t, &yt) in y.iter().enumerate().skip(t_exact) {
-        if smooth && (t - t_exact).is_multiple_of(BLOCK) {
-            checkpoints.extend_from_slice(&xp);
+    for &yt in &y[t_exact..] {
+        if let Some(tr) = trace.as_mut() {
+            tr.predicted.push(xp[0]);
         }
         let e = filter_step(&ss.phi, &ss.k, yt, &mut xp, &mut xf);
         ss_e2 += e * e;
@@ -598,54 +567,39 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     if ss_count > 0 && ss.s > 0.0 {
         ll -= 0.5 * (ss_count as f64 * (two_pi * ss.s).ln() + ss_e2 / ss.s);
     }
-    let smoothed = smooth.then(|| {
+    let smoothed = trace.map(|tr| {
         let mut out = vec![0.0; n];
-        if n == 0 {
-            return out;
-        }
-        // s_{t|t} into `xt`: kept for the transient, recomputed block by block
-        // (from the block's checkpoint) for the steady part.
-        let mut block = vec![0.0; BLOCK.min(n) * p];
-        let mut start = usize::MAX; // first sample of the block in `block`
-        let mut load = |t: usize, xt: &mut [f64]| {
-            if t < t_exact {
-                xt.copy_from_slice(&states[t * p..(t + 1) * p]);
-                return;
-            }
-            if start == usize::MAX || t < start {
-                let b = (t - t_exact) / BLOCK;
-                start = t_exact + b * BLOCK;
-                let mut xp = checkpoints[b * p..(b + 1) * p].to_vec();
-                let mut xf = vec![0.0; p];
-                let end = (start + BLOCK).min(n);
-                for (i, &yt) in y[start..end].iter().enumerate() {
-                    filter_step(&ss.phi, &ss.k, yt, &mut xp, &mut xf);
-                    block[i * p..(i + 1) * p].copy_from_slice(&xf);
-                }
-            }
-            let o = (t - start) * p;
-            xt.copy_from_slice(&block[o..o + p]);
-        };
-        let (mut xs, mut xt) = (vec![0.0; p], vec![0.0; p]);
-        load(n - 1, &mut xs);
-        out[n - 1] = xs[0];
-        let mut d = vec![0.0; p];
-        for t in (0..n - 1).rev() {
-            load(t, &mut xt);
-            // d = s_{t+1|N} - F s_{t|t}
-            d[0] = xs[0] - (0..p).map(|i| ss.phi[i] * xt[i]).sum::<f64>();
-            for i in 1..p {
-                d[i] = xs[i] - xt[i - 1];
-            }
-            let j = if t < t_exact {
-                &js[t * p * p..(t + 1) * p * p]
+        let g_ss: Vec<f64> = (0..p).map(|i| ss.pm[i * p]).collect();
+        let mut r = vec![0.0; p];
+        let mut k = vec![0.0; p];
+        for t in (0..n).rev() {
+            let (g, s) = if t < t_exact {
+                let c = &tr.column[t * (p + 1)..(t + 1) * (p + 1)];
+                (&c[..p], c[p])
             } else {
-                &ss.j[..]
+                (&g_ss[..], ss.s)
             };
+            // The forward pass's gain at t, by the same arithmetic.
+            let k: &[f64] = if t < t_exact {
+                for i in 0..p {
+                    k[i] = if s > 0.0 { g[i] / s } else { 0.0 };
+                }
+                &k
+            } else {
+                &ss.k
+            };
+            let v = y[t] - tr.predicted[t];
+            // r <- L_t' r + H' v / S: u = F' r, then u - H' (k . u).
+            let r0 = r[0];
             for i in 0..p {
-                xs[i] = xt[i] + (0..p).map(|c| j[i * p + c] * d[c]).sum::<f64>();
+                r[i] = ss.phi[i] * r0 + if i + 1 < p { r[i + 1] } else { 0.0 };
             }
-            out[t] = xs[0];
+            let ku: f64 = k.iter().zip(&r).map(|(a, b)| a * b).sum();
+            r[0] -= ku;
+            if s > 0.0 {
+                r[0] += v / s;
+            }
+            out[t] = tr.predicted[t] + g.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>();
         }
         out
     });
@@ -653,41 +607,6 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
         filtered,
         smoothed,
         loglik: ll,
-    }
-}
-
-/// J = P_f F' P_next^-1 for the companion F (zero when P_next is singular: the
-/// filter is then exact and the smoother adds nothing).
-fn smoother_gain(phi: &[f64], pf: &[f64], pnext: &[f64]) -> Vec<f64> {
-    let p = phi.len();
-    // (P_f F')_{ij} = sum_c P_f[i,c] F[j,c]: column 0 uses phi, column j >= 1 is
-    // P_f column j-1.
-    let mut pff = vec![0.0; p * p];
-    for i in 0..p {
-        pff[i * p] = (0..p).map(|c| pf[i * p + c] * phi[c]).sum();
-        for j in 1..p {
-            pff[i * p + j] = pf[i * p + j - 1];
-        }
-    }
-    // J = (P_f F') P^-1, i.e. J' = P^-1 (F P_f) with P and P_f symmetric: one
-    // Cholesky solve with p right-hand sides where P is positive definite
-    // (a third of the work of the inverse and the product), else the LU
-    // inverse.
-    let pn = mat(pnext, p);
-    let scale = pn.diagonal().iter().fold(0.0f64, |x, v| x.max(v.abs()));
-    if let Some(ch) = pn.cholesky()
-        && ch.l().diagonal().iter().all(|d| d * d > 1e-14 * scale)
-    {
-        // (P_f F')' = F P_f, column-major of the row-major P_f F' is its
-        // transpose: the row-major slice read as column-major.
-        let rhs = DMatrix::from_column_slice(p, p, &pff);
-        let jt = ch.solve(&rhs);
-        // J = jt', row-major: jt column-major read row by row.
-        return jt.as_slice().to_vec();
-    }
-    match invert(pnext, p) {
-        Some(inv) => matmul(&pff, &inv, p),
-        None => vec![0.0; p * p],
     }
 }
 
@@ -1328,11 +1247,13 @@ mod tests {
         let ft = transpose(&f, p);
         let mut q = vec![0.0; p * p];
         q[0] = ssm.ar.sigma2;
-        let mut p0 = q.clone();
-        for _ in 0..20000 {
-            let mut nx = matmul(&matmul(&f, &p0, p), &ft, p);
-            nx.iter_mut().zip(&q).for_each(|(a, b)| *a += b);
-            p0 = nx;
+        // The stationary covariance, checked against its Lyapunov equation
+        // P = F P F' + Q.
+        let p0 = stationary_covariance(&ssm.ar);
+        let mut lyap = matmul(&matmul(&f, &p0, p), &ft, p);
+        lyap.iter_mut().zip(&q).for_each(|(a, b)| *a += b);
+        for (a, b) in lyap.iter().zip(&p0) {
+            assert!((a - b).abs() <= 1e-9 * p0[0].abs(), "stationary covariance");
         }
         let mut pp = p0;
         let mut xs = vec![vec![0.0; p]; n];
@@ -1417,10 +1338,10 @@ mod tests {
     }
 
     #[test]
-    fn smoother_recomputing_blocks_matches_dense_reference() {
-        // Several checkpoint blocks, the last one partial: the states the
-        // smoother recomputes from each checkpoint are the filter's.
-        let (_, y) = noisy_ar2(3 * BLOCK + 123, 7);
+    fn smoother_after_the_transient_matches_dense_reference() {
+        // A record far longer than the exact transient: the steady-state part
+        // of the backward recursion too.
+        let (_, y) = noisy_ar2(12_411, 7);
         let m = StateSpace {
             ar: ArModel {
                 phi: vec![1.6, -0.8],
@@ -1524,8 +1445,12 @@ mod tests {
     /// rounding, for orders 1..10 and models from fast to slowly converging
     /// (a line-like AR(2) with its poles at radius 0.9995, tiny process noise).
     #[test]
-    fn chandrasekhar_transient_matches_the_covariance_form() {
-        let n = 6000;
+    fn chandrasekhar_filter_and_de_jong_smoother_match_the_covariance_form() {
+        // Orders 1-10 and slowly converging near-unit-root models (a line-like
+        // resonator, a random-walk-like AR(1)), whose transients run long:
+        // the filter, the smoother and the likelihood against the dense
+        // covariance recursion.
+        let n = 3000;
         let y = wavy(n, 0.05, 101);
         let rho = 0.9995f64;
         let mut models = vec![
@@ -1539,33 +1464,64 @@ mod tests {
             models.push((phi, 0.01, 0.05));
         }
         for (phi, q, r) in models {
-            let ss = StateSpace {
+            let m = StateSpace {
                 ar: ArModel {
                     phi: phi.clone(),
                     sigma2: q,
                 },
                 r,
-            }
-            .steady_state();
+            };
+            let ss = m.steady_state();
             let fast = run(&ss, &y, false);
-            let dense = run(&ss, &y, true);
+            let smoothed = run(&ss, &y, true);
+            let (f, sm) = dense_reference(&m, &y);
             let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let got = smoothed.smoothed.as_ref().unwrap();
             for t in 0..n {
+                let p = phi.len();
                 assert!(
-                    (fast.filtered[t] - dense.filtered[t]).abs() <= 1e-9 * scale,
-                    "p = {}, t = {t}: {} against {}",
-                    phi.len(),
+                    (fast.filtered[t] - f[t]).abs() <= 1e-9 * scale,
+                    "filter p = {p}, t = {t}: {} against {}",
                     fast.filtered[t],
-                    dense.filtered[t]
+                    f[t]
+                );
+                assert_eq!(fast.filtered[t].to_bits(), smoothed.filtered[t].to_bits());
+                assert!(
+                    (got[t] - sm[t]).abs() <= 1e-8 * scale,
+                    "smoother p = {p}, t = {t}: {} against {}",
+                    got[t],
+                    sm[t]
                 );
             }
+            // The likelihood: against the dense innovations.
+            let (mut pp, mut xp) = (stationary_covariance(&m.ar), vec![0.0; phi.len()]);
+            let mut ll = 0.0;
+            let p = phi.len();
+            for &yt in &y {
+                let s = pp[0] + r;
+                let e = yt - xp[0];
+                ll -= 0.5 * ((2.0 * std::f64::consts::PI * s).ln() + e * e / s);
+                let k: Vec<f64> = (0..p).map(|i| pp[i * p] / s).collect();
+                let xf: Vec<f64> = (0..p).map(|i| xp[i] + k[i] * e).collect();
+                let mut pf = pp.clone();
+                for i in 0..p {
+                    for j in 0..p {
+                        pf[i * p + j] -= k[i] * pp[j];
+                    }
+                }
+                let mut nx = vec![0.0; p * p];
+                companion_sandwich(&phi, &pf, &mut nx);
+                nx[0] += q;
+                pp = nx;
+                xp[0] = (0..p).map(|i| phi[i] * xf[i]).sum();
+                xp[1..].copy_from_slice(&xf[..p - 1]);
+            }
             assert!(
-                (fast.loglik - dense.loglik).abs() <= 1e-9 * dense.loglik.abs(),
-                "p = {}: {} against {}",
-                phi.len(),
-                fast.loglik,
-                dense.loglik
+                (fast.loglik - ll).abs() <= 1e-9 * ll.abs(),
+                "p = {p}: {} against {ll}",
+                fast.loglik
             );
+            assert_eq!(fast.loglik.to_bits(), smoothed.loglik.to_bits());
         }
     }
 

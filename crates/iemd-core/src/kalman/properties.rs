@@ -99,7 +99,7 @@ proptest! {
         }
         let ss = StateSpace { ar, r }.steady_state();
         prop_assert!(ss.s.is_finite() && ss.s >= r * (1.0 - 1e-12), "S {} R {}", ss.s, r);
-        prop_assert!(ss.k.iter().chain(&ss.j).all(|v| v.is_finite()));
+        prop_assert!(ss.k.iter().chain(&ss.pm).all(|v| v.is_finite()));
         // The filter's first gain component is a fraction: 0 <= K_0 = P_00 / S <= 1.
         prop_assert!((-1e-12..=1.0 + 1e-12).contains(&ss.k[0]), "K_0 {}", ss.k[0]);
     }
