@@ -806,9 +806,14 @@ fn alpha_grid(exact: bool) -> Vec<f64> {
 /// Index of the last point of the grid of the exact fits.
 const EXACT_GRID: usize = 11;
 
-/// Golden-section steps of the exact refinement: 0.618^14 of a decade in
-/// log10(1 - alpha), under 0.2% of R near R_max.
-const GOLDEN_STEPS: usize = 14;
+/// Golden-section steps of the refinement: the bracket (the coarse optimum's
+/// two grid intervals in u = -log10(1 - alpha)) shrinks to 0.618^8 = 2% of
+/// itself, about 0.016 in u, 4% in 1 - alpha. The likelihood is flat there:
+/// 8 steps instead of 14 moved scheme `ar` in `benches/quality.py` by at
+/// most 1e-4 deg/s on a case and the default's RMSE not at all at the
+/// printed precision, and take 12 of the 42 likelihood passes of an exact
+/// fit away.
+const GOLDEN_STEPS: usize = 8;
 
 /// Fits y = AR(p) + white(R) by maximum likelihood for p = pmin..=pmax and keeps
 /// the order with the smallest state-space BIC, -2 ll + (p + 2) ln N. Every
