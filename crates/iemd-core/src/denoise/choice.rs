@@ -804,12 +804,16 @@ fn fold_errors(
         levels: &f.levels,
         model,
     };
+    // The half's maximum-likelihood fits (`ar_rts`) see the span of time the
+    // record's fit sees: half its samples, at half the rate.
+    let mut half_cfg = cfg.clone();
+    half_cfg.denoise.ml_max_samples = (cfg.denoise.ml_max_samples / 2).max(64);
     let mut planner = FftPlanner::new();
     let mut real = RealFftPlanner::new();
     cands
         .iter()
         .map(|&c| {
-            let est = apply(c, &inp, cfg, &mut real)?.y;
+            let est = apply(c, &inp, &half_cfg, &mut real)?.y;
             let pred = fractional_shift(&est, f.shift, f.test.len(), &mut planner);
             let m = f.test.len();
             Ok(std::array::from_fn(|k| {
