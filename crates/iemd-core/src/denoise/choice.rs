@@ -114,7 +114,7 @@
 //! different threads, with the same result.
 
 use realfft::RealFftPlanner;
-use rustfft::{FftPlanner, num_complex::Complex};
+use rustfft::num_complex::Complex;
 
 use crate::config::Config;
 use crate::emd::store::StoredDecomposition;
@@ -808,13 +808,12 @@ fn fold_errors(
     // record's fit sees: half its samples, at half the rate.
     let mut half_cfg = cfg.clone();
     half_cfg.denoise.ml_max_samples = (cfg.denoise.ml_max_samples / 2).max(64);
-    let mut planner = FftPlanner::new();
     let mut real = RealFftPlanner::new();
     cands
         .iter()
         .map(|&c| {
             let est = apply(c, &inp, &half_cfg, &mut real)?.y;
-            let pred = fractional_shift(&est, f.shift, f.test.len(), &mut planner);
+            let pred = fractional_shift(&est, f.shift, f.test.len(), &mut real);
             let m = f.test.len();
             Ok(std::array::from_fn(|k| {
                 let (lo, hi) = (k * m / CV_BLOCKS, (k + 1) * m / CV_BLOCKS);
@@ -836,36 +835,31 @@ pub fn fractional_shift(
     v: &[f64],
     shift: f64,
     len: usize,
-    planner: &mut FftPlanner<f64>,
+    planner: &mut RealFftPlanner<f64>,
 ) -> Vec<f64> {
-    let m = v.len();
-    let l = 2 * m;
-    let mut a: Vec<Complex<f64>> = v
-        .iter()
-        .chain(v.iter().rev())
-        .map(|&x| Complex::new(x, 0.0))
-        .collect();
-    planner.plan_fft_forward(l).process(&mut a);
-    for (k, c) in a.iter_mut().enumerate() {
-        let f = if k <= l / 2 {
-            k as f64
-        } else {
-            k as f64 - l as f64
-        };
-        if l.is_multiple_of(2) && k == l / 2 {
+    let l = 2 * v.len();
+    let fwd = planner.plan_fft_forward(l);
+    let inv = planner.plan_fft_inverse(l);
+    let mut buf: Vec<f64> = v.iter().chain(v.iter().rev()).copied().collect();
+    let mut spec = fwd.make_output_vec();
+    fwd.process(&mut buf, &mut spec)
+        .expect("buffer lengths match the plan");
+    // Bins 0..=l/2 of a real series (the others are their conjugates, shifted
+    // by the conjugate phase); the DC bin stays real, the Nyquist bin goes.
+    let last = spec.len() - 1;
+    for (k, c) in spec.iter_mut().enumerate() {
+        if k == last {
             *c = Complex::new(0.0, 0.0);
             continue;
         }
-        let ph = 2.0 * std::f64::consts::PI * f * shift / l as f64;
+        let ph = 2.0 * std::f64::consts::PI * k as f64 * shift / l as f64;
         *c *= Complex::new(ph.cos(), ph.sin());
     }
-    planner.plan_fft_inverse(l).process(&mut a);
+    spec[0].im = 0.0;
+    inv.process(&mut spec, &mut buf)
+        .expect("buffer lengths match the plan");
     let scale = 1.0 / l as f64;
-    (0..len)
-        .map(|i| {
-            // Positions past the end read the symmetric extension (index wraps
-            // to its mirror image), never out of bounds.
-            a[i.min(l - 1)].re * scale
-        })
-        .collect()
+    // Positions past the end read the symmetric extension (index wraps to its
+    // mirror image), never out of bounds.
+    (0..len).map(|i| buf[i.min(l - 1)] * scale).collect()
 }

@@ -53,9 +53,16 @@ pub(crate) fn octave_size(k: usize) -> usize {
     1 << k.max(1).ilog2()
 }
 
-/// [`gate_threshold`] for (dof, tests), computed once per pair in use.
+/// [`gate_threshold`] for (dof, tests), computed once per pair in use. The
+/// gates ask bin after bin, and neighbouring bins share the pair (an octave
+/// shares its number of tests), so the last pair is answered before the map
+/// is looked up: the hashing of a lookup per bin had been 38% of the
+/// whole-signal gate's instructions.
 #[derive(Default)]
-pub(crate) struct Thresholds(std::collections::HashMap<(u64, usize), f64>);
+pub(crate) struct Thresholds {
+    known: std::collections::HashMap<(u64, usize), f64>,
+    last: Option<((u64, usize), f64)>,
+}
 
 impl Thresholds {
     pub fn get(&mut self, m: usize, tests: usize) -> f64 {
@@ -63,10 +70,18 @@ impl Thresholds {
     }
 
     pub fn get_f(&mut self, m: f64, tests: usize) -> f64 {
-        *self
-            .0
-            .entry((m.to_bits(), tests))
-            .or_insert_with(|| gate_threshold(m, tests))
+        let key = (m.to_bits(), tests);
+        if let Some((k, v)) = self.last
+            && k == key
+        {
+            return v;
+        }
+        let v = *self
+            .known
+            .entry(key)
+            .or_insert_with(|| gate_threshold(m, tests));
+        self.last = Some((key, v));
+        v
     }
 }
 

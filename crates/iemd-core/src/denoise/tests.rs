@@ -2,7 +2,6 @@ use super::*;
 use crate::model;
 use crate::noise_model::NoiseModel;
 use crate::simulate::Gaussian;
-use rustfft::FftPlanner;
 use std::f64::consts::PI;
 
 fn noise(n: usize, seed: u64, sd: f64) -> Vec<f64> {
@@ -165,7 +164,7 @@ fn half_sample_shift_of_a_smooth_signal() {
         (2.0 * PI * 3.0 * t / m as f64).sin() + 0.5 * (2.0 * PI * 7.0 * t / m as f64).cos()
     };
     let v: Vec<f64> = (0..m).map(|i| f(i as f64)).collect();
-    let s = fractional_shift(&v, 0.5, m - 1, &mut FftPlanner::new());
+    let s = fractional_shift(&v, 0.5, m - 1, &mut realfft::RealFftPlanner::new());
     // Away from the ends the band-limited shift is accurate.
     for i in 20..m - 20 {
         assert!(
