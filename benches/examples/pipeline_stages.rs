@@ -1,6 +1,10 @@
 //! Time of each stage of the `iemd` pipeline on one axis of a 1 h, 100 Hz
 //! swinging-table record (`3dm-10a` noise, seed 1), and of each scheme.
-//! `cargo run --release -p iemd-benches --example pipeline_stages [SECONDS]`
+//! `cargo run --release -p iemd-benches --example pipeline_stages [SECONDS] [RUNS]`
+//!
+//! With RUNS, only the default denoiser runs, that many times and untimed: a
+//! target for profilers, e.g. `valgrind --tool=callgrind
+//! target/release/examples/pipeline_stages 3600 1`.
 
 use iemd_core::kalman::fit_ar_plus_noise;
 use iemd_core::{Config, Profile, Scheme, Simulation, decompose, denoise, preset, simulate};
@@ -51,6 +55,12 @@ fn main() {
     let x = simulate(&sim).unwrap().gyro.remove(0);
     let even: Vec<f64> = x.iter().step_by(2).copied().collect();
     let cfg = Config::default();
+    if let Some(runs) = std::env::args().nth(2) {
+        for _ in 0..runs.parse::<usize>().expect("RUNS") {
+            std::hint::black_box(denoise(&x, 100.0, &cfg).unwrap());
+        }
+        return;
+    }
     println!("{} samples", x.len());
     let d = time("EMD, record", || decompose(&x, &cfg.emd).unwrap());
     let passes: usize = d.diagnostics.iter().map(|g| g.siftings + 1).sum();
