@@ -470,7 +470,9 @@ fn chandrasekhar_transient(
             u[i] = l[i] - k[i] * h;
         }
         m = if s_next > 0.0 {
-            m - m * m * h * h / s_next
+            // m (m h^2 / S) rather than m^2 h^2 / S: m is of the order of S,
+            // whose square overflows once S passes 1e154 (rates above 1e77).
+            m - m * (m * h * h / s_next)
         } else {
             0.0
         };
