@@ -557,9 +557,10 @@ pub(crate) struct CvRisk {
 }
 
 /// Standard error of the difference of two cross-validated risks from their
-/// per-block shares: the blocks' differences d_k, each summing some hundreds of
-/// samples, are nearly independent, so Var(sum d_k) = B Var(d) with the sample
-/// variance over the B blocks.
+/// per-block shares: the blocks' differences d_k, each summing at least
+/// [`MIN_BLOCK`] samples where the tie rule uses them, are nearly
+/// independent, so Var(sum d_k) = B Var(d) with the sample variance over the
+/// B blocks.
 pub(crate) fn paired_se(a: &[f64; CV_BLOCKS], b: &[f64; CV_BLOCKS]) -> f64 {
     let d: [f64; CV_BLOCKS] = std::array::from_fn(|k| a[k] - b[k]);
     let mean = d.iter().sum::<f64>() / CV_BLOCKS as f64;
