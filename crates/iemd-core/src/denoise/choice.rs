@@ -839,12 +839,8 @@ pub fn fractional_shift(
     planner: &mut RealFftPlanner<f64>,
 ) -> Vec<f64> {
     let l = 2 * v.len();
-    let fwd = planner.plan_fft_forward(l);
+    let (mut buf, mut spec) = spectral::symmetric_spectrum(v, planner);
     let inv = planner.plan_fft_inverse(l);
-    let mut buf: Vec<f64> = v.iter().chain(v.iter().rev()).copied().collect();
-    let mut spec = fwd.make_output_vec();
-    fwd.process(&mut buf, &mut spec)
-        .expect("buffer lengths match the plan");
     // Bins 0..=l/2 of a real series (the others are their conjugates, shifted
     // by the conjugate phase); the DC bin stays real, the Nyquist bin goes.
     let last = spec.len() - 1;

@@ -85,6 +85,21 @@ impl Thresholds {
     }
 }
 
+/// The spectrum (bins 0..=n) of the half-sample symmetric extension (x,
+/// reversed x) of `x`, by a real FFT of length 2n, and a buffer of that
+/// length for the inverse transform.
+pub(crate) fn symmetric_spectrum(
+    x: &[f64],
+    planner: &mut RealFftPlanner<f64>,
+) -> (Vec<f64>, Vec<Complex<f64>>) {
+    let fwd = planner.plan_fft_forward(2 * x.len());
+    let mut buf: Vec<f64> = x.iter().chain(x.iter().rev()).copied().collect();
+    let mut spec = fwd.make_output_vec();
+    fwd.process(&mut buf, &mut spec)
+        .expect("buffer lengths match the plan");
+    (buf, spec)
+}
+
 /// The gated estimate of `x` (sampled at `noise.fs`) with smoothing
 /// half-width `h` bins, and its degrees of freedom sum_k g_k over the DCT
 /// bins k = 0..n-1 (the trace of the gain applied as fixed: the operator is
@@ -97,12 +112,8 @@ pub fn gate(
 ) -> (Vec<f64>, f64) {
     let n = x.len();
     let l = 2 * n;
-    let fwd = planner.plan_fft_forward(l);
+    let (mut buf, mut spec) = symmetric_spectrum(x, planner);
     let inv = planner.plan_fft_inverse(l);
-    let mut buf: Vec<f64> = x.iter().chain(x.iter().rev()).copied().collect();
-    let mut spec = fwd.make_output_vec();
-    fwd.process(&mut buf, &mut spec)
-        .expect("buffer lengths match the plan");
     // Bin n is exactly zero for the symmetric extension: the bins tested are 1..n-1.
     let mut thresholds = Thresholds::default();
     // Running sum of the periodogram |X_k|^2 / 2n, for means over the window
