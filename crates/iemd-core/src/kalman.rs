@@ -524,8 +524,9 @@ struct Trace {
 /// covariance matrix kept: memory N predicted values plus (p + 1) per
 /// transient sample. (The Rauch-Tung-Striebel form this replaced needed the
 /// state vector backwards, O(p^2) per sample, and a p x p solve per
-/// transient sample for its gain: under callgrind 1.1e9 instructions per
-/// smoothing pass of a one-hour record.)
+/// transient sample for its gain: under callgrind the three smoothing passes
+/// of a default denoise of one hour, the record's and its halves', took
+/// 3.3e9 instructions, now 0.42e9.)
 pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     let p = ss.p;
     let n = y.len();
