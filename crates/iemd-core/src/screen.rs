@@ -371,6 +371,34 @@ mod tests {
     use super::*;
 
     #[test]
+    fn silverman_quartiles_are_those_of_the_sorted_series() {
+        // Every length from 1 to 40 (the quartile indices coincide for the
+        // shortest), values with ties: the selected quartiles against a sort.
+        for n in 1..=40usize {
+            let x: Vec<f64> = (0..n)
+                .map(|i| ((i * 7919 + 13) % 17) as f64 * 0.3 - 2.0)
+                .collect();
+            let mut sorted = x.clone();
+            sorted.sort_by(f64::total_cmp);
+            let (i1, i3) = (
+                ((n - 1) as f64 * 0.25) as usize,
+                ((n - 1) as f64 * 0.75) as usize,
+            );
+            let iqr = sorted[i3] - sorted[i1];
+            let m = x.iter().sum::<f64>() / n as f64;
+            let sd =
+                (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n as f64 - 1.0).max(1.0)).sqrt();
+            let spread = if iqr > 0.0 { sd.min(iqr / 1.349) } else { sd };
+            let expect = 0.9 * spread * (n as f64).powf(-0.2);
+            let got = bandwidth(&x, Bandwidth::Silverman);
+            assert!(
+                (got - expect).abs() <= 1e-12 * expect.abs().max(1e-300),
+                "n {n}: {got} vs {expect}"
+            );
+        }
+    }
+
+    #[test]
     fn acf_matches_direct_sum() {
         let x: Vec<f64> = (0..300)
             .map(|i| ((i * 31 % 17) as f64).sin() + 0.01 * i as f64)
