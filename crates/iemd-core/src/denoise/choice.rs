@@ -499,7 +499,7 @@ pub const REMOVED_POWER_LIMIT: f64 = 2.0;
 /// what both the guard and Stein's estimate read: its share from each of
 /// [`CV_BLOCKS`] consecutive blocks of the record (they sum to it), for the
 /// paired standard errors of Stein's estimates ([`decide`]).
-pub(crate) fn removed_blocks(x: &[f64], y: &[f64]) -> [f64; CV_BLOCKS] {
+pub(crate) fn removed_blocks(x: &[f64], y: &[f64]) -> Shares {
     let n = x.len();
     std::array::from_fn(|k| {
         let (lo, hi) = (k * n / CV_BLOCKS, (k + 1) * n / CV_BLOCKS);
@@ -550,10 +550,25 @@ pub const CV_TIE_SE: f64 = 1.0;
 /// to go to another candidate than the cross-validation's choice.
 pub const SURE_SWITCH_SE: f64 = 2.0;
 
+/// Each block's share of a risk ([`CV_BLOCKS`] blocks).
+pub(crate) type Shares = [f64; CV_BLOCKS];
+
+/// What [`decide`] reads, per candidate: the Stein risk (None where not
+/// computed), eligibility under the guard, the cross-validated risk (NaN
+/// where not cross-validated) and, for the tie rule, the blocks' shares of
+/// the cross-validated risk and of the removed power.
+#[derive(Clone, Copy)]
+pub(crate) struct Risks<'a> {
+    pub sure: &'a [Option<f64>],
+    pub ok: &'a [bool],
+    pub cv: &'a [f64],
+    pub blocks: Option<(&'a [Shares], &'a [Shares])>,
+}
+
 /// A candidate's cross-validated risk and its share from each block.
 pub(crate) struct CvRisk {
     pub risk: f64,
-    pub blocks: [f64; CV_BLOCKS],
+    pub blocks: Shares,
 }
 
 /// Standard error of the difference of two cross-validated risks from their
@@ -561,8 +576,8 @@ pub(crate) struct CvRisk {
 /// [`MIN_BLOCK`] samples where the tie rule uses them, are nearly
 /// independent, so Var(sum d_k) = B Var(d) with the sample variance over the
 /// B blocks.
-pub(crate) fn paired_se(a: &[f64; CV_BLOCKS], b: &[f64; CV_BLOCKS]) -> f64 {
-    let d: [f64; CV_BLOCKS] = std::array::from_fn(|k| a[k] - b[k]);
+pub(crate) fn paired_se(a: &Shares, b: &Shares) -> f64 {
+    let d: Shares = std::array::from_fn(|k| a[k] - b[k]);
     let mean = d.iter().sum::<f64>() / CV_BLOCKS as f64;
     let var = d.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (CV_BLOCKS - 1) as f64;
     (CV_BLOCKS as f64 * var).sqrt()
@@ -593,14 +608,17 @@ fn band_limit(cands: &[Cand], sure_risk: &[Option<f64>], sigma: f64, n: usize) -
 /// no more than 2 D_t. None (raw) if no candidate is eligible.
 pub(crate) fn decide(
     cands: &[Cand],
-    sure_risk: &[Option<f64>],
-    ok: &[bool],
-    cv: &[f64],
-    blocks: Option<(&[[f64; CV_BLOCKS]], &[[f64; CV_BLOCKS]])>,
+    risks: &Risks,
     sigma: f64,
     n: usize,
     drift_variance: Option<f64>,
 ) -> Option<usize> {
+    let Risks {
+        sure: sure_risk,
+        ok,
+        cv,
+        blocks,
+    } = *risks;
     let limit = band_limit(cands, sure_risk, sigma, n);
     let usable = |i: usize| ok[i] && sure_risk[i].is_some() && cv[i].is_finite();
     let argmin_cv = |keep: &dyn Fn(usize) -> bool| {
@@ -714,10 +732,12 @@ pub(crate) fn pick(
     }
     let winner = decide(
         &cands,
-        &sure_risk,
-        &ok,
-        &risks,
-        Some((&blocks, &sure_blocks)),
+        &Risks {
+            sure: &sure_risk,
+            ok: &ok,
+            cv: &risks,
+            blocks: Some((&blocks, &sure_blocks)),
+        },
         sigma,
         x.len(),
         drift_variance,
@@ -766,7 +786,7 @@ fn cross_validate(
             (r1?, r2?)
         }
         None => {
-            let one = |which: usize| -> Result<Vec<[f64; CV_BLOCKS]>, Error> {
+            let one = |which: usize| -> Result<Vec<Shares>, Error> {
                 let f = fold(x, which, fs, cfg, model, lean)?;
                 fold_errors(&f, fs / 2.0, cands, cfg, model)
             };
@@ -778,7 +798,7 @@ fn cross_validate(
         .iter()
         .zip(&r2)
         .map(|(a, b)| {
-            let blocks: [f64; CV_BLOCKS] = std::array::from_fn(|k| (a[k] + b[k]) / n);
+            let blocks: Shares = std::array::from_fn(|k| (a[k] + b[k]) / n);
             CvRisk {
                 risk: blocks.iter().sum(),
                 blocks,
@@ -796,7 +816,7 @@ fn fold_errors(
     cands: &[Cand],
     cfg: &Config,
     model: Option<&NoiseModel>,
-) -> Result<Vec<[f64; CV_BLOCKS]>, Error> {
+) -> Result<Vec<Shares>, Error> {
     let inp = Inputs {
         x: &f.train,
         fs,

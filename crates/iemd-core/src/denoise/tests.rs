@@ -327,7 +327,7 @@ fn with_a_noise_model_a_still_record_comes_out_near_constant() {
 
 #[test]
 fn the_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
-    use choice::{Cand, Kind, decide};
+    use choice::{Cand, Kind, Risks, decide};
     let c = |kind, source| Cand { kind, source };
     let cands = [
         c(Kind::Stft(256), Source::StillWindows),
@@ -336,7 +336,18 @@ fn the_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
         c(Kind::Raw, Source::Imf1Median),
     ];
     let rule = |sure: &[Option<f64>], ok: &[bool], cv: &[f64]| {
-        decide(&cands, sure, ok, cv, None, 1.0, 200, None)
+        decide(
+            &cands,
+            &Risks {
+                sure,
+                ok,
+                cv,
+                blocks: None,
+            },
+            1.0,
+            200,
+            None,
+        )
     };
     // sigma = 1, n = 200: the band is 4 sqrt(2 / 200) = 0.4 wide.
     let cv = [5.0, 3.0, 4.0, 1.0];
@@ -357,7 +368,7 @@ fn the_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
 
 #[test]
 fn with_a_model_drift_rejection_wins_only_within_twice_d_on_both_risks() {
-    use choice::{Cand, Kind, decide};
+    use choice::{Cand, Kind, Risks, decide};
     let c = |kind, source| Cand { kind, source };
     let cands = [
         c(Kind::Stft(256), Source::NoiseModelWhite),
@@ -368,8 +379,20 @@ fn with_a_model_drift_rejection_wins_only_within_twice_d_on_both_risks() {
     let cv = [1.0, 1.3, 1.2, 2.0];
     let sure = [Some(0.10), Some(0.25), Some(0.15), Some(1.0)];
     let ok = [true; 4];
-    let rule =
-        |d: Option<f64>, sure: &[Option<f64>]| decide(&cands, sure, &ok, &cv, None, 1.0, 200, d);
+    let rule = |d: Option<f64>, sure: &[Option<f64>]| {
+        decide(
+            &cands,
+            &Risks {
+                sure,
+                ok: &ok,
+                cv: &cv,
+                blocks: None,
+            },
+            1.0,
+            200,
+            d,
+        )
+    };
     // No allowance (blind, or D = 0): the band's least CV risk, even against a constant.
     assert_eq!(rule(None, &sure), Some(0));
     assert_eq!(rule(Some(0.0), &sure), Some(0));
@@ -384,7 +407,7 @@ fn with_a_model_drift_rejection_wins_only_within_twice_d_on_both_risks() {
 
 #[test]
 fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
-    use choice::{CV_BLOCKS, Cand, Kind, MIN_BLOCK, decide};
+    use choice::{CV_BLOCKS, Cand, Kind, MIN_BLOCK, Risks, decide};
     let c = |kind, source| Cand { kind, source };
     let cands = [
         c(Kind::Stft(1024), Source::StillWindows),
@@ -412,7 +435,18 @@ fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
             blocks(0.5 - (0.010 - sure1), spread),
             blocks(0.9, 0.0),
         ];
-        decide(&cands, &sure, &ok, &cv, Some((&cvb, &sb)), 1.0, n, None)
+        decide(
+            &cands,
+            &Risks {
+                sure: &sure,
+                ok: &ok,
+                cv: &cv,
+                blocks: Some((&cvb, &sb)),
+            },
+            1.0,
+            n,
+            None,
+        )
     };
     let (tie, apart) = (1.0 + 0.9 * se(spread), 1.0 + 1.1 * se(spread));
     let (far, near) = (0.010 - 2.1 * se(spread), 0.010 - 1.9 * se(spread));
@@ -427,7 +461,21 @@ fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
     // Without block shares: the plain rule.
     let cv = [1.0, tie, 2.0];
     let sure = [Some(0.010), Some(far), Some(1.0)];
-    assert_eq!(decide(&cands, &sure, &ok, &cv, None, 1.0, n, None), Some(0));
+    assert_eq!(
+        decide(
+            &cands,
+            &Risks {
+                sure: &sure,
+                ok: &ok,
+                cv: &cv,
+                blocks: None
+            },
+            1.0,
+            n,
+            None
+        ),
+        Some(0)
+    );
 }
 
 #[test]
