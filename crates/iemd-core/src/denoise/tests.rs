@@ -426,7 +426,7 @@ fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
     // Paired SE of alternating +-s over 32 blocks: sqrt(32 * 32 s^2 / 31).
     let se = |s: f64| (CV_BLOCKS as f64 * CV_BLOCKS as f64 * s * s / (CV_BLOCKS - 1) as f64).sqrt();
     let spread = 1e-4;
-    let rule = |cv1: f64, sure1: f64, n: usize| {
+    let rule = |cv1: f64, sure1: f64, n: usize, with_blocks: bool| {
         let cv = [1.0, cv1, 2.0];
         let cvb = [blocks(1.0, 0.0), blocks(cv1, spread), blocks(2.0, 0.0)];
         let sure = [Some(0.010), Some(sure1), Some(1.0)];
@@ -435,47 +435,26 @@ fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
             blocks(0.5 - (0.010 - sure1), spread),
             blocks(0.9, 0.0),
         ];
-        decide(
-            &cands,
-            &Risks {
-                sure: &sure,
-                ok: &ok,
-                cv: &cv,
-                blocks: Some((&cvb, &sb)),
-            },
-            1.0,
-            n,
-            None,
-        )
+        let risks = Risks {
+            sure: &sure,
+            ok: &ok,
+            cv: &cv,
+            blocks: with_blocks.then_some((&cvb[..], &sb[..])),
+        };
+        decide(&cands, &risks, 1.0, n, None)
     };
     let (tie, apart) = (1.0 + 0.9 * se(spread), 1.0 + 1.1 * se(spread));
     let (far, near) = (0.010 - 2.1 * se(spread), 0.010 - 1.9 * se(spread));
     // Within one SE on the cross-validation, more than two lower on Stein's: 1.
-    assert_eq!(rule(tie, far, n), Some(1));
+    assert_eq!(rule(tie, far, n, true), Some(1));
     // Stein's lower, but not by two SE: the cross-validation's choice stays.
-    assert_eq!(rule(tie, near, n), Some(0));
+    assert_eq!(rule(tie, near, n, true), Some(0));
     // The cross-validation tells them apart: its choice stays.
-    assert_eq!(rule(apart, far, n), Some(0));
+    assert_eq!(rule(apart, far, n, true), Some(0));
     // Too short a record for the blocks: the plain rule.
-    assert_eq!(rule(tie, far, n - 1), Some(0));
+    assert_eq!(rule(tie, far, n - 1, true), Some(0));
     // Without block shares: the plain rule.
-    let cv = [1.0, tie, 2.0];
-    let sure = [Some(0.010), Some(far), Some(1.0)];
-    assert_eq!(
-        decide(
-            &cands,
-            &Risks {
-                sure: &sure,
-                ok: &ok,
-                cv: &cv,
-                blocks: None
-            },
-            1.0,
-            n,
-            None
-        ),
-        Some(0)
-    );
+    assert_eq!(rule(tie, far, n, false), Some(0));
 }
 
 #[test]
