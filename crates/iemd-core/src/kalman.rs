@@ -334,8 +334,9 @@ pub struct Filtered {
 pub const TRANSIENT_CAP: usize = 50_000;
 
 /// One steady-state filter step from the prediction `xp` = s_{t|t-1}: the
-/// innovation e, s_{t|t} into `xf`, and s_{t+1|t} back into `xp`. The forward
-/// pass and the smoother's recomputation share it, so both give the same bits.
+/// innovation e, s_{t|t} into `xf`, and s_{t+1|t} back into `xp`. [`run`]'s
+/// transient (with its time-varying gain) and steady part, and the stream's
+/// [`SteadyState::step`], share it.
 #[inline(always)]
 fn filter_step(phi: &[f64], k: &[f64], yt: f64, xp: &mut [f64], xf: &mut [f64]) -> f64 {
     let p = phi.len();
@@ -392,7 +393,8 @@ impl LnChunks {
     }
 }
 
-/// The exact filter's transient for the likelihood alone, by the
+/// The exact filter's transient, for the likelihood and (with `trace`) the
+/// smoother, by the
 /// Chandrasekhar recursions (Morf, Sidhu and Kailath 1974): from the
 /// stationary start P_1 = Pi the increments P_{t+1} - P_t = L_t M_t L_t' stay
 /// of rank one, since for any P and D the Riccati map obeys Phi(P + D) -
@@ -408,7 +410,8 @@ impl LnChunks {
 /// rounding (tested against the covariance form). Runs the filter over `y`
 /// until the gain is within 1e-9 of the steady state's or
 /// [`TRANSIENT_CAP`] samples, adding each innovation's log-likelihood to
-/// `ll` and the filtered values to `filtered`; returns the samples done.
+/// `ll`, the filtered values to `filtered` and, with `trace`, what the
+/// smoother needs of each sample ([`Trace`]); returns the samples done.
 #[allow(clippy::too_many_arguments)]
 fn chandrasekhar_transient(
     ss: &SteadyState,
@@ -503,7 +506,7 @@ struct Trace {
 ///
 /// The filter starts exact, from the stationary covariance, with
 /// time-varying gains by the Chandrasekhar recursions
-/// ([`chandrasekhar_transient`], O(p) per sample) until its gain is within
+/// (`chandrasekhar_transient`, O(p) per sample) until its gain is within
 /// 1e-9 of the steady-state gain or [`TRANSIENT_CAP`] samples have passed,
 /// and goes on with the steady-state gains: O(N p).
 ///
@@ -574,7 +577,7 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
         let mut out = vec![0.0; n];
         let g_ss: Vec<f64> = (0..p).map(|i| ss.pm[i * p]).collect();
         let mut r = vec![0.0; p];
-        let mut k = vec![0.0; p];
+        let mut k_t = vec![0.0; p];
         for t in (0..n).rev() {
             let (g, s) = if t < t_exact {
                 let c = &tr.column[t * (p + 1)..(t + 1) * (p + 1)];
@@ -585,9 +588,9 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
             // The forward pass's gain at t, by the same arithmetic.
             let k: &[f64] = if t < t_exact {
                 for i in 0..p {
-                    k[i] = if s > 0.0 { g[i] / s } else { 0.0 };
+                    k_t[i] = if s > 0.0 { g[i] / s } else { 0.0 };
                 }
-                &k
+                &k_t
             } else {
                 &ss.k
             };
@@ -834,7 +837,7 @@ const GOLDEN_STEPS: usize = 8;
 /// autocovariances on all of it. `bic` holds each order's coarse (Whittle)
 /// value, the exact one for the two refined. Cost: one FFT, 17 Whittle
 /// evaluations of O(fit_len p) and one exact pass of O(fit_len p) per
-/// order, and 2 x 17 exact passes.
+/// order, and 2 x (2 + `GOLDEN_STEPS`) = 20 exact passes.
 pub fn fit_ar_plus_noise(y: &[f64], pmin: usize, pmax: usize, fit_len: usize) -> Option<NoiseFit> {
     let mu = mean(y);
     let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
@@ -1447,17 +1450,13 @@ mod tests {
         );
     }
 
-    /// The likelihood-only pass (the transient by the Chandrasekhar
-    /// recursions) gives the filtered values and the log-likelihood of the
-    /// smoothing pass (the transient by the covariance recursion) to
-    /// rounding, for orders 1..10 and models from fast to slowly converging
-    /// (a line-like AR(2) with its poles at radius 0.9995, tiny process noise).
+    /// Orders 1-10 and slowly converging near-unit-root models (a line-like
+    /// AR(2) with its poles at radius 0.9995, a random-walk-like AR(1), tiny
+    /// process noise), whose transients run long: the filter, the smoother
+    /// and the likelihood against the dense covariance recursion, and the
+    /// likelihood-only and smoothing passes the same bits.
     #[test]
     fn chandrasekhar_filter_and_de_jong_smoother_match_the_covariance_form() {
-        // Orders 1-10 and slowly converging near-unit-root models (a line-like
-        // resonator, a random-walk-like AR(1)), whose transients run long:
-        // the filter, the smoother and the likelihood against the dense
-        // covariance recursion.
         let n = 3000;
         let y = wavy(n, 0.05, 101);
         let rho = 0.9995f64;

@@ -104,9 +104,9 @@
 //! With `refit = inline` the fit runs inside the push that starts it and
 //! that push takes its time (bounded by B and the window, never by the
 //! stream's length); with `refit = thread` it runs on a `std` thread started
-//! at that push, and the push `handover` later joins it (waiting only if it has not finished). Both give the same
-//! bits: the model and the sample at which it takes over depend on the data
-//! alone.
+//! at that push, and the push `handover` later joins it (waiting only if it
+//! has not finished). Both give the same bits: the model and the sample at
+//! which it takes over depend on the data alone.
 //!
 //! # Conventions
 //! Samples are rows of `axes` values (one per axis); blocks are rows one after

@@ -51,7 +51,7 @@
 //! scatter, while Stein's estimate, on twice the samples and without the
 //! halves' interpolation, tells them apart. So both risks are summed over
 //! [`CV_BLOCKS`] = 32 consecutive blocks, and two candidates' difference gets
-//! the paired standard error of its block sums ([`paired_se`]). A member i
+//! the paired standard error of its block sums (`paired_se`). A member i
 //! of the band replaces the cross-validation's choice c when its
 //! cross-validated risk is within [`CV_TIE_SE`] = 1 paired standard error
 //! of c's and its Stein risk is below c's by more than [`SURE_SWITCH_SE`] =
@@ -533,10 +533,10 @@ pub const SURE_BAND: f64 = 4.0;
 
 /// Blocks of the cross-validation's test halves over which the prediction
 /// errors are summed, so that two candidates' risks can be compared with the
-/// standard error of their paired difference ([`paired_se`]).
+/// standard error of their paired difference (`paired_se`).
 pub const CV_BLOCKS: usize = 32;
 
-/// Fewest test samples per block for the tie rule of [`decide`]: a block must
+/// Fewest test samples per block for the tie rule of `decide`: a block must
 /// be long against the correlation of two candidates' error difference (the
 /// finest short-time gate has 64-sample windows) for the block sums to be
 /// nearly independent; shorter records keep the plain cross-validated choice.

@@ -3,7 +3,7 @@
 //!
 //! Cost: `paper` one maximum-likelihood AR + noise fit per mixed IMF
 //! (O(N_fit p_max) per likelihood pass, N_fit <= `ml_max_samples`) and an
-//! O(p^2 N) smoother pass; `ar` one such fit on the whole signal; `emd` O(N)
+//! O(p N) smoother pass; `ar` one such fit on the whole signal; `emd` O(N)
 //! per IMF.
 
 use crate::config::DenoiseConfig;
