@@ -22,8 +22,8 @@ LONG = RNG.normal(0.0, 1.0, 4_000_000)
 LONG_CALLS: dict[str, Callable[[], Any]] = {
     "denoise": lambda: iemd.denoise(LONG[:60_000], fs=100.0),
     "iemd": lambda: iemd.iemd(LONG[:120_000], fs=100.0),
-    "decompose": lambda: iemd.decompose(LONG[:200_000]),
-    "decompose_axes": lambda: iemd.decompose_axes(LONG[:200_000].reshape(-1, 2)),
+    "decompose": lambda: iemd.decompose(LONG[:1_000_000]),
+    "decompose_axes": lambda: iemd.decompose_axes(LONG[:2_000_000].reshape(-1, 2)),
     "allan": lambda: iemd.allan(LONG, fs=100.0, taus=200),
     "noise_coefficients": lambda: iemd.noise_coefficients(LONG, fs=100.0, taus=200),
     "ar_fit": lambda: iemd.ar_fit(LONG, 20),
