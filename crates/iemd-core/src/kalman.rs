@@ -330,8 +330,15 @@ pub struct Filtered {
     pub loglik: f64,
 }
 
-/// Longest exact (time-varying) start of [`run`], in samples.
-pub const TRANSIENT_CAP: usize = 50_000;
+/// Longest exact (time-varying) start of [`run`], in samples. Slowly
+/// converging models (a swing's nearly deterministic AR part) reach it: their
+/// gains are then within about 1e-8 of the steady state's relative to the
+/// data, so the steady-state pass after it changes the filter and smoother by
+/// as little (tested). At 50,000 the likelihood passes of a default denoise
+/// of one hour spent 40,000 of every 60,000 samples in the time-varying
+/// recursions; at 10,000 its instructions fell by 7.6% and
+/// `benches/quality.py` printed the same RMSE table.
+pub const TRANSIENT_CAP: usize = 10_000;
 
 /// One steady-state filter step from the prediction `xp` = s_{t|t-1}: the
 /// innovation e, s_{t|t} into `xf`, and s_{t+1|t} back into `xp`. [`run`]'s
@@ -1529,6 +1536,38 @@ mod tests {
                 fast.loglik
             );
             assert_eq!(fast.loglik.to_bits(), smoothed.loglik.to_bits());
+        }
+    }
+
+    #[test]
+    fn past_the_transient_cap_the_filter_stays_near_the_exact_one() {
+        // Slowly converging models (a line and a near random walk) on a
+        // series 2.5 times the cap: the exact start ends at the cap, and the
+        // steady-state gains after it leave the filter, the smoother and the
+        // log-likelihood close to the exact (dense covariance) ones.
+        let n = TRANSIENT_CAP * 5 / 2;
+        let y = wavy(n, 0.05, 101);
+        let rho = 0.9995f64;
+        for (phi, q, r) in [
+            (vec![2.0 * rho * 0.05f64.cos(), -rho * rho], 1e-6, 0.08),
+            (vec![0.9999], 1e-7, 0.2),
+        ] {
+            let m = StateSpace {
+                ar: ArModel {
+                    phi: phi.clone(),
+                    sigma2: q,
+                },
+                r,
+            };
+            let out = run(&m.steady_state(), &y, true);
+            let (f, sm) = dense_reference(&m, &y);
+            let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let worst = |a: &[f64], b: &[f64]| {
+                a.iter().zip(b).map(|(u, v)| (u - v).abs()).fold(0.0f64, f64::max) / scale
+            };
+            let (ef, es) = (worst(&out.filtered, &f), worst(out.smoothed.as_ref().unwrap(), &sm));
+            // Measured: 1e-11 (the line) and 1e-8 (the near random walk).
+            assert!(ef <= 1e-7 && es <= 1e-7, "p = {}: filter {ef:e}, smoother {es:e}", phi.len());
         }
     }
 
