@@ -1563,11 +1563,22 @@ mod tests {
             let (f, sm) = dense_reference(&m, &y);
             let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let worst = |a: &[f64], b: &[f64]| {
-                a.iter().zip(b).map(|(u, v)| (u - v).abs()).fold(0.0f64, f64::max) / scale
+                a.iter()
+                    .zip(b)
+                    .map(|(u, v)| (u - v).abs())
+                    .fold(0.0f64, f64::max)
+                    / scale
             };
-            let (ef, es) = (worst(&out.filtered, &f), worst(out.smoothed.as_ref().unwrap(), &sm));
+            let (ef, es) = (
+                worst(&out.filtered, &f),
+                worst(out.smoothed.as_ref().unwrap(), &sm),
+            );
             // Measured: 1e-11 (the line) and 1e-8 (the near random walk).
-            assert!(ef <= 1e-7 && es <= 1e-7, "p = {}: filter {ef:e}, smoother {es:e}", phi.len());
+            assert!(
+                ef <= 1e-7 && es <= 1e-7,
+                "p = {}: filter {ef:e}, smoother {es:e}",
+                phi.len()
+            );
         }
     }
 
