@@ -111,10 +111,12 @@ pub fn gate(
     let fwd = planner.plan_fft_forward(l);
     let inv = planner.plan_fft_inverse(l);
     let mut seg = fwd.make_input_vec();
-    // Ring of three frames' spectra and powers: t-1, t, t+1.
+    // Ring of three frames' spectra and band sums: t-1, t, t+1.
     let mut spec: Vec<Vec<Complex<f64>>> = (0..3).map(|_| fwd.make_output_vec()).collect();
-    let mut power: Vec<Vec<f64>> = vec![vec![0.0; bins]; 3];
-    let mut transform = |f: usize, spec: &mut [Complex<f64>], power: &mut [f64]| {
+    let mut band: Vec<Vec<f64>> = vec![vec![0.0; bins]; 3];
+    // Each frame's power summed over the bins k-1..k+1 (those >= 1 that
+    // exist), once per frame: the 3 x 3 mean below adds three of these.
+    let mut transform = |f: usize, spec: &mut [Complex<f64>], band: &mut [f64]| {
         let s = f * hop;
         seg.iter_mut()
             .zip(&xp[s..s + l])
@@ -122,14 +124,15 @@ pub fn gate(
             .for_each(|((o, &v), &wv)| *o = v * wv);
         fwd.process(&mut seg, spec)
             .expect("buffer lengths match the plan");
-        power
-            .iter_mut()
-            .zip(spec.iter())
-            .for_each(|(p, c)| *p = c.norm_sqr());
+        let p = |k: usize| spec[k].norm_sqr();
+        for (k, b) in band.iter_mut().enumerate().skip(1) {
+            let (ka, kb) = ((k - 1).max(1), (k + 1).min(bins - 1));
+            *b = (ka..=kb).map(p).sum();
+        }
     };
     let mut out = vec![0.0; padded_len];
     let mut frame_out = inv.make_output_vec();
-    transform(0, &mut spec[0], &mut power[0]);
+    transform(0, &mut spec[0], &mut band[0]);
     let mut gains = vec![0.0; bins];
     gains[0] = 1.0;
     // Window sum over the part of each frame inside the record [pad, pad + n).
@@ -142,21 +145,15 @@ pub fn gate(
     for f in 0..frames {
         if f + 1 < frames {
             let next = (f + 1) % 3;
-            transform(f + 1, &mut spec[next], &mut power[next]);
+            transform(f + 1, &mut spec[next], &mut band[next]);
         }
         let lo = f.saturating_sub(1);
         let hi = (f + 1).min(frames - 1);
+        let rows = (hi - lo + 1) as f64;
         for k in 1..bins {
-            let (ka, kb) = (k - 1, (k + 1).min(bins - 1));
-            let (mut sum, mut cells) = (0.0, 0usize);
-            for g in lo..=hi {
-                let p = &power[g % 3];
-                for kk in ka.max(1)..=kb {
-                    sum += p[kk];
-                    cells += 1;
-                }
-            }
-            let pk = sum / cells as f64;
+            let width = ((k + 1).min(bins - 1) - (k - 1).max(1) + 1) as f64;
+            let sum: f64 = (lo..=hi).map(|g| band[g % 3][k]).sum();
+            let pk = sum / (rows * width);
             let e = noise_bin[k];
             gains[k] = if pk > t[k] * e { 1.0 - e / pk } else { 0.0 };
         }
@@ -168,7 +165,7 @@ pub fn gate(
             0.0
         };
         df += (gains[0] + 2.0 * twice + last) / l as f64 * inside(f * hop) / 2.0;
-        // Frame f's spectrum is not read again (its powers are kept apart):
+        // Frame f's spectrum is not read again (its band sums are kept apart):
         // gated and inverted in place.
         let y = &mut spec[f % 3];
         y.iter_mut().zip(&gains).for_each(|(c, g)| *c *= g);
