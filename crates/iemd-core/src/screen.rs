@@ -150,8 +150,13 @@ pub fn bandwidth(x: &[f64], rule: Bandwidth) -> f64 {
             // Quartiles by selection: O(N).
             let i1 = ((s.len() - 1) as f64 * 0.25) as usize;
             let i3 = ((s.len() - 1) as f64 * 0.75) as usize;
-            let q1 = *s.select_nth_unstable_by(i1, f64::total_cmp).1;
-            let q3 = *s.select_nth_unstable_by(i3, f64::total_cmp).1;
+            let (_, &mut q1, above) = s.select_nth_unstable_by(i1, f64::total_cmp);
+            // The upper quartile is among the values above the lower one.
+            let q3 = if i3 > i1 {
+                *above.select_nth_unstable_by(i3 - i1 - 1, f64::total_cmp).1
+            } else {
+                q1
+            };
             let iqr = q3 - q1;
             let spread = if iqr > 0.0 { sd.min(iqr / 1.349) } else { sd };
             0.9 * spread * n.powf(-0.2)
