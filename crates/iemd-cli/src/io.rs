@@ -241,7 +241,10 @@ impl Records {
                     .delimiter(b)
                     .flexible(true)
                     .comment(Some(b'#'))
-                    .trim(csv::Trim::All)
+                    // Fields are trimmed where they are read (names, samples,
+                    // the time column), not here: the reader's own trimming
+                    // builds a new record for every row, which under `perf`
+                    // was half the time of `iemd allan` on 1e7 rows.
                     .from_reader(input),
             ),
             Delim::Whitespace => Records::Whitespace {
@@ -316,7 +319,8 @@ fn parse_sample(s: &str, source: &str, line: u64, col: usize, col_name: &str) ->
 /// Parses one field; the error names file, line, column and value.
 fn parse_field(s: &str, source: &str, line: u64, col: usize, col_name: &str) -> Result<f64> {
     let at = || format!("{source}: line {line}, column {} ({col_name:?})", col + 1);
-    match s.trim().parse::<f64>() {
+    let s = s.trim();
+    match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(CliError::input(format!(
             "{}: {s:?} is not a finite number",
@@ -1069,6 +1073,27 @@ mod tests {
         assert_eq!(t.time.as_ref().unwrap().name, "Time (s)");
         assert!((t.fs - 100.0).abs() < 1e-9);
         assert_eq!(t.fs_source, FsSource::TimeColumn);
+    }
+
+    #[test]
+    fn padded_fields_are_trimmed_where_read() {
+        // Spaces around names, samples and times (as spreadsheets export
+        // them): the same table as without, and a bad value is shown trimmed.
+        let t = read(
+            "p.csv",
+            " time , gx \n 0 , 1 \n0.01,  3\n 0.02 ,5\n",
+            &Request::default(),
+        )
+        .unwrap();
+        assert_eq!(t.columns[0].name, "gx");
+        assert_eq!(t.columns[0].values, vec![1.0, 3.0, 5.0]);
+        assert_eq!(t.time.as_ref().unwrap().values, vec![0.0, 0.01, 0.02]);
+        let e = read("q.csv", "time,gx\n0, 1\n0.01,  4x \n", &Request::default()).unwrap_err();
+        assert!(
+            e.to_string()
+                .ends_with("line 3, column 2 (\"gx\"): \"4x\" is not a number"),
+            "{e}"
+        );
     }
 
     #[test]

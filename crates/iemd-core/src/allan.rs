@@ -369,9 +369,13 @@ fn allan_impl(
         ci_high: Vec::with_capacity(ms.len()),
         confidence,
     };
-    for m in ms {
-        let stride = if overlapping { 1 } else { m };
-        let (s, n_terms) = second_difference_sum(&x, m, stride);
+    // The averaging times are independent passes over the phase: run side
+    // by side (each sum keeps its own order, so the result does not depend on
+    // the number of threads).
+    let sums = crate::parallel::map(&ms, |&m| {
+        second_difference_sum(&x, m, if overlapping { 1 } else { m })
+    });
+    for (m, (s, n_terms)) in ms.into_iter().zip(sums) {
         // x is in samples: sigma^2 = s / (fs^2 tau^2 2 n) = s / (2 m^2 n).
         let mf = m as f64;
         let dev = (s / (2.0 * mf * mf * n_terms as f64)).sqrt();
