@@ -10,10 +10,9 @@
 //! the order of the risks is the order of the errors, over-smoothing and
 //! under-smoothing alike. Only the candidates the rule below may pick are
 //! cross-validated (the band's eligible members, and with a model the
-//! eligible drift-rejecting ones); the halves' IMF_1 (their white levels)
-//! are sifted beside the record's decomposition, the candidates run on them
-//! after the record's Stein pass, and the halves' other IMFs are made only
-//! when one of those candidates reads them (`Fold`).
+//! eligible drift-rejecting ones); the halves are decomposed beside the
+//! record's decomposition, the candidates run on them after the record's
+//! Stein pass.
 //!
 //! Rule ([`decide`]): the cross-validation needs no noise level, but it
 //! cannot see the finest scale, and where the motion changes faster than
@@ -197,15 +196,6 @@ impl Cand {
         matches!(
             self.kind,
             Kind::Spectral(_) | Kind::Stft(_) | Kind::ArRts | Kind::Mean | Kind::Raw
-        )
-    }
-
-    /// Reads the IMFs beyond IMF_1 (the others read the signal and the
-    /// white levels, which come from IMF_1 alone).
-    fn reads_imfs(self) -> bool {
-        matches!(
-            self.kind,
-            Kind::SlowSpectral(_) | Kind::IntervalThreshold | Kind::Emd
         )
     }
 
@@ -429,27 +419,20 @@ fn slow_part(
     Ok((y, from))
 }
 
-/// One fold of the cross-validation: a half of the record, its IMF_1 with
-/// the calibration and levels it gives, and the other half it predicts. The
-/// half's other IMFs are made only when a candidate that reads them is
-/// cross-validated ([`fold_errors`]): IMF_1 is the same either way (the
-/// sifting of an IMF sees only what the IMFs before it left), and on a
-/// record whose band holds only whole-signal candidates (a swing: 1.1e9 of
-/// the 9.6e9 instructions of a default denoise of one hour) the rest is not
-/// needed.
+/// One fold of the cross-validation: a half of the record, decomposed, with
+/// its calibration and levels, and the other half it predicts.
 pub(crate) struct Fold {
     train: Vec<f64>,
     test: Vec<f64>,
     /// Where the test samples sit, in train samples (+1/2 or -1/2).
     shift: f64,
-    /// The half's decomposition stopped after IMF_1.
-    first: StoredDecomposition,
+    d: StoredDecomposition,
     cal: std::sync::Arc<Calibration>,
     levels: NoiseEstimates,
 }
 
 /// The two folds of the even/odd cross-validation (the record at fs/2):
-/// their IMF_1 sifted beside the record's decomposition, or, in the low-memory way,
+/// decomposed beside the record's decomposition, or, in the low-memory way,
 /// built one at a time when the cross-validation needs them and dropped after.
 pub(crate) struct Halves {
     folds: Option<[Fold; 2]>,
@@ -473,23 +456,21 @@ fn fold(
     } else {
         (odd(), even(), -0.5)
     };
-    let mut one = cfg.emd.clone();
-    one.max_imfs = Some(1);
-    let first = crate::emd::decompose_stored(&train, &one, super::imf_budget(train.len(), lean))?;
+    let d = crate::emd::decompose_stored(&train, &cfg.emd, super::imf_budget(train.len(), lean))?;
     // The halves keep the record's per-sample white level (decimation does
     // not change it): the model's level is that of the full rate, fs.
-    let (cal, levels) = super::record_levels(&first, cfg, model, fs)?;
+    let (cal, levels) = super::record_levels(&d, cfg, model, fs)?;
     Ok(Fold {
         train,
         test,
         shift,
-        first,
+        d,
         cal,
         levels,
     })
 }
 
-/// The halves of `x` (at `fs`), both sifted for IMF_1 side by side; in the
+/// The halves of `x` (at `fs`), both decomposed side by side; in the
 /// low-memory way (`lean`) none yet ([`Halves`]).
 pub(crate) fn halves(
     x: &[f64],
@@ -799,15 +780,15 @@ fn cross_validate(
     let (r1, r2) = match &h.folds {
         Some([f1, f2]) => {
             let (r1, r2) = crate::parallel::join(
-                || fold_errors(f1, fs / 2.0, cands, cfg, model, lean),
-                || fold_errors(f2, fs / 2.0, cands, cfg, model, lean),
+                || fold_errors(f1, fs / 2.0, cands, cfg, model),
+                || fold_errors(f2, fs / 2.0, cands, cfg, model),
             );
             (r1?, r2?)
         }
         None => {
             let one = |which: usize| -> Result<Vec<Shares>, Error> {
                 let f = fold(x, which, fs, cfg, model, lean)?;
-                fold_errors(&f, fs / 2.0, cands, cfg, model, lean)
+                fold_errors(&f, fs / 2.0, cands, cfg, model)
             };
             (one(0)?, one(1)?)
         }
@@ -835,18 +816,11 @@ fn fold_errors(
     cands: &[Cand],
     cfg: &Config,
     model: Option<&NoiseModel>,
-    lean: bool,
 ) -> Result<Vec<Shares>, Error> {
-    let full = if cands.iter().any(|c| c.reads_imfs()) {
-        let budget = super::imf_budget(f.train.len(), lean);
-        Some(crate::emd::decompose_stored(&f.train, &cfg.emd, budget)?)
-    } else {
-        None
-    };
     let inp = Inputs {
         x: &f.train,
         fs,
-        d: full.as_ref().unwrap_or(&f.first),
+        d: &f.d,
         cal: &f.cal,
         levels: &f.levels,
         model,

@@ -68,15 +68,13 @@
 //! fall below a twentieth of its stillest windows' level (a model of another
 //! sensor, rate or unit); either is an error, never a silent fallback.
 //!
-//! Cost: one EMD of the record plus, for `iemd`, IMF_1 of each half (its
-//! white levels), the rest of each half's EMD only when a candidate that
-//! reads the IMFs is cross-validated, and the white-noise calibration
-//! (cached), every candidate applied to the record
+//! Cost: one EMD of the record plus, for `iemd`, one EMD of each half and the
+//! white-noise calibration (cached), every candidate applied to the record
 //! for its Stein risk (the band's outputs kept, so the winner is not
 //! recomputed), and the few candidates the rule may pick applied to each
 //! half; the gates are O(N log N) each, the AR fits one FFT plus a Whittle
 //! scan and a few exact passes of O(N_fit p), N_fit <= `ml_max_samples`.
-//! The halves' IMF_1 are sifted beside the record's decomposition, side by side
+//! The halves are decomposed beside the record's decomposition, side by side
 //! ([`crate::parallel::join`]), and their two folds run side by side; each is
 //! sequential code, so the result does not depend on the number of threads.
 //! Memory: the IMFs of the record and of both halves (2 n_imfs N), the kept

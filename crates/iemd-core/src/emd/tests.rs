@@ -241,43 +241,6 @@ fn max_imfs_is_respected() {
 }
 
 #[test]
-fn the_first_imfs_do_not_depend_on_how_many_follow() {
-    // What the cross-validation's halves rely on: a decomposition stopped
-    // after k IMFs has the first k IMFs of the whole one, bit for bit, for
-    // each stop rule.
-    let x = gauss(5000, 21);
-    for stop in [
-        EmdConfig::default().stop,
-        StopRule::Fixed { siftings: 10 },
-        StopRule::SNumber { s: 4 },
-    ] {
-        let all = decompose(
-            &x,
-            &EmdConfig {
-                stop,
-                ..EmdConfig::default()
-            },
-        )
-        .unwrap();
-        for k in [1, 3] {
-            let cut = decompose(
-                &x,
-                &EmdConfig {
-                    stop,
-                    max_imfs: Some(k),
-                    ..EmdConfig::default()
-                },
-            )
-            .unwrap();
-            assert_eq!(cut.n_imfs(), k);
-            for i in 0..k {
-                assert_eq!(cut.imfs[i], all.imfs[i], "stop {stop:?}, IMF {i} of {k}");
-            }
-        }
-    }
-}
-
-#[test]
 fn axes_match_single_calls() {
     let axes: Vec<Vec<f64>> = (0..3).map(|s| gauss(5000, 10 + s)).collect();
     let refs: Vec<&[f64]> = axes.iter().map(|v| v.as_slice()).collect();
