@@ -1541,10 +1541,11 @@ mod tests {
 
     #[test]
     fn past_the_transient_cap_the_filter_stays_near_the_exact_one() {
-        // Slowly converging models (a line and a near random walk) on a
-        // series 2.5 times the cap: the exact start ends at the cap, and the
-        // steady-state gains after it leave the filter, the smoother and the
-        // log-likelihood close to the exact (dense covariance) ones.
+        // Slowly converging models (a nearly undamped oscillation, AR(2),
+        // and a near random walk) on a series 2.5 times the cap: the exact
+        // start ends at the cap, and the steady-state gains after it leave
+        // the filter and the smoother close to the exact (dense covariance)
+        // ones.
         let n = TRANSIENT_CAP * 5 / 2;
         let y = wavy(n, 0.05, 101);
         let rho = 0.9995f64;
@@ -1573,7 +1574,7 @@ mod tests {
                 worst(&out.filtered, &f),
                 worst(out.smoothed.as_ref().unwrap(), &sm),
             );
-            // Measured: 1e-11 (the line) and 1e-8 (the near random walk).
+            // Measured: 1e-11 (the oscillation) and 1e-8 (the random walk).
             assert!(
                 ef <= 1e-7 && es <= 1e-7,
                 "p = {}: filter {ef:e}, smoother {es:e}",
