@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -207,6 +207,9 @@ def test_decompose_reconstructs(x: np.ndarray) -> None:
 @given(hnp.arrays(np.float64, st.integers(3, 600), elements=finite),
        st.floats(1e-3, 1e3).filter(lambda c: c != 0) | st.floats(-1e3, -1e-3),
        st.floats(0.1, 1000.0))
+# Found by this test: squares of values near 1e-160 fall below the normal range
+# (the deviation came out 2e-4 off until the sums were scaled).
+@example(x=np.array([0.0, 2.18201499e-160, 2.18201499e-160]), c=0.5, fs=1.0)
 def test_allan_nonnegative_and_scale_equivariant(x: np.ndarray, c: float, fs: float) -> None:
     a = iemd.allan(x, fs=fs)["adev"]
     b = iemd.allan(c * x, fs=fs)["adev"]

@@ -207,18 +207,34 @@ fn validate(y: &[f64], fs: f64) -> Result<(), Error> {
     check_finite(y, None)
 }
 
-/// Angle series in samples: x_0 = 0, x_k = sum_{i<k} (y_i - mean y). O(N), N+1 values.
-/// (The 1/fs factor cancels against tau = m/fs and is applied by the callers.)
-fn phase_in_samples(y: &[f64]) -> Vec<f64> {
-    let mean = y.iter().sum::<f64>() / y.len() as f64;
+/// Angle series in samples of y / `scale`: x_0 = 0, x_k = sum_{i<k} (y_i /
+/// scale - mean y / scale). O(N), N+1 values. (The 1/fs factor cancels
+/// against tau = m/fs and is applied by the callers.)
+fn phase_in_samples(y: &[f64], scale: f64) -> Vec<f64> {
+    let mean = y.iter().map(|v| v / scale).sum::<f64>() / y.len() as f64;
     let mut x = Vec::with_capacity(y.len() + 1);
     let mut acc = 0.0;
     x.push(0.0);
     for &v in y {
-        acc += v - mean;
+        acc += v / scale - mean;
         x.push(acc);
     }
     x
+}
+
+/// A power of two near the largest |y|, by which `y` is divided before the
+/// squares are summed (and the deviations multiplied after): exact in
+/// floating point, so the result is unchanged where nothing overflows or
+/// underflows, while values near 1e-160 (whose squares fall below the normal
+/// range and lose digits) or 1e160 (whose squares overflow) keep full
+/// precision. 1 for a series of zeros.
+fn power_of_two_scale(y: &[f64]) -> f64 {
+    let top = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if top > 0.0 && top.is_finite() {
+        2f64.powi(top.log2().floor() as i32)
+    } else {
+        1.0
+    }
 }
 
 /// Sum of squared second differences of `x` at lag m with stride `stride`, and the
@@ -355,7 +371,8 @@ fn allan_impl(
         });
     }
     let ms = taus.samples(y.len())?;
-    let x = phase_in_samples(y);
+    let scale = power_of_two_scale(y);
+    let x = phase_in_samples(y, scale);
     let n = y.len();
     let mut out = AllanDeviation {
         fs,
@@ -378,7 +395,7 @@ fn allan_impl(
     for (m, (s, n_terms)) in ms.into_iter().zip(sums) {
         // x is in samples: sigma^2 = s / (fs^2 tau^2 2 n) = s / (2 m^2 n).
         let mf = m as f64;
-        let dev = (s / (2.0 * mf * mf * n_terms as f64)).sqrt();
+        let dev = scale * (s / (2.0 * mf * mf * n_terms as f64)).sqrt();
         let edf = if overlapping {
             edf_white_fm(n, m)
         } else {

@@ -105,6 +105,46 @@ fn scale_equivariant_and_offset_invariant() {
 }
 
 #[test]
+fn tiny_and_huge_magnitudes_keep_their_precision() {
+    // The case a property test found: values near 1e-160, whose squares fall
+    // below the normal range, came out 2e-4 off scale equivariance. Scaled by
+    // a power of two before squaring, every magnitude gives the same relative
+    // deviation.
+    let y = white(2_000, 1.0, 8);
+    let base = oadev(&y, 1.0, &TauSet::Octave).unwrap();
+    for c in [2.18e-160, 1e-300, 3.7e150, 1e300] {
+        let scaled: Vec<f64> = y.iter().map(|v| c * v).collect();
+        let s = oadev(&scaled, 1.0, &TauSet::Octave).unwrap();
+        for (a, b) in s.adev.iter().zip(&base.adev) {
+            assert!(
+                a.is_finite() && rel(*a, c * b) < 1e-12,
+                "c = {c:e}: {a:e} against {:e}",
+                c * b
+            );
+        }
+    }
+    let short = [0.0, 2.18201499e-160, 2.18201499e-160];
+    let a = oadev(&short, 1.0, &TauSet::Octave).unwrap().adev;
+    let half: Vec<f64> = short.iter().map(|v| 0.5 * v).collect();
+    let b = oadev(&half, 1.0, &TauSet::Octave).unwrap().adev;
+    assert!(
+        rel(b[0], 0.5 * a[0]) < 1e-12,
+        "{:e} against {:e}",
+        b[0],
+        0.5 * a[0]
+    );
+    // A power-of-two factor comes out exactly, bit for bit.
+    for k in [-700, -40, 7, 600] {
+        let f = 2f64.powi(k);
+        let scaled: Vec<f64> = y.iter().map(|v| f * v).collect();
+        let s = oadev(&scaled, 1.0, &TauSet::Octave).unwrap();
+        for (a, b) in s.adev.iter().zip(&base.adev) {
+            assert_eq!(a.to_bits(), (f * b).to_bits(), "2^{k}");
+        }
+    }
+}
+
+#[test]
 fn non_negative_and_bounds_bracket_the_estimate() {
     let mut y = white(5_000, 2.0, 9);
     y[100] = 1e6; // an outlier must not break anything
