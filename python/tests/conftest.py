@@ -10,6 +10,15 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests draw the same examples on every run (CI runs on a fresh
+# clone, with no example database, and must not pass or fail by chance);
+# IEMD_HYPOTHESIS=explore draws new ones, to look for failures. A failure
+# found that way is pinned as an @example of its test.
+settings.register_profile("repeatable", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("IEMD_HYPOTHESIS", "repeatable"))
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT.parent / "shared" / "data"
