@@ -227,11 +227,12 @@ fn phase_in_samples(y: &[f64], scale: f64) -> Vec<f64> {
 /// floating point, so the result is unchanged where nothing overflows or
 /// underflows, while values near 1e-160 (whose squares fall below the normal
 /// range and lose digits) or 1e160 (whose squares overflow) keep full
-/// precision. 1 for a series of zeros.
+/// precision. 1 for a series of zeros; at least 2^-1022 (the smallest normal
+/// power, which `powi` still forms exactly), so subnormal data are scaled up.
 fn power_of_two_scale(y: &[f64]) -> f64 {
     let top = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if top > 0.0 && top.is_finite() {
-        2f64.powi(top.log2().floor() as i32)
+        2f64.powi((top.log2().floor() as i32).clamp(-1022, 1023))
     } else {
         1.0
     }

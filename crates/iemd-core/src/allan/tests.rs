@@ -123,6 +123,18 @@ fn tiny_and_huge_magnitudes_keep_their_precision() {
             );
         }
     }
+    // Subnormal data (below 2.2e-308) come out finite and as close as their
+    // own fewer digits allow (1e-312 keeps about 36 of the 53 bits).
+    let c = 1e-312;
+    let scaled: Vec<f64> = y.iter().map(|v| c * v).collect();
+    let s = oadev(&scaled, 1.0, &TauSet::Octave).unwrap();
+    for (a, b) in s.adev.iter().zip(&base.adev) {
+        assert!(
+            a.is_finite() && rel(*a, c * b) < 1e-6,
+            "c = {c:e}: {a:e} against {:e}",
+            c * b
+        );
+    }
     let short = [0.0, 2.18201499e-160, 2.18201499e-160];
     let a = oadev(&short, 1.0, &TauSet::Octave).unwrap().adev;
     let half: Vec<f64> = short.iter().map(|v| 0.5 * v).collect();
