@@ -10,6 +10,12 @@ fn rel(a: f64, b: f64) -> f64 {
     ((a - b) / b).abs()
 }
 
+/// The deviations at the octave averaging times of c y sampled at `fs` Hz.
+fn adev_of_scaled(y: &[f64], c: f64, fs: f64) -> Vec<f64> {
+    let scaled: Vec<f64> = y.iter().map(|v| c * v).collect();
+    oadev(&scaled, fs, &TauSet::Octave).unwrap().adev
+}
+
 /// The NBS-14 data are 9 *frequency* values (the "10-point" name counts the 10
 /// phase points of their cumulative sum); these reproduce the published values.
 const NBS14: [f64; 9] = [
@@ -91,9 +97,7 @@ fn scale_equivariant_and_offset_invariant() {
     let y = white(10_000, 1.0, 5);
     let base = oadev(&y, 10.0, &TauSet::Octave).unwrap();
     for c in [-3.5, 1e-3, 250.0] {
-        let scaled: Vec<f64> = y.iter().map(|v| c * v).collect();
-        let s = oadev(&scaled, 10.0, &TauSet::Octave).unwrap();
-        for (a, b) in s.adev.iter().zip(&base.adev) {
+        for (a, b) in adev_of_scaled(&y, c, 10.0).iter().zip(&base.adev) {
             assert!(rel(*a, c.abs() * b) < 1e-12);
         }
     }
@@ -113,9 +117,7 @@ fn tiny_and_huge_magnitudes_keep_their_precision() {
     let y = white(2_000, 1.0, 8);
     let base = oadev(&y, 1.0, &TauSet::Octave).unwrap();
     for c in [2.18e-160, 1e-300, 3.7e150, 1e300] {
-        let scaled: Vec<f64> = y.iter().map(|v| c * v).collect();
-        let s = oadev(&scaled, 1.0, &TauSet::Octave).unwrap();
-        for (a, b) in s.adev.iter().zip(&base.adev) {
+        for (a, b) in adev_of_scaled(&y, c, 1.0).iter().zip(&base.adev) {
             assert!(
                 a.is_finite() && rel(*a, c * b) < 1e-12,
                 "c = {c:e}: {a:e} against {:e}",
@@ -126,9 +128,7 @@ fn tiny_and_huge_magnitudes_keep_their_precision() {
     // Subnormal data (below 2.2e-308) come out finite and as close as their
     // own fewer digits allow (1e-312 keeps about 36 of the 53 bits).
     let c = 1e-312;
-    let scaled: Vec<f64> = y.iter().map(|v| c * v).collect();
-    let s = oadev(&scaled, 1.0, &TauSet::Octave).unwrap();
-    for (a, b) in s.adev.iter().zip(&base.adev) {
+    for (a, b) in adev_of_scaled(&y, c, 1.0).iter().zip(&base.adev) {
         assert!(
             a.is_finite() && rel(*a, c * b) < 1e-6,
             "c = {c:e}: {a:e} against {:e}",
@@ -136,9 +136,8 @@ fn tiny_and_huge_magnitudes_keep_their_precision() {
         );
     }
     let short = [0.0, 2.18201499e-160, 2.18201499e-160];
-    let a = oadev(&short, 1.0, &TauSet::Octave).unwrap().adev;
-    let half: Vec<f64> = short.iter().map(|v| 0.5 * v).collect();
-    let b = oadev(&half, 1.0, &TauSet::Octave).unwrap().adev;
+    let a = adev_of_scaled(&short, 1.0, 1.0);
+    let b = adev_of_scaled(&short, 0.5, 1.0);
     assert!(
         rel(b[0], 0.5 * a[0]) < 1e-12,
         "{:e} against {:e}",
@@ -148,9 +147,7 @@ fn tiny_and_huge_magnitudes_keep_their_precision() {
     // A power-of-two factor comes out exactly, bit for bit.
     for k in [-700, -40, 7, 600] {
         let f = 2f64.powi(k);
-        let scaled: Vec<f64> = y.iter().map(|v| f * v).collect();
-        let s = oadev(&scaled, 1.0, &TauSet::Octave).unwrap();
-        for (a, b) in s.adev.iter().zip(&base.adev) {
+        for (a, b) in adev_of_scaled(&y, f, 1.0).iter().zip(&base.adev) {
             assert_eq!(a.to_bits(), (f * b).to_bits(), "2^{k}");
         }
     }
