@@ -58,6 +58,12 @@ impl Extrema {
         self.scan_with(x, ties);
     }
 
+    /// Scans `x`, told whether two successive samples are equal or one is
+    /// zero (`has_ties`; false when it is not so gives wrong extrema).
+    pub(crate) fn scan_known(&mut self, x: &[f64], has_ties: bool) {
+        self.scan_with(x, has_ties);
+    }
+
     fn scan_with(&mut self, x: &[f64], has_ties: bool) {
         let cap = x.len() / 2 + 2;
         if self.max_buf.len() < cap {
@@ -77,20 +83,63 @@ impl Extrema {
 
     /// The scan when no two successive samples are equal and none is zero:
     /// every extremum is strict and every sign change a crossing.
+    ///
+    /// Then no difference x[i+1] - x[i] is zero (the difference of two
+    /// distinct floats never is) and neither is any sample, so "rises" and
+    /// "positive" are the sign bits alone. The scan packs them 64 samples to
+    /// a word: D holds the sign bits of the differences d_i = x[i+1] - x[i],
+    /// Z those of the samples. Sample i is a maximum when d_{i-1} > 0 and
+    /// d_i < 0, a bit of !(D << 1) & D; a minimum when (D << 1) & !D; a
+    /// crossing lies between i and i+1 where Z and Z >> 1 differ. The indices
+    /// are then read off the set bits. About four instructions per sample
+    /// and per extremum instead of some thirty.
     fn scan_strict(&mut self, x: &[f64]) {
+        let n = x.len();
         let (mut n_max, mut n_min, mut zc) = (0usize, 0usize, 0usize);
         let (maxb, minb) = (&mut self.max_buf[..], &mut self.min_buf[..]);
-        let mut d_prev = x[1] - x[0];
-        zc += ((x[0] > 0.0) != (x[1] > 0.0)) as usize;
-        for i in 1..x.len() - 1 {
-            let d = x[i + 1] - x[i];
-            maxb[n_max] = i as i64;
-            n_max += ((d_prev > 0.0) & (d < 0.0)) as usize;
-            minb[n_min] = i as i64;
-            n_min += ((d_prev < 0.0) & (d > 0.0)) as usize;
-            zc += ((x[i] > 0.0) != (x[i + 1] > 0.0)) as usize;
-            d_prev = d;
+        let neg = |v: f64| v.to_bits() >> 63;
+        // Words cover samples base..base+64; the carried bits are those of
+        // the sample (and difference) just before the word.
+        let mut d_carry = neg(x[1] - x[0]);
+        let mut z_carry = neg(x[0]);
+        let mut base = 1usize;
+        // Samples 1..n-1 can be extrema; crossings lie between 0..n-1 and
+        // their successors, the first (between 0 and 1) counted here.
+        while base < n - 1 {
+            let len = (n - 1 - base).min(64);
+            let (mut dw, mut zw) = (0u64, 0u64);
+            for k in 0..len {
+                let i = base + k;
+                dw |= neg(x[i + 1] - x[i]) << k;
+                zw |= neg(x[i]) << k;
+            }
+            let valid = if len == 64 {
+                u64::MAX
+            } else {
+                (1u64 << len) - 1
+            };
+            let dprev = (dw << 1) | d_carry;
+            let zprev = (zw << 1) | z_carry;
+            let mut maxw = !dprev & dw & valid;
+            let mut minw = dprev & !dw & valid;
+            // Crossing between i-1 and i for each sample i of the word.
+            zc += ((zw ^ zprev) & valid).count_ones() as usize;
+            while maxw != 0 {
+                maxb[n_max] = (base + maxw.trailing_zeros() as usize) as i64;
+                n_max += 1;
+                maxw &= maxw - 1;
+            }
+            while minw != 0 {
+                minb[n_min] = (base + minw.trailing_zeros() as usize) as i64;
+                n_min += 1;
+                minw &= minw - 1;
+            }
+            d_carry = (dw >> (len - 1)) & 1;
+            z_carry = (zw >> (len - 1)) & 1;
+            base += len;
         }
+        // The crossing between the last two samples.
+        zc += (z_carry != neg(x[n - 1])) as usize;
         (self.n_max, self.n_min, self.zero_crossings) = (n_max, n_min, zc);
     }
 }
@@ -218,6 +267,23 @@ mod tests {
         assert_eq!(a.minima(), b.minima());
         assert_eq!(a.zero_crossings, b.zero_crossings);
         assert!(a.count() > 500);
+    }
+
+    #[test]
+    fn word_scan_agrees_at_every_length_around_its_words() {
+        // The strict scan packs 64 samples to a word; lengths from 3 up to
+        // past two words put the record's end at every position in a word.
+        let x: Vec<f64> = (0..200)
+            .map(|i| ((i * 7919 % 1009) as f64 - 504.5).sin() + 0.01)
+            .collect();
+        for n in 3..200 {
+            let (mut a, mut b) = (Extrema::default(), Extrema::default());
+            a.scan_with(&x[..n], false);
+            b.scan_with(&x[..n], true);
+            assert_eq!(a.maxima(), b.maxima(), "n = {n}");
+            assert_eq!(a.minima(), b.minima(), "n = {n}");
+            assert_eq!(a.zero_crossings, b.zero_crossings, "n = {n}");
+        }
     }
 
     #[test]

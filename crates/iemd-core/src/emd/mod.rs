@@ -196,13 +196,19 @@ pub fn check_axes(axes: &[&[f64]]) -> Result<(), Error> {
 /// All buffers of a decomposition, allocated once.
 struct Sifter<'a> {
     cfg: &'a EmdConfig,
-    /// The proto-IMF being sifted.
+    /// Samples of the record.
+    n: usize,
+    /// The proto-IMF being sifted (in `h[..n]`; as long as an envelope's
+    /// values, with which it trades buffers).
     h: Vec<f64>,
-    /// The upper envelope (whose values become the envelope mean) and the lower.
+    /// The upper envelope and the lower; the lower's values become the
+    /// envelope mean m, and the upper's the next proto-IMF h - m.
     upper: Envelope,
     lower: Envelope,
     /// Extrema of `h` (or of the residue between IMFs).
     ext: Extrema,
+    /// Extrema of the next proto-IMF.
+    next: Extrema,
 }
 
 /// One envelope: its knots, spline scratch and values (with `spline::PAD`
@@ -234,6 +240,17 @@ impl Envelope {
         self.spline
             .eval_padded(&self.knot_t, &self.knot_y, &mut self.values, n);
     }
+
+    /// The mean of `other`'s values and this spline (fitted) at every sample.
+    fn eval_mean(&mut self, other: &Envelope, n: usize) {
+        self.spline.eval_mean_padded(
+            &self.knot_t,
+            &self.knot_y,
+            &other.values,
+            &mut self.values,
+            n,
+        );
+    }
 }
 
 /// Fits the splines of both envelopes through their knots, side by side
@@ -262,10 +279,12 @@ impl<'a> Sifter<'a> {
     fn new(n: usize, cfg: &'a EmdConfig) -> Self {
         Sifter {
             cfg,
-            h: vec![0.0; n],
+            n,
+            h: vec![0.0; n + spline::PAD],
             upper: Envelope::new(n),
             lower: Envelope::new(n),
             ext: Extrema::default(),
+            next: Extrema::default(),
         }
     }
 
@@ -295,23 +314,29 @@ impl<'a> Sifter<'a> {
                 _ => {}
             }
             // `self.ext` holds the extrema of the residue, which is where h starts.
-            self.h.copy_from_slice(&residue);
+            let n = self.n;
+            self.h[..n].copy_from_slice(&residue);
             let diag = self.sift();
             let level = residue.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let amplitude = self.h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let amplitude = self.h[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
             if amplitude <= 64.0 * f64::EPSILON * level {
                 break DecompositionStop::Stalled;
             }
             diagnostics.push(diag);
             // r <- r - IMF, and the extrema of the new residue, in one pass.
-            self.ext.subtract_and_scan(&mut residue, &self.h);
-            keep(&self.h)?;
+            self.ext.subtract_and_scan(&mut residue, &self.h[..n]);
+            keep(&self.h[..n])?;
         };
         Ok((residue, diagnostics, stop))
     }
 
     /// Sifts `self.h` into an IMF; `self.ext` holds the extrema of `self.h`
     /// on entry and on exit.
+    ///
+    /// The rules that look at extrema counts alone (the S-number, fixed
+    /// counts) are tested before the envelopes are built, so the accepted
+    /// proto-IMF costs no envelope; Rilling's and Cauchy's need the envelope
+    /// mean, which [`Self::step`] measures while it forms the next proto-IMF.
     fn sift(&mut self) -> ImfDiagnostics {
         let mut siftings = 0usize;
         // S-number state: the counts of the previous sifting and how long they held.
@@ -323,14 +348,7 @@ impl<'a> Sifter<'a> {
                 break SiftStop::FewExtrema;
             }
             let proper = n_ext.abs_diff(n_zc) <= 1;
-            let st = self.envelope_mean();
-            let done = match self.cfg.stop {
-                StopRule::Rilling { alpha, .. } => {
-                    proper && st.above2 == 0 && st.above1 as f64 <= alpha * self.h.len() as f64
-                }
-                StopRule::Cauchy { sd } => {
-                    siftings > 0 && (st.energy == 0.0 || st.mean_energy / st.energy < sd)
-                }
+            let by_counts = match self.cfg.stop {
                 StopRule::SNumber { s } => {
                     steady = if proper && prev == Some((n_ext, n_zc)) {
                         steady + 1
@@ -338,9 +356,28 @@ impl<'a> Sifter<'a> {
                         0
                     };
                     prev = Some((n_ext, n_zc));
-                    steady >= s
+                    Some(steady >= s)
                 }
-                StopRule::Fixed { siftings: n } => siftings >= n,
+                StopRule::Fixed { siftings: n } => Some(siftings >= n),
+                StopRule::Rilling { .. } | StopRule::Cauchy { .. } => None,
+            };
+            if by_counts == Some(true) {
+                break SiftStop::Criterion;
+            }
+            if by_counts.is_some() && siftings >= self.cfg.max_siftings {
+                break SiftStop::Cap;
+            }
+            self.envelopes();
+            // The next proto-IMF h - m and its extrema, and what the rules need.
+            let st = self.step();
+            let done = match self.cfg.stop {
+                StopRule::Rilling { alpha, .. } => {
+                    proper && st.above2 == 0 && st.above1 as f64 <= alpha * self.n as f64
+                }
+                StopRule::Cauchy { sd } => {
+                    siftings > 0 && (st.energy == 0.0 || st.mean_energy / st.energy < sd)
+                }
+                StopRule::SNumber { .. } | StopRule::Fixed { .. } => false,
             };
             if done {
                 break SiftStop::Criterion;
@@ -348,10 +385,9 @@ impl<'a> Sifter<'a> {
             if siftings >= self.cfg.max_siftings {
                 break SiftStop::Cap;
             }
-            // h <- h - m, and the extrema of the new h, in one pass.
-            let n = self.h.len();
-            self.ext
-                .subtract_and_scan(&mut self.h, &self.upper.values[..n]);
+            // h <- h - m: the buffers trade places.
+            std::mem::swap(&mut self.h, &mut self.upper.values);
+            std::mem::swap(&mut self.ext, &mut self.next);
             siftings += 1;
         };
         ImfDiagnostics {
@@ -362,35 +398,45 @@ impl<'a> Sifter<'a> {
         }
     }
 
-    /// Builds both envelopes of `self.h` (end mirroring, splines), leaves the
-    /// envelope mean m = (U + L)/2 in `self.upper`, and measures what the stop
-    /// rules need, in a last pass over U, L and h that vectorises.
-    fn envelope_mean(&mut self) -> EnvelopeStats {
+    /// Builds both envelopes of `self.h` (end mirroring, splines) and leaves
+    /// the upper one in `self.upper`, and the envelope mean m = (U + L)/2 in
+    /// `self.lower` (Rilling's rule, which needs U - L, the lower envelope).
+    fn envelopes(&mut self) {
         let k = self.cfg.mirror_extrema;
         let (maxima, minima) = (self.ext.maxima(), self.ext.minima());
-        let (lsym, lmax, lmin) = mirror_plan(&self.h, maxima, minima, k, End::Left);
-        let (rsym, rmax, rmin) = mirror_plan(&self.h, maxima, minima, k, End::Right);
-        let n = self.h.len();
+        let n = self.n;
+        let h = &self.h[..n];
+        let (lsym, lmax, lmin) = mirror_plan(h, maxima, minima, k, End::Left);
+        let (rsym, rmax, rmin) = mirror_plan(h, maxima, minima, k, End::Right);
         // The two envelopes are built on one thread, their fits side by side:
         // built on two threads (rayon::join) they measured slower on a 2-core
         // machine (2.2 s against 1.63 s for the benchmark EMD of 360,000
         // samples: the envelopes then cross between the cores' caches).
-        let h = &self.h[..];
         self.upper.knots(h, maxima, (lsym, &lmax), (rsym, &rmax));
         self.lower.knots(h, minima, (lsym, &lmin), (rsym, &rmin));
         fit_envelopes(&mut self.upper, &mut self.lower);
         self.upper.eval(n);
-        self.lower.eval(n);
-        let mut st = EnvelopeStats::default();
+        match self.cfg.stop {
+            StopRule::Rilling { .. } => self.lower.eval(n),
+            _ => self.lower.eval_mean(&self.upper, n),
+        }
+    }
+
+    /// One pass over h and the envelopes: the next proto-IMF h - m into
+    /// `self.upper`'s values, whether it has plateaus or exact zeros, and
+    /// what the stop rule measures (Rilling's counts, or Cauchy's energies as
+    /// four partial sums in a fixed order: it vectorises and stays
+    /// deterministic); then the extrema of h - m into `self.next`.
+    fn step(&mut self) -> EnvelopeStats {
+        let n = self.n;
+        let h = &self.h[..n];
         let (u, l) = (&mut self.upper.values[..n], &self.lower.values[..n]);
-        // One pass per rule over U and L, leaving m in U: Rilling's counts, or
-        // Cauchy's energies (four partial sums in a fixed order: vectorises and
-        // stays deterministic), or nothing for the rules that count siftings
-        // or extrema.
+        let mut st = EnvelopeStats::default();
+        let (mut ties, mut prev) = (false, f64::NAN);
         match self.cfg.stop {
             StopRule::Rilling { theta1, theta2, .. } => {
                 let (mut above1, mut above2) = (0usize, 0usize);
-                for (uv, &lv) in u.iter_mut().zip(l) {
+                for ((uv, &lv), &hv) in u.iter_mut().zip(l).zip(h) {
                     let m = 0.5 * (*uv + lv);
                     let a = 0.5 * (*uv - lv).abs();
                     // |m| > theta a is sigma = |m|/a > theta without the
@@ -398,27 +444,36 @@ impl<'a> Sifter<'a> {
                     // inf), 0/0 does not.
                     above1 += (m.abs() > theta1 * a) as usize;
                     above2 += (m.abs() > theta2 * a) as usize;
-                    *uv = m;
+                    let v = hv - m;
+                    *uv = v;
+                    ties |= (v == prev) | (v == 0.0);
+                    prev = v;
                 }
                 (st.above1, st.above2) = (above1, above2);
             }
             StopRule::Cauchy { .. } => {
                 let (mut me, mut en) = ([0.0f64; 4], [0.0f64; 4]);
-                for (i, (uv, &lv)) in u.iter_mut().zip(l).enumerate() {
-                    let mv = 0.5 * (*uv + lv);
+                for (i, ((uv, &mv), &hv)) in u.iter_mut().zip(l).zip(h).enumerate() {
                     me[i % 4] += mv * mv;
-                    en[i % 4] += self.h[i] * self.h[i];
-                    *uv = mv;
+                    en[i % 4] += hv * hv;
+                    let v = hv - mv;
+                    *uv = v;
+                    ties |= (v == prev) | (v == 0.0);
+                    prev = v;
                 }
                 st.mean_energy = me.iter().sum();
                 st.energy = en.iter().sum();
             }
             StopRule::SNumber { .. } | StopRule::Fixed { .. } => {
-                for (uv, &lv) in u.iter_mut().zip(l) {
-                    *uv = 0.5 * (*uv + lv);
+                for ((uv, &mv), &hv) in u.iter_mut().zip(l).zip(h) {
+                    let v = hv - mv;
+                    *uv = v;
+                    ties |= (v == prev) | (v == 0.0);
+                    prev = v;
                 }
             }
         }
+        self.next.scan_known(u, ties);
         st
     }
 }

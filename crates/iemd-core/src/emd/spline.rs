@@ -209,9 +209,40 @@ impl SplineScratch {
             out.len() >= n + PAD,
             "spline output needs {PAD} samples of padding"
         );
+        self.eval_blocks(t, y, n, |at, v| out[at..at + PAD].copy_from_slice(&v));
+    }
+
+    /// Writes the mean of `other` and the spline last fitted through
+    /// `(t, y)`, 0.5 (other_i + S(i)), at samples 0..n into `out[..n]`:
+    /// the envelope mean without a pass over a second envelope's values.
+    /// `other` and `out` must hold at least `n + PAD` values.
+    pub fn eval_mean_padded(&self, t: &[i64], y: &[f64], other: &[f64], out: &mut [f64], n: usize) {
+        assert!(
+            out.len() >= n + PAD && other.len() >= n + PAD,
+            "spline output needs {PAD} samples of padding"
+        );
+        self.eval_blocks(t, y, n, |at, v| {
+            let (o, w) = (&mut out[at..at + PAD], &other[at..at + PAD]);
+            for k in 0..PAD {
+                o[k] = 0.5 * (w[k] + v[k]);
+            }
+        });
+    }
+
+    /// The spline at samples 0..n, handed to `put(at, values)` in blocks of
+    /// `PAD` consecutive samples from `at`. Each segment hands on its first
+    /// block whatever its length, then the rest in blocks, the last of which
+    /// may run up to `PAD - 1` samples past the segment's end (or past n):
+    /// a later block, or the padding, takes what lies beyond. So the value
+    /// left at each sample is the spline's, as long as `put` writes the
+    /// block and reads nothing it wrote.
+    #[inline(always)]
+    fn eval_blocks(&self, t: &[i64], y: &[f64], n: usize, mut put: impl FnMut(usize, [f64; PAD])) {
         let n = n as i64;
         if t.len() == 1 {
-            out[..n as usize].fill(y[0]);
+            for at in (0..n as usize).step_by(PAD) {
+                put(at, [y[0]; PAD]);
+            }
             return;
         }
         let segs = t.len() - 1;
@@ -230,19 +261,24 @@ impl SplineScratch {
             let c2 = (3.0 * di - 2.0 * s0 - s1) * ih;
             let c3 = (s0 + s1 - 2.0 * di) * ih * ih;
             let y0 = y[i];
-            let u0 = (lo - t[i]) as f64;
-            let lo = lo as usize;
-            let block: &mut [f64; PAD] = (&mut out[lo..lo + PAD]).try_into().unwrap();
-            for (j, o) in block.iter_mut().enumerate() {
-                let u = u0 + j as f64;
-                *o = y0 + u * (s0 + u * (c2 + u * c3));
+            // The offsets u of a block step by PAD from integer values,
+            // exactly, so each sample gets the same u (and bits) as
+            // `(at - t_i) as f64` would give; without integer-to-float
+            // conversions the blocks vectorise.
+            let mut u = [0.0f64; PAD];
+            for (k, v) in u.iter_mut().enumerate() {
+                *v = (lo - t[i]) as f64 + k as f64;
             }
-            let len = hi as usize - lo;
-            if len > PAD {
-                for (j, o) in out[lo + PAD..hi as usize].iter_mut().enumerate() {
-                    let u = u0 + (j + PAD) as f64;
-                    *o = y0 + u * (s0 + u * (c2 + u * c3));
+            let (lo, hi) = (lo as usize, hi as usize);
+            let mut at = lo;
+            while at < hi {
+                let mut v = [0.0f64; PAD];
+                for k in 0..PAD {
+                    v[k] = y0 + u[k] * (s0 + u[k] * (c2 + u[k] * c3));
+                    u[k] += PAD as f64;
                 }
+                put(at, v);
+                at += PAD;
             }
         }
     }
@@ -327,6 +363,40 @@ mod tests {
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&a.slope), bits(&ra.slope), "{ma} {mb}");
             assert_eq!(bits(&b.slope), bits(&rb.slope), "{ma} {mb}");
+        }
+    }
+
+    #[test]
+    fn mean_with_another_envelope_gives_the_same_bits() {
+        // eval_mean_padded writes 0.5 (U + S) where the two-step form
+        // evaluates S and then averages: the same bits, on long segments
+        // (blocks past the first) and short ones, knots beyond both ends.
+        let (ta, tb) = (
+            [-5i64, 1, 3, 4, 40, 47, 90, 107],
+            [-2i64, 2, 9, 33, 60, 61, 99, 130],
+        );
+        let ya: Vec<f64> = ta.iter().map(|&v| (v as f64 * 0.37).sin()).collect();
+        let yb: Vec<f64> = tb.iter().map(|&v| (v as f64 * 0.21).cos()).collect();
+        let n = 100;
+        let (mut a, mut b) = (SplineScratch::default(), SplineScratch::default());
+        a.fit(&ta, &ya);
+        b.fit(&tb, &yb);
+        let (mut u, mut l, mut m) = (vec![0.0; n + PAD], vec![0.0; n + PAD], vec![0.0; n + PAD]);
+        a.eval_padded(&ta, &ya, &mut u, n);
+        b.eval_padded(&tb, &yb, &mut l, n);
+        b.eval_mean_padded(&tb, &yb, &u, &mut m, n);
+        for i in 0..n {
+            assert_eq!(
+                m[i].to_bits(),
+                (0.5 * (u[i] + l[i])).to_bits(),
+                "sample {i}"
+            );
+        }
+        // And the plain evaluation is the interpolating spline.
+        for (k, &t) in ta.iter().enumerate() {
+            if (0..n as i64).contains(&t) {
+                assert!((u[t as usize] - ya[k]).abs() < 1e-12);
+            }
         }
     }
 
