@@ -28,7 +28,11 @@
 //!
 //! Cost: one sifting is O(n) (extrema, two splines, the stop rule) with all
 //! buffers reused; a decomposition is O(n * total siftings), with the number of
-//! IMFs about log2(n). Axes of a recording are decomposed in parallel
+//! IMFs about log2(n). A sifting streams over memory three times: the
+//! envelopes are evaluated a tile of 4096 samples at a time and h - m formed
+//! there, with the stop rule's sums (one read of h, one write of h - m),
+//! then h - m is scanned for extrema. Beside the residue and the IMFs a
+//! decomposition holds two series of n values (h and h - m). Axes of a recording are decomposed in parallel
 //! ([`decompose_axes`]), each by the same sequential code, so the result does
 //! not depend on the number of threads.
 
@@ -198,58 +202,39 @@ struct Sifter<'a> {
     cfg: &'a EmdConfig,
     /// Samples of the record.
     n: usize,
-    /// The proto-IMF being sifted (in `h[..n]`; as long as an envelope's
-    /// values, with which it trades buffers).
+    /// The proto-IMF being sifted, and the next one h - m (they trade
+    /// places after each sifting).
     h: Vec<f64>,
-    /// The upper envelope and the lower; the lower's values become the
-    /// envelope mean m, and the upper's the next proto-IMF h - m.
+    h_next: Vec<f64>,
+    /// The upper envelope and the lower (knots and splines).
     upper: Envelope,
     lower: Envelope,
+    /// One tile of the upper envelope's values, and of the envelope mean
+    /// (of the lower envelope for Rilling's rule), `TILE + PAD` values each.
+    tile_u: Vec<f64>,
+    tile_m: Vec<f64>,
     /// Extrema of `h` (or of the residue between IMFs).
     ext: Extrema,
     /// Extrema of the next proto-IMF.
     next: Extrema,
 }
 
-/// One envelope: its knots, spline scratch and values (with `spline::PAD`
-/// samples of padding).
+/// Samples per tile of the envelopes' evaluation: the two tiles (64 KiB)
+/// stay in cache beside the streams of h and h - m.
+const TILE: usize = 4096;
+
+/// One envelope: its knots and spline.
+#[derive(Default)]
 struct Envelope {
     knot_t: Vec<i64>,
     knot_y: Vec<f64>,
     spline: SplineScratch,
-    values: Vec<f64>,
 }
 
 impl Envelope {
-    fn new(n: usize) -> Self {
-        Envelope {
-            knot_t: Vec::new(),
-            knot_y: Vec::new(),
-            spline: SplineScratch::default(),
-            values: vec![0.0; n + spline::PAD],
-        }
-    }
-
     /// The knots: the extrema `ext` of `h` and their mirror images.
     fn knots(&mut self, h: &[f64], ext: &[i64], left: (i64, &Few), right: (i64, &Few)) {
         build_knots(h, ext, left, right, &mut self.knot_t, &mut self.knot_y);
-    }
-
-    /// The spline (fitted) at every sample.
-    fn eval(&mut self, n: usize) {
-        self.spline
-            .eval_padded(&self.knot_t, &self.knot_y, &mut self.values, n);
-    }
-
-    /// The mean of `other`'s values and this spline (fitted) at every sample.
-    fn eval_mean(&mut self, other: &Envelope, n: usize) {
-        self.spline.eval_mean_padded(
-            &self.knot_t,
-            &self.knot_y,
-            &other.values,
-            &mut self.values,
-            n,
-        );
     }
 }
 
@@ -280,9 +265,12 @@ impl<'a> Sifter<'a> {
         Sifter {
             cfg,
             n,
-            h: vec![0.0; n + spline::PAD],
-            upper: Envelope::new(n),
-            lower: Envelope::new(n),
+            h: vec![0.0; n],
+            h_next: vec![0.0; n],
+            upper: Envelope::default(),
+            lower: Envelope::default(),
+            tile_u: vec![0.0; TILE + spline::PAD],
+            tile_m: vec![0.0; TILE + spline::PAD],
             ext: Extrema::default(),
             next: Extrema::default(),
         }
@@ -314,18 +302,17 @@ impl<'a> Sifter<'a> {
                 _ => {}
             }
             // `self.ext` holds the extrema of the residue, which is where h starts.
-            let n = self.n;
-            self.h[..n].copy_from_slice(&residue);
+            self.h.copy_from_slice(&residue);
             let diag = self.sift();
             let level = residue.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let amplitude = self.h[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let amplitude = self.h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             if amplitude <= 64.0 * f64::EPSILON * level {
                 break DecompositionStop::Stalled;
             }
             diagnostics.push(diag);
             // r <- r - IMF, and the extrema of the new residue, in one pass.
-            self.ext.subtract_and_scan(&mut residue, &self.h[..n]);
-            keep(&self.h[..n])?;
+            self.ext.subtract_and_scan(&mut residue, &self.h);
+            keep(&self.h)?;
         };
         Ok((residue, diagnostics, stop))
     }
@@ -386,7 +373,7 @@ impl<'a> Sifter<'a> {
                 break SiftStop::Cap;
             }
             // h <- h - m: the buffers trade places.
-            std::mem::swap(&mut self.h, &mut self.upper.values);
+            std::mem::swap(&mut self.h, &mut self.h_next);
             std::mem::swap(&mut self.ext, &mut self.next);
             siftings += 1;
         };
@@ -398,14 +385,11 @@ impl<'a> Sifter<'a> {
         }
     }
 
-    /// Builds both envelopes of `self.h` (end mirroring, splines) and leaves
-    /// the upper one in `self.upper`, and the envelope mean m = (U + L)/2 in
-    /// `self.lower` (Rilling's rule, which needs U - L, the lower envelope).
+    /// Builds both envelopes of `self.h`: end mirroring, knots, splines.
     fn envelopes(&mut self) {
         let k = self.cfg.mirror_extrema;
         let (maxima, minima) = (self.ext.maxima(), self.ext.minima());
-        let n = self.n;
-        let h = &self.h[..n];
+        let h = &self.h[..];
         let (lsym, lmax, lmin) = mirror_plan(h, maxima, minima, k, End::Left);
         let (rsym, rmax, rmin) = mirror_plan(h, maxima, minima, k, End::Right);
         // The two envelopes are built on one thread, their fits side by side:
@@ -415,65 +399,79 @@ impl<'a> Sifter<'a> {
         self.upper.knots(h, maxima, (lsym, &lmax), (rsym, &rmax));
         self.lower.knots(h, minima, (lsym, &lmin), (rsym, &rmin));
         fit_envelopes(&mut self.upper, &mut self.lower);
-        self.upper.eval(n);
-        match self.cfg.stop {
-            StopRule::Rilling { .. } => self.lower.eval(n),
-            _ => self.lower.eval_mean(&self.upper, n),
-        }
     }
 
-    /// One pass over h and the envelopes: the next proto-IMF h - m into
-    /// `self.upper`'s values, whether it has plateaus or exact zeros, and
-    /// what the stop rule measures (Rilling's counts, or Cauchy's energies as
-    /// four partial sums in a fixed order: it vectorises and stays
-    /// deterministic); then the extrema of h - m into `self.next`.
+    /// One pass over h and the envelopes, tile by tile: the upper envelope U
+    /// and the envelope mean m = (U + L)/2 (or L, for Rilling's rule) are
+    /// evaluated on a tile of [`TILE`] samples, then the next proto-IMF
+    /// h - m is formed there, with whether it has plateaus or exact zeros
+    /// and what the stop rule measures (Rilling's counts, or Cauchy's
+    /// energies as four partial sums by sample index mod 4, each in sample
+    /// order: it vectorises, and the tiling leaves the bits as they are);
+    /// then the extrema of h - m go into `self.next`.
     fn step(&mut self) -> EnvelopeStats {
         let n = self.n;
-        let h = &self.h[..n];
-        let (u, l) = (&mut self.upper.values[..n], &self.lower.values[..n]);
+        let (up, lo) = (&self.upper, &self.lower);
+        let (tu, tm) = (&mut self.tile_u, &mut self.tile_m);
         let mut st = EnvelopeStats::default();
+        let (mut me, mut en) = ([0.0f64; 4], [0.0f64; 4]);
         let (mut ties, mut prev) = (false, f64::NAN);
-        match self.cfg.stop {
-            StopRule::Rilling { theta1, theta2, .. } => {
-                let (mut above1, mut above2) = (0usize, 0usize);
-                for ((uv, &lv), &hv) in u.iter_mut().zip(l).zip(h) {
-                    let m = 0.5 * (*uv + lv);
-                    let a = 0.5 * (*uv - lv).abs();
-                    // |m| > theta a is sigma = |m|/a > theta without the
-                    // division; a = 0 with m != 0 counts as above (sigma =
-                    // inf), 0/0 does not.
-                    above1 += (m.abs() > theta1 * a) as usize;
-                    above2 += (m.abs() > theta2 * a) as usize;
-                    let v = hv - m;
-                    *uv = v;
-                    ties |= (v == prev) | (v == 0.0);
-                    prev = v;
-                }
-                (st.above1, st.above2) = (above1, above2);
+        let (mut seg_u, mut seg_l) = (0usize, 0usize);
+        for a in (0..n).step_by(TILE) {
+            let r = a..(a + TILE).min(n);
+            let len = r.len();
+            up.spline
+                .eval_range(&up.knot_t, &up.knot_y, n, &mut seg_u, r.clone(), tu);
+            let rilling = matches!(self.cfg.stop, StopRule::Rilling { .. });
+            if rilling {
+                lo.spline
+                    .eval_range(&lo.knot_t, &lo.knot_y, n, &mut seg_l, r.clone(), tm);
+            } else {
+                lo.spline
+                    .eval_range_mean(&lo.knot_t, &lo.knot_y, n, &mut seg_l, r.clone(), tu, tm);
             }
-            StopRule::Cauchy { .. } => {
-                let (mut me, mut en) = ([0.0f64; 4], [0.0f64; 4]);
-                for (i, ((uv, &mv), &hv)) in u.iter_mut().zip(l).zip(h).enumerate() {
-                    me[i % 4] += mv * mv;
-                    en[i % 4] += hv * hv;
-                    let v = hv - mv;
-                    *uv = v;
-                    ties |= (v == prev) | (v == 0.0);
-                    prev = v;
+            let (h, out) = (&self.h[r.clone()], &mut self.h_next[r]);
+            let (tu, tm) = (&tu[..len], &tm[..len]);
+            match self.cfg.stop {
+                StopRule::Rilling { theta1, theta2, .. } => {
+                    for (((o, &hv), &uv), &lv) in out.iter_mut().zip(h).zip(tu).zip(tm) {
+                        let m = 0.5 * (uv + lv);
+                        let a = 0.5 * (uv - lv).abs();
+                        // |m| > theta a is sigma = |m|/a > theta without the
+                        // division; a = 0 with m != 0 counts as above (sigma
+                        // = inf), 0/0 does not.
+                        st.above1 += (m.abs() > theta1 * a) as usize;
+                        st.above2 += (m.abs() > theta2 * a) as usize;
+                        let v = hv - m;
+                        *o = v;
+                        ties |= (v == prev) | (v == 0.0);
+                        prev = v;
+                    }
                 }
-                st.mean_energy = me.iter().sum();
-                st.energy = en.iter().sum();
-            }
-            StopRule::SNumber { .. } | StopRule::Fixed { .. } => {
-                for ((uv, &mv), &hv) in u.iter_mut().zip(l).zip(h) {
-                    let v = hv - mv;
-                    *uv = v;
-                    ties |= (v == prev) | (v == 0.0);
-                    prev = v;
+                StopRule::Cauchy { .. } => {
+                    // Tiles start at multiples of 4, so k % 4 is the sample's lane.
+                    for (k, ((o, &hv), &mv)) in out.iter_mut().zip(h).zip(tm).enumerate() {
+                        me[k % 4] += mv * mv;
+                        en[k % 4] += hv * hv;
+                        let v = hv - mv;
+                        *o = v;
+                        ties |= (v == prev) | (v == 0.0);
+                        prev = v;
+                    }
+                }
+                StopRule::SNumber { .. } | StopRule::Fixed { .. } => {
+                    for ((o, &hv), &mv) in out.iter_mut().zip(h).zip(tm) {
+                        let v = hv - mv;
+                        *o = v;
+                        ties |= (v == prev) | (v == 0.0);
+                        prev = v;
+                    }
                 }
             }
         }
-        self.next.scan_known(u, ties);
+        st.mean_energy = me.iter().sum();
+        st.energy = en.iter().sum();
+        self.next.scan_known(&self.h_next, ties);
         st
     }
 }

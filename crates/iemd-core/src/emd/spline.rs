@@ -205,82 +205,134 @@ impl SplineScratch {
     /// overwrites what lies beyond its end), so that the short segments of the
     /// first IMFs, 2 to 4 samples long, cost no mispredicted loop exit.
     pub fn eval_padded(&self, t: &[i64], y: &[f64], out: &mut [f64], n: usize) {
-        assert!(
-            out.len() >= n + PAD,
-            "spline output needs {PAD} samples of padding"
-        );
-        self.eval_blocks(t, y, n, |at, v| out[at..at + PAD].copy_from_slice(&v));
+        self.eval_range(t, y, n, &mut 0, 0..n, out);
     }
 
-    /// Writes the mean of `other` and the spline last fitted through
-    /// `(t, y)`, 0.5 (other_i + S(i)), at samples 0..n into `out[..n]`:
-    /// the envelope mean without a pass over a second envelope's values.
-    /// `other` and `out` must hold at least `n + PAD` values.
-    pub fn eval_mean_padded(&self, t: &[i64], y: &[f64], other: &[f64], out: &mut [f64], n: usize) {
+    /// Writes the spline at samples `range` (of 0..n) into `out[k]` for
+    /// sample `range.start + k`; `out` must hold `range.len() + PAD` values.
+    /// `segment` is where the evaluation of consecutive ranges has got to:
+    /// 0 before the first range, then left as this call leaves it for the
+    /// next range. Ranges of any lengths give the bits of one range 0..n.
+    pub fn eval_range(
+        &self,
+        t: &[i64],
+        y: &[f64],
+        n: usize,
+        segment: &mut usize,
+        range: std::ops::Range<usize>,
+        out: &mut [f64],
+    ) {
+        let a = range.start;
         assert!(
-            out.len() >= n + PAD && other.len() >= n + PAD,
+            out.len() >= range.len() + PAD,
             "spline output needs {PAD} samples of padding"
         );
-        self.eval_blocks(t, y, n, |at, v| {
-            let (o, w) = (&mut out[at..at + PAD], &other[at..at + PAD]);
-            for k in 0..PAD {
-                o[k] = 0.5 * (w[k] + v[k]);
+        self.eval_blocks(t, y, n, segment, range, |at, v| {
+            out[at - a..at - a + PAD].copy_from_slice(&v)
+        });
+    }
+
+    /// Writes the mean of `other` and the spline, 0.5 (other[k] + S(i)), for
+    /// the samples i = `range.start + k` of `range` into `out[k]`: the
+    /// envelope mean without a pass over a second envelope's values. `other`
+    /// and `out` must hold `range.len() + PAD` values; `segment` as in
+    /// [`Self::eval_range`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval_range_mean(
+        &self,
+        t: &[i64],
+        y: &[f64],
+        n: usize,
+        segment: &mut usize,
+        range: std::ops::Range<usize>,
+        other: &[f64],
+        out: &mut [f64],
+    ) {
+        let a = range.start;
+        assert!(
+            out.len() >= range.len() + PAD && other.len() >= range.len() + PAD,
+            "spline output needs {PAD} samples of padding"
+        );
+        self.eval_blocks(t, y, n, segment, range, |at, v| {
+            let k = at - a;
+            let (o, w) = (&mut out[k..k + PAD], &other[k..k + PAD]);
+            for j in 0..PAD {
+                o[j] = 0.5 * (w[j] + v[j]);
             }
         });
     }
 
-    /// The spline at samples 0..n, handed to `put(at, values)` in blocks of
-    /// `PAD` consecutive samples from `at`. Each segment hands on its first
-    /// block whatever its length, then the rest in blocks, the last of which
-    /// may run up to `PAD - 1` samples past the segment's end (or past n):
-    /// a later block, or the padding, takes what lies beyond. So the value
-    /// left at each sample is the spline's, as long as `put` writes the
-    /// block and reads nothing it wrote.
+    /// The spline at the samples of `range`, handed to `put(at, values)` in
+    /// blocks of `PAD` consecutive samples from sample `at`. Segment i
+    /// covers the samples from t_i to t_{i+1} (the first from 0, the last to
+    /// n). Each segment hands on its first block in the range whatever its
+    /// length, then the rest in blocks, the last of which may run up to
+    /// `PAD - 1` samples past the segment's end (or the range's): a later
+    /// block, or the padding, takes what lies beyond. So the value left at
+    /// each sample is the spline's, as long as `put` writes the block and
+    /// reads nothing it wrote.
     #[inline(always)]
-    fn eval_blocks(&self, t: &[i64], y: &[f64], n: usize, mut put: impl FnMut(usize, [f64; PAD])) {
-        let n = n as i64;
+    fn eval_blocks(
+        &self,
+        t: &[i64],
+        y: &[f64],
+        n: usize,
+        segment: &mut usize,
+        range: std::ops::Range<usize>,
+        mut put: impl FnMut(usize, [f64; PAD]),
+    ) {
+        let (a, b) = (range.start, range.end);
+        debug_assert!(b <= n);
+        if a >= b {
+            return;
+        }
         if t.len() == 1 {
-            for at in (0..n as usize).step_by(PAD) {
+            for at in (a..b).step_by(PAD) {
                 put(at, [y[0]; PAD]);
             }
             return;
         }
         let segs = t.len() - 1;
-        for i in 0..segs {
-            let lo = if i == 0 { 0 } else { t[i].clamp(0, n) };
-            let hi = if i == segs - 1 {
-                n
-            } else {
-                t[i + 1].clamp(0, n)
-            };
-            if lo >= hi {
-                continue;
-            }
-            let ih = self.inv_h[i];
-            let (s0, s1, di) = (self.slope[i], self.slope[i + 1], self.secant[i]);
-            let c2 = (3.0 * di - 2.0 * s0 - s1) * ih;
-            let c3 = (s0 + s1 - 2.0 * di) * ih * ih;
-            let y0 = y[i];
-            // The offsets u of a block step by PAD from integer values,
-            // exactly, so each sample gets the same u (and bits) as
-            // `(at - t_i) as f64` would give; without integer-to-float
-            // conversions the blocks vectorise.
-            let mut u = [0.0f64; PAD];
-            for (k, v) in u.iter_mut().enumerate() {
-                *v = (lo - t[i]) as f64 + k as f64;
-            }
-            let (lo, hi) = (lo as usize, hi as usize);
-            let mut at = lo;
-            while at < hi {
-                let mut v = [0.0f64; PAD];
-                for k in 0..PAD {
-                    v[k] = y0 + u[k] * (s0 + u[k] * (c2 + u[k] * c3));
-                    u[k] += PAD as f64;
-                }
-                put(at, v);
-                at += PAD;
-            }
+        let clamp = |v: i64| v.clamp(0, n as i64) as usize;
+        let lo = |i: usize| if i == 0 { 0 } else { clamp(t[i]) };
+        let hi = |i: usize| if i == segs - 1 { n } else { clamp(t[i + 1]) };
+        let mut i = *segment;
+        while hi(i) <= a {
+            i += 1;
         }
+        loop {
+            let (from, to) = (lo(i).max(a), hi(i).min(b));
+            if from < to {
+                let ih = self.inv_h[i];
+                let (s0, s1, di) = (self.slope[i], self.slope[i + 1], self.secant[i]);
+                let c2 = (3.0 * di - 2.0 * s0 - s1) * ih;
+                let c3 = (s0 + s1 - 2.0 * di) * ih * ih;
+                let y0 = y[i];
+                // The offsets u of a block step by PAD from integer values,
+                // exactly, so each sample gets the same u (and bits) as
+                // `(at - t_i) as f64` would give; without integer-to-float
+                // conversions the blocks vectorise.
+                let mut u = [0.0f64; PAD];
+                for (k, v) in u.iter_mut().enumerate() {
+                    *v = (from as i64 - t[i]) as f64 + k as f64;
+                }
+                let mut at = from;
+                while at < to {
+                    let mut v = [0.0f64; PAD];
+                    for k in 0..PAD {
+                        v[k] = y0 + u[k] * (s0 + u[k] * (c2 + u[k] * c3));
+                        u[k] += PAD as f64;
+                    }
+                    put(at, v);
+                    at += PAD;
+                }
+            }
+            if hi(i) >= b {
+                break;
+            }
+            i += 1;
+        }
+        *segment = i;
     }
 }
 
@@ -367,8 +419,8 @@ mod tests {
     }
 
     #[test]
-    fn mean_with_another_envelope_gives_the_same_bits() {
-        // eval_mean_padded writes 0.5 (U + S) where the two-step form
+    fn ranges_and_the_mean_with_another_envelope_give_the_same_bits() {
+        // eval_range_mean writes 0.5 (U + S) where the two-step form
         // evaluates S and then averages: the same bits, on long segments
         // (blocks past the first) and short ones, knots beyond both ends.
         let (ta, tb) = (
@@ -381,16 +433,28 @@ mod tests {
         let (mut a, mut b) = (SplineScratch::default(), SplineScratch::default());
         a.fit(&ta, &ya);
         b.fit(&tb, &yb);
-        let (mut u, mut l, mut m) = (vec![0.0; n + PAD], vec![0.0; n + PAD], vec![0.0; n + PAD]);
+        let (mut u, mut l) = (vec![0.0; n + PAD], vec![0.0; n + PAD]);
         a.eval_padded(&ta, &ya, &mut u, n);
         b.eval_padded(&tb, &yb, &mut l, n);
-        b.eval_mean_padded(&tb, &yb, &u, &mut m, n);
-        for i in 0..n {
-            assert_eq!(
-                m[i].to_bits(),
-                (0.5 * (u[i] + l[i])).to_bits(),
-                "sample {i}"
-            );
+        // In ranges of several lengths (one sample, a segment's part, the
+        // whole), plain and averaged, with the segment carried between them.
+        for len in [1usize, 3, 4, 7, 16, 100] {
+            let (mut sa, mut sb) = (0usize, 0usize);
+            for start in (0..n).step_by(len) {
+                let r = start..(start + len).min(n);
+                let (mut ur, mut mr) = (vec![0.0; len + PAD], vec![0.0; len + PAD]);
+                a.eval_range(&ta, &ya, n, &mut sa, r.clone(), &mut ur);
+                b.eval_range_mean(&tb, &yb, n, &mut sb, r.clone(), &ur, &mut mr);
+                for (k, i) in r.enumerate() {
+                    assert_eq!(
+                        ur[k].to_bits(),
+                        u[i].to_bits(),
+                        "ranges of {len}, sample {i}"
+                    );
+                    let m = 0.5 * (u[i] + l[i]);
+                    assert_eq!(mr[k].to_bits(), m.to_bits(), "ranges of {len}, sample {i}");
+                }
+            }
         }
         // And the plain evaluation is the interpolating spline.
         for (k, &t) in ta.iter().enumerate() {
