@@ -954,7 +954,10 @@ def noise_coefficients(
         ``r_deg_per_h2``, ``c`` (C_-2..C_2 in (deg/s)^2 s^n), ``n_taus`` and
         ``readings`` (N on the -1/2 line at tau = 1 s, B = minimum / 0.6643,
         with ``b_floor_reached`` False when it is only an upper bound, K on
-        the +1/2 line at tau = 3 s, with the taus they were read at).
+        the +1/2 line at tau = 3 s, with the taus they were read at), and
+        ``lines``: the narrow-band components above the noise floor (a spur,
+        a vibration), a list of ``{"f_lo_hz", "f_hi_hz", "variance"}``
+        (variance in (deg/s)^2); ``noise=`` counts them as noise.
         For 2-D x every value is a list with one entry per axis.
 
     Example
@@ -968,7 +971,7 @@ def noise_coefficients(
     rows, one = _axes_rows(x, axis, "noise_coefficients")
     name, samples = _tau_arguments(taus, rate)
     per_axis = json.loads(_iemd.noise_coefficients_json(rows, rate, name, samples))
-    flat = [{**a["coefficients"], "readings": a["readings"]} for a in per_axis]
+    flat = [{**a["coefficients"], "readings": a["readings"], "lines": a["lines"]} for a in per_axis]
     if one:
         return flat[0]
     merged: dict[str, Any] = {k: [f[k] for f in flat] for k in flat[0] if k != "readings"}

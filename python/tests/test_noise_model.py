@@ -64,6 +64,50 @@ def test_plain_dict_lists_per_axis_and_allan_report_path(tmp_path, model: dict) 
     np.testing.assert_array_equal(iemd.denoise(x, fs=FS, noise=str(path)), a)
 
 
+def _spur(n: int, start: int = 0) -> np.ndarray:
+    return 0.04 * np.sin(2 * np.pi * 5.03 * (np.arange(n) + start) / FS)
+
+
+def test_a_spur_of_the_static_record_is_a_line_where_scipy_sees_its_peak() -> None:
+    from scipy.signal import welch
+
+    x = _static(1001) + _spur(90_000)
+    lines = iemd.noise_coefficients(x, fs=FS)["lines"]
+    assert len(lines) == 1
+    (line,) = lines
+    f, p = welch(x, fs=FS, nperseg=8192)
+    peak = f[np.argmax(p * (f > 1))]
+    assert line["f_lo_hz"] <= peak <= line["f_hi_hz"] and line["f_hi_hz"] - line["f_lo_hz"] < 0.1
+    assert line["variance"] == pytest.approx(0.04**2 / 2, rel=0.3)
+    assert iemd.noise_coefficients(_static(1001), fs=FS)["lines"] == []
+
+
+def test_a_modelled_spur_is_removed_and_an_unmodelled_one_kept() -> None:
+    calib = iemd.noise_coefficients(_static(1001) + _spur(90_000, 123), fs=FS)
+    no_lines = {**calib, "lines": []}
+    x = _static(11, 300.0) + _spur(30_000)
+
+    def left(y: np.ndarray) -> float:
+        w = 2 * np.pi * 5.03 * np.arange(y.size) / FS
+        return float(2 * abs(np.sum(y * np.exp(-1j * w))) / y.size / 0.04)
+
+    assert left(iemd.denoise(x, fs=FS, noise=no_lines)) > 0.7
+    assert left(iemd.denoise(x, fs=FS, noise=calib)) < 0.3
+    assert left(iemd.denoise(x, fs=FS)) > 0.7  # blind: a spur looks like a vibration
+
+
+@pytest.mark.parametrize("lines, match", [
+    ([{"f_lo_hz": 1.0, "f_hi_hz": 2.0, "variance": -1.0}], r"lines\[0\]\.variance"),
+    ([{"f_lo_hz": 2.0, "f_hi_hz": 1.0, "variance": 1.0}], r"lines\[0\]\.f_hi_hz"),
+    ([{"f_lo_hz": 1.0, "variance": 1.0}], r"lines\[0\]\.f_hi_hz"),
+    ([{"f_lo_hz": 1.0, "f_hi_hz": 2.0, "variance": 1.0, "db": 3}], "not a line field"),
+    (3, "list of lines"),
+])
+def test_bad_lines_are_value_errors_naming_the_field(lines: object, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        iemd.denoise(_static(5, 60.0), fs=FS, noise={"n_deg_per_sqrt_h": 1.8, "lines": lines})
+
+
 @pytest.mark.parametrize("bad, match", [
     ({}, "n_deg_per_sqrt_h"),
     ({"n_deg_per_sqrt_h": -1.0}, "greater than 0"),

@@ -206,6 +206,57 @@ fn allan_of_a_one_line_recording_matches_the_library() {
 }
 
 #[test]
+fn allan_reports_the_lines_of_a_real_static_record_and_denoise_takes_them() {
+    let Some(input) = data("fast-foav/gyro2_x.txt") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let rep = dir.path().join("allan.json");
+    // At 1 Hz (upstream states no rate) the record's strongest spur, a
+    // narrow peak about 0.05 of the way to the sampling rate, sits at 0.0503
+    // Hz; the lines are in the JSON and the table.
+    let o = iemd(&[
+        "allan",
+        input.to_str().unwrap(),
+        "--fs",
+        "1",
+        "--json",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("spectral lines"));
+    let report: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&rep).unwrap()).unwrap();
+    let lines = report["axes"][0]["lines"].as_array().unwrap();
+    let spur = lines.iter().find(|l| {
+        l["f_lo_hz"].as_f64().unwrap() < 0.0503 && 0.0503 < l["f_hi_hz"].as_f64().unwrap()
+    });
+    let spur = spur.unwrap_or_else(|| panic!("no line at 0.0503 Hz: {lines:?}"));
+    let v = spur["variance"].as_f64().unwrap();
+    assert!((2e-4..4e-3).contains(&v), "variance {v}");
+    // The report is a noise file for denoise, lines and all.
+    let csv = dir.path().join("x.csv");
+    let text = fs::read_to_string(&input).unwrap();
+    let rows: Vec<&str> = text.split_whitespace().take(20_000).collect();
+    fs::write(&csv, format!("gyro\n{}\n", rows.join("\n"))).unwrap();
+    let out = dir.path().join("y.csv");
+    let o = iemd(&[
+        "denoise",
+        csv.to_str().unwrap(),
+        "--fs",
+        "1",
+        "--noise",
+        rep.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, cols) = read_csv(&out);
+    assert_eq!(cols.last().unwrap().len(), 20_000);
+}
+
+#[test]
 fn allan_bad_input_is_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.csv");

@@ -493,6 +493,11 @@ pub struct NoiseReport {
     pub allan: AllanDeviation,
     pub coefficients: NoiseCoefficients,
     pub readings: SlopeReadings,
+    /// Narrow-band components above the noise floor
+    /// ([`crate::noise_model::spectral_lines`]): part of the sensor's noise
+    /// when the record is static.
+    #[serde(default)]
+    pub lines: Vec<crate::noise_model::SpectralLine>,
 }
 
 /// Weighted least squares of sigma^2(tau) = sum_{n=-2..2} C_n tau^n on the
@@ -660,8 +665,9 @@ pub fn slope_readings(av: &AllanDeviation) -> SlopeReadings {
     }
 }
 
-/// Allan deviation at `taus`, the five coefficients and the slope readings of
-/// rate data `y` (deg/s) at `fs` Hz. Cost O(N * #taus).
+/// Allan deviation at `taus`, the five coefficients, the slope readings and
+/// the spectral lines of rate data `y` (deg/s) at `fs` Hz. Cost O(N * #taus)
+/// and at most 64 FFTs of up to 2^14 samples for the lines.
 pub fn noise_coefficients(y: &[f64], fs: f64, taus: &TauSet) -> Result<NoiseReport, Error> {
     let allan = oadev(y, fs, taus)?;
     let coefficients = fit_coefficients(&allan)?;
@@ -670,6 +676,7 @@ pub fn noise_coefficients(y: &[f64], fs: f64, taus: &TauSet) -> Result<NoiseRepo
         allan,
         coefficients,
         readings,
+        lines: crate::noise_model::spectral_lines(y, fs),
     })
 }
 

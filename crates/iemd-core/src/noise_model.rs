@@ -33,6 +33,38 @@
 //! frequencies. Drift far below the white floor (the high-frequency tail of
 //! the flicker) counts for almost nothing: no estimate follows it.
 //!
+//! Spectral lines: a static record may hold narrow-band components that are
+//! not motion (a MEMS drive or a supply's spur, a fan's vibration), which no
+//! Allan coefficient describes. [`spectral_lines`] finds them in a static
+//! record; each [`SpectralLine`] is a band [f_lo, f_hi) Hz and the variance
+//! V it holds above the noise floor, (deg/s)^2. Where in the band the power
+//! lies is not known: a stable spur is a pure tone, a wandering one fills
+//! the band. So for a spectrum of bins w Hz apart, a line counts wholly in
+//! every bin within w of its band: two-sided density V / (2 w) there
+//! ([`NoiseModel::line_psd`]; a gate with bins far finer than the band
+//! closes over it, one with coarser bins sees V spread over a bin). It is
+//! noise like the drift, so it joins N(f) and the trackable variance D_t (a
+//! tracking estimate follows a line above the floor whole, so its whole
+//! variance counts).
+//!
+//! Detection ([`spectral_lines`]): a Welch estimate of the one-sided PSD
+//! (Hann segments of L samples, L the largest power of two up to n / 8 and at
+//! most 2^14, at most [`LINE_SEGMENTS`] segments spread evenly over the
+//! record, hop at least L / 2; degrees of freedom nu = 1.8 per segment, below
+//! Welch's 1.89 for Hann at 50% overlap, so the test errs towards no line);
+//! the floor at each bin is the median over the [`LINE_HALF_WIDTH`] bins on
+//! either side, which follows the smooth slopes of flicker and random walk
+//! and ignores a narrow peak. A bin is part of a line when its power exceeds
+//! floor / med * q, med the median and q the upper [`LINE_ALPHA`] / M
+//! quantile of chi^2_nu / nu, M the bins tested (Bonferroni: white or
+//! coloured noise alone shows a line with probability about LINE_ALPHA).
+//! Tested bins run from 2 LINE_HALF_WIDTH to L/2 - LINE_HALF_WIDTH: lower
+//! frequencies are the drift's. Passing bins at most 2 apart form one line,
+//! widened over the neighbouring bins still above twice the floor (the
+//! window's skirt); its variance is the sum of power above the floor over
+//! the band, times the bin width. Cost: O(n) to copy and window, at most
+//! LINE_SEGMENTS FFTs of L samples, O(L W) for the medians.
+//!
 //! Accepted files ([`parse`]), all JSON:
 //! * the report of `iemd allan --json` (schema `iemd.allan/1`): one model per
 //!   axis, from each axis's `coefficients`; its `units` must be the report's;
@@ -42,8 +74,13 @@
 //!   `iemd.noise_coefficients` returns (its other keys are allowed); with
 //!   lists as values (one entry per axis), or a list of such objects.
 //!
-//! Values must be finite and not negative, and N greater than 0; anything
-//! else is an error naming the field.
+//! Either form may hold `lines`, a list of `{"f_lo_hz", "f_hi_hz",
+//! "variance"}` per axis (the Allan report's `axes[].lines`; in the plain
+//! form with per-axis lists, a list of such lists).
+//!
+//! Values must be finite and not negative, and N greater than 0; a line
+//! needs 0 <= f_lo_hz < f_hi_hz and a variance of 0 or more; anything else is
+//! an error naming the field.
 
 use serde_json::Value;
 
@@ -51,8 +88,23 @@ use crate::error::Error;
 
 const S_PER_H: f64 = 3600.0;
 
-/// N, B, K of one axis, in the units of the Allan report.
+/// A narrow band of a static record's spectrum that holds more than its
+/// noise floor (module doc).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpectralLine {
+    /// Lower edge of the band, Hz.
+    pub f_lo_hz: f64,
+    /// Upper edge of the band, Hz.
+    pub f_hi_hz: f64,
+    /// Variance the band holds above the floor, (input unit)^2: (deg/s)^2
+    /// for gyro rates.
+    pub variance: f64,
+}
+
+/// N, B, K of one axis, in the units of the Allan report, and the spectral
+/// lines of its static record.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseModel {
     /// Angle random walk N, deg/h^0.5 (> 0).
@@ -63,6 +115,9 @@ pub struct NoiseModel {
     /// Rate random walk K, deg/h^1.5 (0: none).
     #[serde(default)]
     pub k_deg_per_h_1p5: f64,
+    /// Spectral lines (none: an empty list).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lines: Vec<SpectralLine>,
 }
 
 impl NoiseModel {
@@ -85,7 +140,57 @@ impl NoiseModel {
         };
         check("n_deg_per_sqrt_h", self.n_deg_per_sqrt_h, true)?;
         check("b_deg_per_h", self.b_deg_per_h, false)?;
-        check("k_deg_per_h_1p5", self.k_deg_per_h_1p5, false)
+        check("k_deg_per_h_1p5", self.k_deg_per_h_1p5, false)?;
+        for (i, l) in self.lines.iter().enumerate() {
+            let field = |f: &str| format!("lines[{i}].{f}");
+            let fine = |v: f64| v.is_finite() && v >= 0.0;
+            if !fine(l.f_lo_hz) {
+                return Err(bad_at(
+                    field("f_lo_hz"),
+                    l.f_lo_hz.to_string(),
+                    "must be a finite number, 0 or more",
+                ));
+            }
+            if !(fine(l.f_hi_hz) && l.f_hi_hz > l.f_lo_hz) {
+                return Err(bad_at(
+                    field("f_hi_hz"),
+                    l.f_hi_hz.to_string(),
+                    "must be a finite number above f_lo_hz",
+                ));
+            }
+            if !fine(l.variance) {
+                return Err(bad_at(
+                    field("variance"),
+                    l.variance.to_string(),
+                    "must be a finite number, 0 or more",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Two-sided PSD of the spectral lines at the bin centred on `f` Hz of a
+    /// spectrum whose bins lie `width` Hz apart, (deg/s)^2 / Hz: the
+    /// variance V of each line whose band lies within `width` of `f`, as if
+    /// it all fell in this bin, V / (2 width) (module doc).
+    pub fn line_psd(&self, f: f64, width: f64) -> f64 {
+        let f = f.abs();
+        self.lines
+            .iter()
+            .filter(|l| f + width > l.f_lo_hz && f - width < l.f_hi_hz)
+            .map(|l| l.variance / (2.0 * width))
+            .sum()
+    }
+
+    /// Variance of the lines that lie below `fs / 2` (the part of each band
+    /// below it), (deg/s)^2.
+    pub fn line_variance(&self, fs: f64) -> f64 {
+        let nyq = fs / 2.0;
+        self.lines
+            .iter()
+            .filter(|l| l.f_lo_hz < nyq)
+            .map(|l| l.variance * ((nyq.min(l.f_hi_hz) - l.f_lo_hz) / (l.f_hi_hz - l.f_lo_hz)))
+            .sum()
     }
 
     /// White level: the per-sample standard deviation of the white noise at
@@ -139,8 +244,12 @@ impl NoiseModel {
 }
 
 fn bad(field: &'static str, value: String, reason: &'static str) -> Error {
+    bad_at(field.to_string(), value, reason)
+}
+
+fn bad_at(field: String, value: String, reason: &'static str) -> Error {
     Error::NoiseModel {
-        field: field.to_string(),
+        field,
         value,
         reason,
     }
@@ -209,7 +318,18 @@ pub fn from_value(v: &Value) -> Result<Vec<NoiseModel>, Error> {
                                 "must be a list as long as n_deg_per_sqrt_h's",
                             )),
                         };
-                        model_of(pick(FIELDS[0])?, pick(FIELDS[1])?, pick(FIELDS[2])?)
+                        let lines = match o.get("lines") {
+                            None | Some(Value::Null) => Value::Null,
+                            Some(Value::Array(a)) if a.len() == list.len() => a[i].clone(),
+                            Some(other) => {
+                                return Err(bad(
+                                    "lines",
+                                    short(other),
+                                    "must be a list of per-axis line lists, as long as n_deg_per_sqrt_h's",
+                                ));
+                            }
+                        };
+                        model_of(pick(FIELDS[0])?, pick(FIELDS[1])?, pick(FIELDS[2])?, &lines)
                     })
                     .collect()
             } else {
@@ -235,7 +355,7 @@ fn short(v: &Value) -> String {
 
 fn check_keys(o: &serde_json::Map<String, Value>) -> Result<(), Error> {
     for k in o.keys() {
-        if !FIELDS.contains(&k.as_str()) && !OTHER_KEYS.contains(&k.as_str()) {
+        if !FIELDS.contains(&k.as_str()) && !OTHER_KEYS.contains(&k.as_str()) && k != "lines" {
             return Err(bad(
                 "(file)",
                 k.clone(),
@@ -273,10 +393,65 @@ fn one_axis(v: &Value) -> Result<NoiseModel, Error> {
     check_keys(o)?;
     check_units(o.get("units"))?;
     let get = |f: &str| o.get(f).cloned().unwrap_or(Value::Null);
-    model_of(get(FIELDS[0]), get(FIELDS[1]), get(FIELDS[2]))
+    model_of(
+        get(FIELDS[0]),
+        get(FIELDS[1]),
+        get(FIELDS[2]),
+        &get("lines"),
+    )
 }
 
-fn model_of(n: Value, b: Value, k: Value) -> Result<NoiseModel, Error> {
+/// The spectral lines of a `lines` value (null: none).
+fn lines_of(v: &Value) -> Result<Vec<SpectralLine>, Error> {
+    match v {
+        Value::Null => Ok(Vec::new()),
+        Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .map(|(i, it)| {
+                let o = it.as_object().ok_or_else(|| {
+                    bad_at(
+                        format!("lines[{i}]"),
+                        short(it),
+                        "must be an object {f_lo_hz, f_hi_hz, variance}",
+                    )
+                })?;
+                for k in o.keys() {
+                    if !["f_lo_hz", "f_hi_hz", "variance"].contains(&k.as_str()) {
+                        return Err(bad_at(
+                            format!("lines[{i}]"),
+                            k.clone(),
+                            "is not a line field (f_lo_hz, f_hi_hz, variance)",
+                        ));
+                    }
+                }
+                let num = |f: &str| match o.get(f) {
+                    Some(Value::Number(x)) => x.as_f64().ok_or_else(|| {
+                        bad_at(format!("lines[{i}].{f}"), x.to_string(), "is not a number")
+                    }),
+                    None | Some(Value::Null) => Err(bad_at(
+                        format!("lines[{i}].{f}"),
+                        "missing".into(),
+                        "is required",
+                    )),
+                    Some(other) => Err(bad_at(
+                        format!("lines[{i}].{f}"),
+                        short(other),
+                        "must be a number",
+                    )),
+                };
+                Ok(SpectralLine {
+                    f_lo_hz: num("f_lo_hz")?,
+                    f_hi_hz: num("f_hi_hz")?,
+                    variance: num("variance")?,
+                })
+            })
+            .collect(),
+        other => Err(bad("lines", short(other), "must be a list of lines")),
+    }
+}
+
+fn model_of(n: Value, b: Value, k: Value, lines: &Value) -> Result<NoiseModel, Error> {
     let num = |field: &'static str, v: Value, required: bool| -> Result<f64, Error> {
         match v {
             Value::Null if required => Err(bad(field, "missing".into(), "is required")),
@@ -291,6 +466,7 @@ fn model_of(n: Value, b: Value, k: Value) -> Result<NoiseModel, Error> {
         n_deg_per_sqrt_h: num(FIELDS[0], n, true)?,
         b_deg_per_h: num(FIELDS[1], b, false)?,
         k_deg_per_h_1p5: num(FIELDS[2], k, false)?,
+        lines: lines_of(lines)?,
     };
     m.validate()?;
     Ok(m)
@@ -320,16 +496,112 @@ fn allan_report(v: &Value) -> Result<Vec<NoiseModel>, Error> {
                 )
             })?;
             let get = |f: &str| c.get(f).cloned().unwrap_or(Value::Null);
-            model_of(get(FIELDS[0]), get(FIELDS[1]), get(FIELDS[2]))
+            let lines = a.get("lines").cloned().unwrap_or(Value::Null);
+            model_of(get(FIELDS[0]), get(FIELDS[1]), get(FIELDS[2]), &lines)
         })
         .collect()
+}
+
+/// Welch segments of [`spectral_lines`]: at most this many.
+pub const LINE_SEGMENTS: usize = 64;
+/// Bins on either side of a bin over which its floor is the median.
+pub const LINE_HALF_WIDTH: usize = 16;
+/// Probability that noise without lines shows one (Bonferroni over the bins).
+pub const LINE_ALPHA: f64 = 0.01;
+
+/// The spectral lines of a static record `y` at `fs` Hz (module doc), by
+/// frequency; none for records shorter than 2048 samples.
+pub fn spectral_lines(y: &[f64], fs: f64) -> Vec<SpectralLine> {
+    let n = y.len();
+    if n < 2048 || !(fs > 0.0) {
+        return Vec::new();
+    }
+    let l = (1usize << (n / 8).ilog2()).min(1 << 14);
+    let half = l / 2;
+    let avail = (n - l) / (l / 2) + 1;
+    let k = avail.min(LINE_SEGMENTS);
+    let window: Vec<f64> = (0..l)
+        .map(|i| {
+            let s = (std::f64::consts::PI * i as f64 / l as f64).sin();
+            s * s
+        })
+        .collect();
+    let w2: f64 = window.iter().map(|w| w * w).sum();
+    let mut planner = realfft::RealFftPlanner::<f64>::new();
+    let fft = planner.plan_fft_forward(l);
+    let (mut buf, mut spec) = (fft.make_input_vec(), fft.make_output_vec());
+    let mut psd = vec![0.0f64; half + 1];
+    for s in 0..k {
+        let start = if k == 1 { 0 } else { s * (n - l) / (k - 1) };
+        let seg = &y[start..start + l];
+        let mean = seg.iter().sum::<f64>() / l as f64;
+        for ((b, &v), &w) in buf.iter_mut().zip(seg).zip(&window) {
+            *b = (v - mean) * w;
+        }
+        fft.process(&mut buf, &mut spec)
+            .expect("buffers from the plan");
+        for (p, c) in psd.iter_mut().zip(&spec) {
+            *p += c.norm_sqr();
+        }
+    }
+    // One-sided density, (unit)^2 / Hz.
+    let scale = 2.0 / (fs * w2 * k as f64);
+    psd.iter_mut().for_each(|p| *p *= scale);
+    let df = fs / l as f64;
+    let w = LINE_HALF_WIDTH;
+    let (first, last) = (2 * w, half.saturating_sub(w));
+    if first >= last {
+        return Vec::new();
+    }
+    let nu = 1.8 * k as f64;
+    let tests = last - first;
+    let med = crate::allan::chi2_quantile(0.5, nu) / nu;
+    let q = crate::allan::chi2_quantile(1.0 - LINE_ALPHA / tests as f64, nu) / nu;
+    // The floor (mean noise density) of every bin from first - 4 to last + 4.
+    let mut floor = vec![0.0f64; half + 1];
+    let mut around = Vec::with_capacity(2 * w + 1);
+    for j in first.saturating_sub(4)..(last + 4).min(half - w) {
+        around.clear();
+        around.extend_from_slice(&psd[j - w..=j + w]);
+        let mid = around.len() / 2;
+        let (_, m, _) = around.select_nth_unstable_by(mid, f64::total_cmp);
+        floor[j] = *m / med;
+    }
+    let passes: Vec<usize> = (first..last).filter(|&j| psd[j] > q * floor[j]).collect();
+    let mut lines = Vec::new();
+    let mut i = 0;
+    while i < passes.len() {
+        let (mut lo, mut hi) = (passes[i], passes[i]);
+        while i + 1 < passes.len() && passes[i + 1] <= hi + 3 {
+            i += 1;
+            hi = passes[i];
+        }
+        i += 1;
+        // The window's skirt: neighbours still above twice the floor.
+        let reach = |j: usize| floor[j] > 0.0 && psd[j] > 2.0 * floor[j];
+        for _ in 0..4 {
+            if lo > first.saturating_sub(4) && reach(lo - 1) {
+                lo -= 1;
+            }
+            if hi + 1 < (last + 4).min(half - w) && reach(hi + 1) {
+                hi += 1;
+            }
+        }
+        let variance: f64 = (lo..=hi).map(|j| (psd[j] - floor[j]).max(0.0)).sum::<f64>() * df;
+        lines.push(SpectralLine {
+            f_lo_hz: (lo as f64 - 0.5) * df,
+            f_hi_hz: (hi as f64 + 0.5) * df,
+            variance,
+        });
+    }
+    lines
 }
 
 /// The model of each of `n_axes` axes: one model serves every axis, else
 /// there must be one per axis.
 pub fn per_axis(models: &[NoiseModel], n_axes: usize) -> Result<Vec<NoiseModel>, Error> {
     match models.len() {
-        1 => Ok(vec![models[0]; n_axes]),
+        1 => Ok(vec![models[0].clone(); n_axes]),
         m if m == n_axes => Ok(models.to_vec()),
         m => Err(Error::NoiseModel {
             field: "(file)".into(),
@@ -350,6 +622,7 @@ mod tests {
             n_deg_per_sqrt_h: 1.8,
             b_deg_per_h: 0.0,
             k_deg_per_h_1p5: 0.0,
+            lines: Vec::new(),
         };
         assert!((m.white_sigma(100.0) - 0.3).abs() < 1e-12);
         assert_eq!(m.drift_variance(600.0, 100.0), 0.0);
@@ -366,7 +639,7 @@ mod tests {
         assert!(dt > 0.2 * d && dt < d, "{dt} vs {d}");
         let loud = NoiseModel {
             n_deg_per_sqrt_h: 1e-6,
-            ..b
+            ..b.clone()
         };
         let dl = loud.trackable_drift_variance(600.0, 100.0);
         assert!((dl - d).abs() < 0.01 * d, "{dl} vs {d}");
@@ -392,6 +665,135 @@ mod tests {
         assert_eq!(lists[1].b_deg_per_h, 0.0);
         assert_eq!(per_axis(&plain, 3).unwrap().len(), 3);
         assert!(per_axis(&lists, 2).is_err());
+    }
+
+    use crate::emd::tests::gauss;
+
+    #[test]
+    fn a_spur_is_found_with_its_band_and_variance() {
+        let fs = 100.0;
+        let x: Vec<f64> = gauss(60_000, 3)
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                0.45 * g + 0.04 * (2.0 * std::f64::consts::PI * 5.03 * i as f64 / fs).sin()
+            })
+            .collect();
+        let lines = spectral_lines(&x, fs);
+        assert_eq!(lines.len(), 1, "{lines:?}");
+        let l = lines[0];
+        assert!(
+            l.f_lo_hz < 5.03 && 5.03 < l.f_hi_hz && l.f_hi_hz - l.f_lo_hz < 0.1,
+            "{l:?}"
+        );
+        // A sine of amplitude 0.04 has variance 8e-4.
+        assert!((l.variance / 8e-4 - 1.0).abs() < 0.3, "{l:?}");
+    }
+
+    #[test]
+    fn noise_without_lines_shows_none() {
+        // White noise at three lengths, and white noise with a random-walk
+        // wander and a flicker-like slope (coloured, smooth spectra): none
+        // may show a line (each has probability about LINE_ALPHA).
+        for seed in 0..4u64 {
+            for n in [1000usize, 5000, 60_000, 400_000] {
+                let g = gauss(n, 10 + seed);
+                assert!(
+                    spectral_lines(&g, 100.0).is_empty(),
+                    "white, n {n}, seed {seed}"
+                );
+                let w = gauss(n, 20 + seed);
+                let mut walk = 0.0;
+                let coloured: Vec<f64> = g
+                    .iter()
+                    .zip(&w)
+                    .map(|(a, b)| {
+                        walk += 0.02 * b;
+                        a + walk
+                    })
+                    .collect();
+                assert!(
+                    spectral_lines(&coloured, 100.0).is_empty(),
+                    "walk, n {n}, seed {seed}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_line_counts_wholly_in_each_bin_near_its_band() {
+        let m = NoiseModel {
+            n_deg_per_sqrt_h: 1.0,
+            b_deg_per_h: 0.0,
+            k_deg_per_h_1p5: 0.0,
+            lines: vec![SpectralLine {
+                f_lo_hz: 4.0,
+                f_hi_hz: 6.0,
+                variance: 0.01,
+            }],
+        };
+        // Two-sided: 0.01 in one bin of 0.5 Hz and its mirror image, in every
+        // bin within 0.5 Hz of the band.
+        assert!((m.line_psd(5.0, 0.5) - 0.01).abs() < 1e-15);
+        assert!((m.line_psd(-5.0, 0.5) - 0.01).abs() < 1e-15);
+        assert!((m.line_psd(6.4, 0.5) - 0.01).abs() < 1e-15);
+        assert_eq!(m.line_psd(6.5, 0.5), 0.0);
+        assert_eq!(m.line_psd(3.5, 0.5), 0.0);
+        assert!(
+            (m.line_psd(1.0, 10.0) - 0.0005).abs() < 1e-15,
+            "a coarse bin"
+        );
+        assert_eq!(m.line_variance(100.0), 0.01);
+        assert!(
+            (m.line_variance(10.0) - 0.005).abs() < 1e-15,
+            "half the band lies below 5 Hz"
+        );
+        assert_eq!(m.line_variance(8.0), 0.0);
+    }
+
+    #[test]
+    fn lines_are_read_from_every_form_and_checked() {
+        let report = r#"{"schema":"iemd.allan/1","axes":[{"coefficients":{"n_deg_per_sqrt_h":1.8},
+            "lines":[{"f_lo_hz":5.0,"f_hi_hz":5.1,"variance":0.001}]}]}"#;
+        let m = parse(report).unwrap();
+        assert_eq!(m[0].lines.len(), 1);
+        assert_eq!(m[0].lines[0].variance, 0.001);
+        let plain =
+            parse(r#"{"n_deg_per_sqrt_h":1.8,"lines":[{"f_lo_hz":1,"f_hi_hz":2,"variance":0}]}"#)
+                .unwrap();
+        assert_eq!(plain[0].lines[0].f_hi_hz, 2.0);
+        let lists = parse(
+            r#"{"n_deg_per_sqrt_h":[1,2],"lines":[[],[{"f_lo_hz":1,"f_hi_hz":2,"variance":1}]]}"#,
+        )
+        .unwrap();
+        assert!(lists[0].lines.is_empty() && lists[1].lines.len() == 1);
+        assert!(
+            parse(r#"{"n_deg_per_sqrt_h":1,"lines":null}"#).unwrap()[0]
+                .lines
+                .is_empty()
+        );
+        let msg = |s: &str| parse(s).unwrap_err().to_string();
+        let line = |body: &str| format!(r#"{{"n_deg_per_sqrt_h":1,"lines":[{body}]}}"#);
+        assert!(
+            msg(&line(r#"{"f_lo_hz":1,"f_hi_hz":2,"variance":-1}"#)).contains("lines[0].variance")
+        );
+        assert!(
+            msg(&line(r#"{"f_lo_hz":2,"f_hi_hz":2,"variance":1}"#)).contains("lines[0].f_hi_hz")
+        );
+        assert!(
+            msg(&line(r#"{"f_lo_hz":-1,"f_hi_hz":2,"variance":1}"#)).contains("lines[0].f_lo_hz")
+        );
+        assert!(msg(&line(r#"{"f_lo_hz":1,"variance":1}"#)).contains("lines[0].f_hi_hz"));
+        assert!(
+            msg(&line(r#"{"f_lo_hz":1,"f_hi_hz":2,"variance":1,"q":3}"#))
+                .contains("not a line field")
+        );
+        assert!(
+            msg(&line(r#"{"f_lo_hz":"1","f_hi_hz":2,"variance":1}"#)).contains("must be a number")
+        );
+        assert!(msg(&line("3")).contains("lines[0]"));
+        assert!(msg(r#"{"n_deg_per_sqrt_h":1,"lines":3}"#).contains("list of lines"));
+        assert!(msg(r#"{"n_deg_per_sqrt_h":[1,2],"lines":[[]]}"#).contains("per-axis"));
     }
 
     #[test]

@@ -222,7 +222,9 @@ fn noise_coefficients_json(
     let reports = out.map_err(Error::from)?;
     let value: Vec<serde_json::Value> = reports
         .iter()
-        .map(|r| serde_json::json!({"coefficients": r.coefficients, "readings": r.readings}))
+        .map(|r| {
+            serde_json::json!({"coefficients": r.coefficients, "readings": r.readings, "lines": r.lines})
+        })
         .collect();
     serde_json::to_string(&value).map_err(|e| Error::from(e).into())
 }

@@ -147,6 +147,21 @@ fn text_report(table: &Table, reports: &[NoiseReport]) -> String {
             },
             fmt_opt(g.k_deg_per_h_1p5)
         );
+        if !r.lines.is_empty() {
+            let list: Vec<String> = r
+                .lines
+                .iter()
+                .map(|l| {
+                    format!(
+                        "{:.4}-{:.4} Hz ({:.3e} rms)",
+                        l.f_lo_hz,
+                        l.f_hi_hz,
+                        l.variance.sqrt()
+                    )
+                })
+                .collect();
+            let _ = writeln!(s, "# {}: spectral lines {}", c.name, list.join(", "));
+        }
     }
     s
 }
@@ -162,6 +177,7 @@ fn json_report(table: &Table, taus: &str, reports: &[NoiseReport]) -> serde_json
                 "allan": r.allan,
                 "coefficients": r.coefficients,
                 "readings": r.readings,
+                "lines": r.lines,
             })
         })
         .collect();
@@ -176,6 +192,7 @@ fn json_report(table: &Table, taus: &str, reports: &[NoiseReport]) -> serde_json
             "tau": "s", "adev": "input unit (deg/s for gyro rates)",
             "q": "deg", "n": "deg/h^0.5", "b": "deg/h", "k": "deg/h^1.5", "r": "deg/h^2",
             "c": "(input unit)^2 s^n for C_n, n = -2..2; null = not identified",
+            "lines": "f_lo_hz, f_hi_hz: Hz; variance: (input unit)^2 above the noise floor",
         },
         "axes": axes,
     })

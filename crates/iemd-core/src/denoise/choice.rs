@@ -79,7 +79,9 @@
 //! cross-validated risk is taken instead of b when each of its two risks
 //! exceeds b's by no more than 2 D_t, D_t the drift variance that the model
 //! predicts a tracking estimate can follow over the record
-//! ([`crate::noise_model`], the trackable drift variance).
+//! ([`crate::noise_model`], the trackable drift variance) plus the variance
+//! of the model's spectral lines below fs/2 (noise that a tracking estimate
+//! follows whole).
 //! Why 2 D_t: write the estimates as motion m plus error, b = m + d + e_b (it
 //! follows the drift d), r = m + e_r. The risks hold sigma^2 plus the error
 //! against m + d: risk(r) - risk(b) = |e_r|^2 + |d|^2 - |e_b|^2, while the
@@ -605,13 +607,17 @@ fn band_limit(cands: &[Cand], sure_risk: &[Option<f64>], sigma: f64, n: usize) -
 /// the band of significantly lower Stein risk;
 /// with a drift allowance D_t > 0, the drift-rejecting eligible candidate of
 /// least cross-validated risk (r) instead when both its risks exceed b's by
-/// no more than 2 D_t. None (raw) if no candidate is eligible.
+/// no more than 2 D_t; before that, with spectral lines in the model
+/// (`line_variance` L > 0) and b a gate at the model's white level alone,
+/// the same gate at the model's full density instead when both its risks
+/// exceed b's by no more than 2 L. None (raw) if no candidate is eligible.
 pub(crate) fn decide(
     cands: &[Cand],
     risks: &Risks,
     sigma: f64,
     n: usize,
     drift_variance: Option<f64>,
+    line_variance: f64,
 ) -> Option<usize> {
     let Risks {
         sure: sure_risk,
@@ -643,6 +649,28 @@ pub(crate) fn decide(
             .unwrap_or(c),
         _ => c,
     };
+    // The model's spectral lines are noise that a gate at the model's white
+    // level alone follows: its counterpart whose density holds them (the
+    // same gate at the model's full density) replaces it when both its
+    // risks exceed b's by at most 2 L, L the lines' variance (the drift
+    // rule's argument below, for the lines; the two differ in the lines and
+    // the drift alone).
+    let counterpart = (0..cands.len()).find(|&i| {
+        cands[b].source == Source::NoiseModelWhite
+            && cands[i].kind == cands[b].kind
+            && cands[i].source == Source::NoiseModel
+            && usable(i)
+    });
+    let b = match counterpart {
+        Some(r)
+            if line_variance > 0.0
+                && cv[r] <= cv[b] + 2.0 * line_variance
+                && sure_of(r) <= sure_of(b) + 2.0 * line_variance =>
+        {
+            r
+        }
+        _ => b,
+    };
     let Some(d) = drift_variance.filter(|&d| d > 0.0) else {
         return Some(b);
     };
@@ -671,6 +699,7 @@ pub(crate) fn pick(
     let drift_variance = inp
         .model
         .map(|m| m.trackable_drift_variance(x.len() as f64 / inp.fs, inp.fs));
+    let line_variance = inp.model.map_or(0.0, |m| m.line_variance(inp.fs));
     let sigma = inp.levels.noise_model.unwrap_or(inp.levels.still_windows);
     let drift = drift_variance.unwrap_or(0.0);
     let raw = Cand {
@@ -741,6 +770,7 @@ pub(crate) fn pick(
         sigma,
         x.len(),
         drift_variance,
+        line_variance,
     );
     let (cand, r) = match winner {
         Some(i) => match kept[i].take() {

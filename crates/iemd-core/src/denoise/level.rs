@@ -25,8 +25,10 @@
 //!
 //! Noise density of a series at fs_x Hz, in per-sample variance units (white
 //! noise has the flat density sigma^2 at every frequency):
-//! N(f) = sigma^2 + fs_x S_drift(f), S_drift the model's two-sided drift PSD
-//! (zero without a model). Cost: O(N) (a selection per quantile).
+//! N(f) = sigma^2 + fs_x (S_drift(f) + S_lines(f)), S_drift the model's
+//! two-sided drift PSD and S_lines that of its spectral lines at the bins of
+//! the spectrum that asks ([`crate::noise_model`]; both zero without a
+//! model). Cost: O(N) (a selection per quantile).
 
 use serde::{Deserialize, Serialize};
 
@@ -115,11 +117,12 @@ pub struct Noise<'a> {
 }
 
 impl Noise<'_> {
-    /// N(f), per-sample variance units (module doc).
-    pub fn density(&self, f: f64) -> f64 {
+    /// N(f) at the bin centred on `f` of a spectrum whose bins lie `width`
+    /// Hz apart, per-sample variance units (module doc).
+    pub fn density(&self, f: f64, width: f64) -> f64 {
         let white = self.sigma * self.sigma;
         match self.model {
-            Some(m) if f > 0.0 => white + self.fs * m.drift_psd(f),
+            Some(m) if f > 0.0 => white + self.fs * (m.drift_psd(f) + m.line_psd(f, width)),
             Some(_) => f64::INFINITY,
             None => white,
         }

@@ -129,7 +129,7 @@ pub fn gate(
             let b = (k + h).min(n - 1);
             let m = b + 1 - a;
             let p = (prefix[b + 1] - prefix[a]) / m as f64;
-            let nf = noise.density(k as f64 * noise.fs / l as f64);
+            let nf = noise.density(k as f64 * noise.fs / l as f64, noise.fs / l as f64);
             if p > thresholds.get(m, octave_size(k)) * nf {
                 1.0 - nf / p
             } else {

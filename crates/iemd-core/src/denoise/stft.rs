@@ -106,7 +106,7 @@ pub fn gate(
         .map(|k| thresholds.get_f(nu, frames * octave_size(k)))
         .collect();
     let noise_bin: Vec<f64> = (0..bins)
-        .map(|k| s2 * noise.density(k as f64 * noise.fs / l as f64))
+        .map(|k| s2 * noise.density(k as f64 * noise.fs / l as f64, noise.fs / l as f64))
         .collect();
     let fwd = planner.plan_fft_forward(l);
     let inv = planner.plan_fft_inverse(l);

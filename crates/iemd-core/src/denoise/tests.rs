@@ -237,6 +237,7 @@ fn model_3dm() -> NoiseModel {
         n_deg_per_sqrt_h: 1.8,
         b_deg_per_h: 108.0,
         k_deg_per_h_1p5: 0.0,
+        lines: Vec::new(),
     }
 }
 
@@ -347,6 +348,7 @@ fn the_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
             1.0,
             200,
             None,
+            0.0,
         )
     };
     // sigma = 1, n = 200: the band is 4 sqrt(2 / 200) = 0.4 wide.
@@ -391,6 +393,7 @@ fn with_a_model_drift_rejection_wins_only_within_twice_d_on_both_risks() {
             1.0,
             200,
             d,
+            0.0,
         )
     };
     // No allowance (blind, or D = 0): the band's least CV risk, even against a constant.
@@ -403,6 +406,58 @@ fn with_a_model_drift_rejection_wins_only_within_twice_d_on_both_risks() {
     // Its Stein risk too far above (0.35 vs 0.10 with 2 D = 0.2): not taken.
     let far = [Some(0.10), Some(0.25), Some(0.35), Some(1.0)];
     assert_eq!(rule(Some(0.1), &far), Some(0));
+}
+
+#[test]
+fn with_lines_a_gate_gives_way_to_its_counterpart_within_twice_their_variance() {
+    use choice::{Cand, Kind, Risks, decide};
+    let c = |kind, source| Cand { kind, source };
+    let cands = [
+        c(Kind::Stft(1024), Source::NoiseModelWhite),
+        c(Kind::Stft(1024), Source::NoiseModel),
+        c(Kind::ArRts, Source::Imf1Median),
+        c(Kind::Raw, Source::Imf1Median),
+    ];
+    let ok = [true; 4];
+    let rule = |cv: &[f64], lines: f64| {
+        let sure = [Some(0.10), Some(0.11), Some(0.12), Some(1.0)];
+        decide(
+            &cands,
+            &Risks {
+                sure: &sure,
+                ok: &ok,
+                cv,
+                blocks: None,
+            },
+            1.0,
+            200,
+            Some(1e-6),
+            lines,
+        )
+    };
+    // The white-level gate (follows the lines) has the least risks; its
+    // counterpart's exceed them by 0.01: within 2 L for L = 0.005.
+    let cv = [1.0, 1.01, 1.05, 2.0];
+    assert_eq!(rule(&cv, 0.0), Some(0));
+    assert_eq!(rule(&cv, 0.005), Some(1));
+    assert_eq!(rule(&cv, 0.0049), Some(0));
+    // Not a gate at the white level (ar_rts, which has no counterpart): kept.
+    let cv_ar = [1.05, 1.01, 1.0, 2.0];
+    let sure_ar = [Some(0.12), Some(0.11), Some(0.10), Some(1.0)];
+    let with_ar = decide(
+        &cands,
+        &Risks {
+            sure: &sure_ar,
+            ok: &ok,
+            cv: &cv_ar,
+            blocks: None,
+        },
+        1.0,
+        200,
+        Some(1e-6),
+        1.0,
+    );
+    assert_eq!(with_ar, Some(2));
 }
 
 #[test]
@@ -441,7 +496,7 @@ fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
             cv: &cv,
             blocks: with_blocks.then_some((&cvb[..], &sb[..])),
         };
-        decide(&cands, &risks, 1.0, n, None)
+        decide(&cands, &risks, 1.0, n, None, 0.0)
     };
     let (tie, apart) = (1.0 + 0.9 * se(spread), 1.0 + 1.1 * se(spread));
     let (far, near) = (0.010 - 2.1 * se(spread), 0.010 - 1.9 * se(spread));
@@ -619,4 +674,53 @@ fn the_spectral_gate_passes_a_tone_and_not_chance_peaks() {
         let (y, _) = spectral::gate(&x, &noise_only, h, &mut planner);
         assert!(rmse(&y, &tone) < 0.2, "h {h}: {}", rmse(&y, &tone));
     }
+}
+
+#[test]
+fn a_spur_in_the_noise_model_is_removed_and_one_outside_it_is_kept() {
+    // A static 3dm-10a-like record with a 5 Hz spur (variance 8e-4, about a
+    // third of a bin's white power above the floor over a few bins). The
+    // model from a separate static record of the same sensor holds the spur
+    // as a spectral line: the default then counts it as noise. A model
+    // without the line keeps it, as a blind estimate must (a spur and a real
+    // vibration look alike).
+    let (fs, n) = (100.0, 30_000);
+    let spur = |i: usize| 0.04 * (2.0 * PI * 5.03 * i as f64 / fs).sin();
+    let truth = vec![0.0; n];
+    let x: Vec<f64> = sensor(&truth, 5)
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v + spur(i))
+        .collect();
+    let calib: Vec<f64> = sensor(&vec![0.0; 60_000], 6)
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v + spur(i + 777))
+        .collect();
+    let lines = crate::noise_model::spectral_lines(&calib, fs);
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    assert!(
+        lines[0].f_lo_hz < 5.03 && 5.03 < lines[0].f_hi_hz,
+        "{lines:?}"
+    );
+    let spur_left = |y: &[f64]| {
+        // The output's projection on the spur, as a share of the spur's amplitude.
+        let (mut c, mut s) = (0.0, 0.0);
+        for (i, v) in y.iter().enumerate() {
+            let w = 2.0 * PI * 5.03 * i as f64 / fs;
+            c += v * w.cos();
+            s += v * w.sin();
+        }
+        2.0 * (c * c + s * s).sqrt() / n as f64 / 0.04
+    };
+    let with_line = NoiseModel {
+        lines,
+        ..model_3dm()
+    };
+    let kept = denoise(&x, fs, &with_model(model_3dm())).unwrap();
+    let removed = denoise(&x, fs, &with_model(with_line)).unwrap();
+    let (k, r) = (spur_left(&kept.denoised), spur_left(&removed.denoised));
+    assert!(k > 0.7, "without the line the spur is kept: {k}");
+    assert!(r < 0.3, "with the line the spur is removed: {r}");
+    assert!(rmse(&removed.denoised, &truth) < rmse(&kept.denoised, &truth));
 }

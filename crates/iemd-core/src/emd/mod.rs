@@ -619,4 +619,4 @@ fn push_mirrored(h: &[f64], sym: i64, set: &Few, kt: &mut Vec<i64>, ky: &mut Vec
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

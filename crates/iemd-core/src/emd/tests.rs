@@ -2,7 +2,7 @@ use super::*;
 use std::f64::consts::PI;
 
 /// Deterministic standard normal samples (splitmix64 + Box-Muller), test-only.
-fn gauss(n: usize, seed: u64) -> Vec<f64> {
+pub(crate) fn gauss(n: usize, seed: u64) -> Vec<f64> {
     let mut s = seed;
     let mut next = || {
         s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);

@@ -245,8 +245,9 @@ fn a_noise_model_sets_the_white_level() {
         n_deg_per_sqrt_h: 1.8,
         b_deg_per_h: 0.0,
         k_deg_per_h_1p5: 0.0,
+        lines: Vec::new(),
     };
-    c.denoise.noise = Some(vec![model]);
+    c.denoise.noise = Some(vec![model.clone()]);
     let mut s = Stream::new(1, 100.0, &c).unwrap();
     per_sample(&mut s, &y[0][..1200]);
     let (_, m) = s.model(0).expect("a model after the warm-up");
