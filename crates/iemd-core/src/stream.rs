@@ -79,7 +79,10 @@
 //!   motion fills the finest scale and a window of it looks like white noise
 //!   of 50x the sensor's (RMSE 0.90 against 0.30 raw before this rule).
 //!
-//! With a noise model (`denoise.noise`) R is its white level N^2 fs.
+//! With a noise model (`denoise.noise`) R is its white level N^2 fs; its
+//! drift terms and spectral lines are not used (an AR model has no place
+//! for a line it should not follow: a spur in the noise is followed like
+//! the motion).
 //!
 //! The fitted model takes over `handover` samples after the last sample it
 //! was fitted on: it is first run over the end of the window (up to the
