@@ -32,9 +32,10 @@
 //! envelopes are evaluated a tile of 4096 samples at a time and h - m formed
 //! there, with the stop rule's sums (one read of h, one write of h - m),
 //! then h - m is scanned for extrema. Beside the residue and the IMFs a
-//! decomposition holds two series of n values (h and h - m). Axes of a recording are decomposed in parallel
-//! ([`decompose_axes`]), each by the same sequential code, so the result does
-//! not depend on the number of threads.
+//! decomposition holds two series of n values (h and h - m). Axes of a
+//! recording are decomposed in parallel ([`decompose_axes`]), each by the
+//! same sequential code, so the result does not depend on the number of
+//! threads.
 
 pub mod extrema;
 pub mod spline;

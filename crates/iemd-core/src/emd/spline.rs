@@ -38,7 +38,7 @@ pub struct SplineScratch {
 
 impl SplineScratch {
     /// Fits the not-a-knot spline through `(t, y)` and writes it at samples
-    /// `0..out.len()` (a convenience that allocates; sifting uses [`Self::eval_padded`]). `t` must be strictly increasing and `t.len() == y.len() >= 1`.
+    /// `0..out.len()` (a convenience that allocates; sifting evaluates a tile at a time, [`Self::eval_range`]). `t` must be strictly increasing and `t.len() == y.len() >= 1`.
     pub fn interpolate(&mut self, t: &[i64], y: &[f64], out: &mut [f64]) {
         self.fit(t, y);
         let n = out.len();
@@ -232,7 +232,7 @@ impl SplineScratch {
         });
     }
 
-    /// Writes the mean of `other` and the spline, 0.5 (other[k] + S(i)), for
+    /// Writes the mean of `other` and the spline, 0.5 (other_k + S(i)), for
     /// the samples i = `range.start + k` of `range` into `out[k]`: the
     /// envelope mean without a pass over a second envelope's values. `other`
     /// and `out` must hold `range.len() + PAD` values; `segment` as in
