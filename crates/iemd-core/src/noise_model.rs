@@ -43,9 +43,11 @@
 //! every bin within w of its band: two-sided density V / (2 w) there
 //! ([`NoiseModel::line_psd`]; a gate with bins far finer than the band
 //! closes over it, one with coarser bins sees V spread over a bin). It is
-//! noise like the drift, so it joins N(f) and the trackable variance D_t (a
-//! tracking estimate follows a line above the floor whole, so its whole
-//! variance counts).
+//! noise like the drift: it joins N(f), and the choice lets a gate that
+//! rejects the lines replace its white-level form within twice their
+//! variance ([`NoiseModel::line_variance`]; a tracking estimate follows a
+//! line above the floor whole, so its whole variance counts;
+//! `denoise::choice`).
 //!
 //! Detection ([`spectral_lines`]): a Welch estimate of the one-sided PSD
 //! (Hann segments of L samples, L the largest power of two up to n / 8 and at

@@ -79,15 +79,24 @@
 //! cross-validated risk is taken instead of b when each of its two risks
 //! exceeds b's by no more than 2 D_t, D_t the drift variance that the model
 //! predicts a tracking estimate can follow over the record
-//! ([`crate::noise_model`], the trackable drift variance) plus the variance
-//! of the model's spectral lines below fs/2 (noise that a tracking estimate
-//! follows whole).
+//! ([`crate::noise_model`], the trackable drift variance).
 //! Why 2 D_t: write the estimates as motion m plus error, b = m + d + e_b (it
 //! follows the drift d), r = m + e_r. The risks hold sigma^2 plus the error
 //! against m + d: risk(r) - risk(b) = |e_r|^2 + |d|^2 - |e_b|^2, while the
 //! errors against the motion alone differ by |e_r|^2 - |e_b|^2 - |d|^2; so r
 //! is the better estimate exactly while the risk excess is below 2 |d|^2,
 //! whose expectation is 2 D_t.
+//!
+//! The model's spectral lines (a spur of the sensor, [`crate::noise_model`])
+//! are noise that a gate at the model's white level alone (`@noise_model_white`)
+//! follows, and its counterpart at the model's full density rejects. The
+//! same argument, for the lines: when b is such a gate, its counterpart
+//! replaces it when each of its two risks exceeds b's by no more than 2 L,
+//! L the lines' variance below fs/2 (before the drift rule, and only between
+//! the two forms of one gate: a candidate of another kind differs from b in
+//! more than the lines; measured, letting any line-rejecting candidate take
+//! over replaced `ar_rts` on a real-noise swing, 0.97 -> 1.39 times the best
+//! peer).
 //!
 //! The guard, on the record itself: the even/odd halves hold only what lies
 //! below fs/4, so motion that fills the finest scale (a walk) looks to the
