@@ -60,11 +60,7 @@ impl Extrema {
 
     /// Scans `x`, told whether two successive samples are equal or one is
     /// zero (`has_ties`; false when it is not so gives wrong extrema).
-    pub(crate) fn scan_known(&mut self, x: &[f64], has_ties: bool) {
-        self.scan_with(x, has_ties);
-    }
-
-    fn scan_with(&mut self, x: &[f64], has_ties: bool) {
+    pub(crate) fn scan_with(&mut self, x: &[f64], has_ties: bool) {
         let cap = x.len() / 2 + 2;
         if self.max_buf.len() < cap {
             self.max_buf.resize(cap, 0);

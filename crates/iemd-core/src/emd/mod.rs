@@ -417,13 +417,19 @@ impl<'a> Sifter<'a> {
         let mut st = EnvelopeStats::default();
         let (mut me, mut en) = ([0.0f64; 4], [0.0f64; 4]);
         let (mut ties, mut prev) = (false, f64::NAN);
+        // Writes one sample of h - m and notes a plateau or an exact zero.
+        let mut put = |o: &mut f64, v: f64| {
+            *o = v;
+            ties |= (v == prev) | (v == 0.0);
+            prev = v;
+        };
         let (mut seg_u, mut seg_l) = (0usize, 0usize);
+        let rilling = matches!(self.cfg.stop, StopRule::Rilling { .. });
         for a in (0..n).step_by(TILE) {
             let r = a..(a + TILE).min(n);
             let len = r.len();
             up.spline
                 .eval_range(&up.knot_t, &up.knot_y, n, &mut seg_u, r.clone(), tu);
-            let rilling = matches!(self.cfg.stop, StopRule::Rilling { .. });
             if rilling {
                 lo.spline
                     .eval_range(&lo.knot_t, &lo.knot_y, n, &mut seg_l, r.clone(), tm);
@@ -443,10 +449,7 @@ impl<'a> Sifter<'a> {
                         // = inf), 0/0 does not.
                         st.above1 += (m.abs() > theta1 * a) as usize;
                         st.above2 += (m.abs() > theta2 * a) as usize;
-                        let v = hv - m;
-                        *o = v;
-                        ties |= (v == prev) | (v == 0.0);
-                        prev = v;
+                        put(o, hv - m);
                     }
                 }
                 StopRule::Cauchy { .. } => {
@@ -454,25 +457,19 @@ impl<'a> Sifter<'a> {
                     for (k, ((o, &hv), &mv)) in out.iter_mut().zip(h).zip(tm).enumerate() {
                         me[k % 4] += mv * mv;
                         en[k % 4] += hv * hv;
-                        let v = hv - mv;
-                        *o = v;
-                        ties |= (v == prev) | (v == 0.0);
-                        prev = v;
+                        put(o, hv - mv);
                     }
                 }
                 StopRule::SNumber { .. } | StopRule::Fixed { .. } => {
                     for ((o, &hv), &mv) in out.iter_mut().zip(h).zip(tm) {
-                        let v = hv - mv;
-                        *o = v;
-                        ties |= (v == prev) | (v == 0.0);
-                        prev = v;
+                        put(o, hv - mv);
                     }
                 }
             }
         }
         st.mean_energy = me.iter().sum();
         st.energy = en.iter().sum();
-        self.next.scan_known(&self.h_next, ties);
+        self.next.scan_with(&self.h_next, ties);
         st
     }
 }
