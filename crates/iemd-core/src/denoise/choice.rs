@@ -278,6 +278,9 @@ pub(crate) struct Inputs<'a> {
     pub cal: &'a Calibration,
     pub levels: &'a NoiseEstimates,
     pub model: Option<&'a NoiseModel>,
+    /// `ar_rts` on `x`, when it was computed already (beside the record's
+    /// decomposition: it needs none).
+    pub ar: Option<&'a (Vec<f64>, Option<NoiseFit>)>,
 }
 
 /// Share of white noise an IMF-wise estimate passes, when it keeps the share
@@ -372,7 +375,10 @@ pub(crate) fn apply(
             }
         }
         Kind::ArRts => {
-            let (y, model) = ar_scheme(inp.x, dc);
+            let (y, model) = match inp.ar {
+                Some((y, model)) => (y.clone(), model.clone()),
+                None => ar_scheme(inp.x, dc),
+            };
             let df = ar_df(model.as_ref(), inp.x.len(), dc.smoother);
             Applied {
                 y,
@@ -715,42 +721,79 @@ pub(crate) fn pick(
         kind: Kind::Raw,
         source: Source::Imf1Median,
     };
-    let mut sure_risk = vec![None; cands.len()];
-    let mut sure_blocks = vec![[0.0; CV_BLOCKS]; cands.len()];
     // Every candidate on the record, one output at a time: its Stein risk at
     // the white level, and the guard. The outputs that may still win are
     // kept: the band's limit only falls as candidates come in, so one
     // outside it never returns (in the low-memory way none is kept and the
-    // winner is applied again).
-    let mut ok = vec![false; cands.len()];
-    let mut kept: Vec<Option<Applied>> = (0..cands.len()).map(|_| None).collect();
-    for (i, &cand) in cands.iter().enumerate() {
-        // In the low-memory way each candidate plans its FFTs afresh: a plan of
-        // the record's length holds twiddles of about its size, and a planner
-        // keeps every plan it made.
-        let r = if lean {
-            apply(cand, inp, cfg, &mut RealFftPlanner::new())?
-        } else {
-            apply(cand, inp, cfg, planner)?
-        };
-        sure_blocks[i] = removed_blocks(x, &r.y);
-        let removed = sure_blocks[i].iter().sum();
-        sure_risk[i] = Some(sure(removed, r.df, sigma, x.len()));
-        ok[i] = admissible(removed, sigma, drift);
-        if !lean {
-            let limit = band_limit(&cands[..=i], &sure_risk[..=i], sigma, x.len());
-            if ok[i] && sure_risk[i].is_some_and(|s| s <= limit) {
-                kept[i] = Some(r);
-            }
-            for (j, slot) in kept.iter_mut().enumerate().take(i) {
-                if slot.is_some() && !sure_risk[j].is_some_and(|s| s <= limit) {
-                    *slot = None;
+    // winner is applied again). Outside the low-memory way the candidates
+    // are dealt to two threads (alternately, so each gets a like share of
+    // every kind), each with its own planner and its own running band (the
+    // limit over a subset is never below the limit over all, so no output
+    // the whole band holds is dropped); each candidate is sequential code,
+    // so the risks do not depend on the threads.
+    let stein = |ids: &[usize], planner: &mut RealFftPlanner<f64>| -> Result<Vec<Stein>, Error> {
+        let mut out: Vec<Stein> = Vec::with_capacity(ids.len());
+        for &i in ids {
+            let cand = cands[i];
+            // In the low-memory way each candidate plans its FFTs afresh: a plan of
+            // the record's length holds twiddles of about its size, and a planner
+            // keeps every plan it made.
+            let r = if lean {
+                apply(cand, inp, cfg, &mut RealFftPlanner::new())?
+            } else {
+                apply(cand, inp, cfg, planner)?
+            };
+            let blocks = removed_blocks(x, &r.y);
+            let removed = blocks.iter().sum();
+            let risk = sure(removed, r.df, sigma, x.len());
+            let ok = admissible(removed, sigma, drift);
+            out.push(Stein {
+                blocks,
+                risk,
+                ok,
+                kept: None,
+            });
+            if !lean {
+                let seen: Vec<Cand> = ids[..out.len()].iter().map(|&j| cands[j]).collect();
+                let risks: Vec<Option<f64>> = out.iter().map(|s| Some(s.risk)).collect();
+                let limit = band_limit(&seen, &risks, sigma, x.len());
+                for s in out.iter_mut() {
+                    if s.risk > limit {
+                        s.kept = None;
+                    }
+                }
+                if ok && risk <= limit {
+                    out.last_mut().expect("pushed above").kept = Some(r);
                 }
             }
         }
-    }
+        Ok(out)
+    };
+    let all: Vec<usize> = (0..cands.len()).collect();
+    let steins: Vec<Stein> = if lean {
+        stein(&all, planner)?
+    } else {
+        let (even, odd): (Vec<usize>, Vec<usize>) = all.iter().partition(|&&i| i % 2 == 0);
+        let (a, b) = crate::parallel::join(
+            || stein(&even, planner),
+            || stein(&odd, &mut RealFftPlanner::new()),
+        );
+        let (mut a, mut b) = (a?.into_iter(), b?.into_iter());
+        all.iter()
+            .map(|&i| if i % 2 == 0 { a.next() } else { b.next() }.expect("one per candidate"))
+            .collect()
+    };
+    let sure_risk: Vec<Option<f64>> = steins.iter().map(|s| Some(s.risk)).collect();
+    let sure_blocks: Vec<Shares> = steins.iter().map(|s| s.blocks).collect();
+    let ok: Vec<bool> = steins.iter().map(|s| s.ok).collect();
+    let mut kept: Vec<Option<Applied>> = steins.into_iter().map(|s| s.kept).collect();
     // The cross-validation ranks only what the rule may pick.
     let limit = band_limit(&cands, &sure_risk, sigma, x.len());
+    for (slot, s) in kept.iter_mut().zip(&sure_risk) {
+        if !s.is_some_and(|s| s <= limit) {
+            *slot = None;
+        }
+    }
     let ranked: Vec<usize> = (0..cands.len())
         .filter(|&i| {
             ok[i]
@@ -799,6 +842,15 @@ pub(crate) fn pick(
         })
         .collect();
     Ok((cand, r, list, drift_variance))
+}
+
+/// A candidate's Stein pass on the record: the removed power's block shares,
+/// the Stein risk, the guard, and its output while it may still win.
+struct Stein {
+    blocks: Shares,
+    risk: f64,
+    ok: bool,
+    kept: Option<Applied>,
 }
 
 /// Even/odd two-fold cross-validated risk of each of `cands` on `x` (at
@@ -863,6 +915,7 @@ fn fold_errors(
         cal: &f.cal,
         levels: &f.levels,
         model,
+        ar: None,
     };
     // The half's maximum-likelihood fits (`ar_rts`) see the span of time the
     // record's fit sees: half its samples, at half the rate.

@@ -274,6 +274,7 @@ pub fn candidate_outputs(
         cal: &cal,
         levels: &levels,
         model: model.as_ref(),
+        ar: None,
     };
     let mut planner = realfft::RealFftPlanner::new();
     choice::candidates(model.is_some())
@@ -417,14 +418,22 @@ fn denoise_checked(
     let dc = &cfg.denoise;
     let lean = low_memory(x.len(), cfg);
     // The decomposition and screening of the record, and beside them what does
-    // not need them (the whole-signal AR fit, the cross-validation).
+    // not need them (the whole-signal AR fit: scheme `ar`, and the `ar_rts`
+    // candidate of `iemd`; the cross-validation's halves).
     let (record, side) = crate::parallel::join_if(
         !lean,
         || decompose_and_screen(x, cfg, lean),
         || match dc.scheme {
             Scheme::Ar => Ok(Side::Ar(schemes::ar_scheme(x, dc))),
             Scheme::Iemd => {
-                choice::halves(x, fs, cfg, model, lean).map(|h| Side::Halves(Box::new(h)))
+                // In the low-memory way the candidates run one at a time, `ar_rts`
+                // among them: its output is not held from the start.
+                let (h, ar) = crate::parallel::join_if(
+                    !lean,
+                    || choice::halves(x, fs, cfg, model, lean),
+                    || (!lean).then(|| schemes::ar_scheme(x, dc)),
+                );
+                h.map(|h| Side::Halves(Box::new(h), ar))
             }
             Scheme::Paper | Scheme::Emd => Ok(Side::None),
         },
@@ -462,6 +471,10 @@ fn denoise_checked(
             y
         }
         (scheme, side) => {
+            let (halves, ar) = match side {
+                Side::Halves(h, ar) => (Some(h), ar),
+                _ => (None, None),
+            };
             let (cal, levels) = record_levels(&d, cfg, model, fs)?;
             check_model(&levels, axis)?;
             let inp = choice::Inputs {
@@ -471,17 +484,18 @@ fn denoise_checked(
                 cal: &cal,
                 levels: &levels,
                 model,
+                ar: ar.as_ref(),
             };
             let mut planner = realfft::RealFftPlanner::new();
-            let (cand, r) = match side {
-                Side::Halves(h) => {
+            let (cand, r) = match halves {
+                Some(h) => {
                     let (cand, r, list, drift) = choice::pick(&h, &inp, cfg, lean, &mut planner)?;
                     report.drift_variance = drift;
                     report.chosen = Some(cand.name());
                     report.candidates = list;
                     (cand, r)
                 }
-                _ => {
+                None => {
                     debug_assert_eq!(scheme, Scheme::Emd);
                     let cand = choice::Cand {
                         kind: choice::Kind::Emd,
@@ -521,8 +535,9 @@ enum Side {
     /// Scheme `ar`: the estimate and the model.
     Ar((Vec<f64>, Option<NoiseFit>)),
     /// Scheme `iemd`: the cross-validation's halves, decomposed (boxed: two
-    /// decompositions beside a pointer-sized alternative).
-    Halves(Box<choice::Halves>),
+    /// decompositions beside a pointer-sized alternative), and the `ar_rts`
+    /// candidate on the record (not in the low-memory way).
+    Halves(Box<choice::Halves>, Option<(Vec<f64>, Option<NoiseFit>)>),
 }
 
 #[cfg(test)]

@@ -558,6 +558,7 @@ fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
         cal: &cal,
         levels: &levels,
         model: None,
+        ar: None,
     };
     let mut planner = realfft::RealFftPlanner::new();
     let se = sd * sd * (2.0 / n as f64).sqrt();
