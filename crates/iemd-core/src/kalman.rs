@@ -356,6 +356,28 @@ fn filter_step(phi: &[f64], k: &[f64], yt: f64, xp: &mut [f64], xf: &mut [f64]) 
     e
 }
 
+/// A state-sized vector of [`run`]: a fixed-size array for the orders up to
+/// 16, whose length is then a constant (the loops unrolled, the state kept
+/// in registers, the state's shift a few moves where a slice's shift is a
+/// call to `memcpy` per sample), else a `Vec`. The arithmetic is the same
+/// code in the same order either way, so the same bits.
+trait State: AsRef<[f64]> + AsMut<[f64]> {
+    fn of(v: &[f64]) -> Self;
+}
+
+impl<const P: usize> State for [f64; P] {
+    #[inline(always)]
+    fn of(v: &[f64]) -> Self {
+        v.try_into().expect("a vector of the state's size")
+    }
+}
+
+impl State for Vec<f64> {
+    fn of(v: &[f64]) -> Self {
+        v.to_vec()
+    }
+}
+
 /// sum ln v_k for positive v_k, as the logarithm of their product where that
 /// is a normal number (one `ln` for up to [`LN_CHUNK`] values), else term by
 /// term.
@@ -420,8 +442,11 @@ impl LnChunks {
 /// `ll`, the filtered values to `filtered` and, with `trace`, what the
 /// smoother needs of each sample ([`Trace`]); returns the samples done.
 #[allow(clippy::too_many_arguments)]
-fn chandrasekhar_transient(
+#[inline(always)]
+fn chandrasekhar_transient<V: State>(
     ss: &SteadyState,
+    phi: &[f64],
+    k_ss: &[f64],
     pi: &[f64],
     y: &[f64],
     kmax: f64,
@@ -431,12 +456,13 @@ fn chandrasekhar_transient(
     ll: &mut f64,
     mut trace: Option<&mut Trace>,
 ) -> usize {
-    let p = ss.p;
+    let p = phi.len();
     let two_pi = 2.0 * std::f64::consts::PI;
-    let mut g: Vec<f64> = (0..p).map(|i| pi[i * p]).collect();
-    let mut k = vec![0.0; p];
-    let mut l = vec![0.0; p];
-    let mut u = vec![0.0; p];
+    let zeros = vec![0.0; p];
+    let column: Vec<f64> = (0..p).map(|i| pi[i * p]).collect();
+    let (mut g, mut k, mut l, mut u) =
+        (V::of(&column), V::of(&zeros), V::of(&zeros), V::of(&zeros));
+    let (g, k, l, u) = (g.as_mut(), k.as_mut(), l.as_mut(), u.as_mut());
     // F v for the companion F: (phi . v, v_0, .., v_{p-2}).
     let companion = |phi: &[f64], v: &[f64], out: &mut [f64]| {
         out[0] = phi.iter().zip(v).map(|(a, b)| a * b).sum();
@@ -448,7 +474,7 @@ fn chandrasekhar_transient(
         for i in 0..p {
             u[i] = g[i] / s1;
         }
-        companion(&ss.phi, &u, &mut l);
+        companion(phi, u, l);
         m = -s1;
     }
     let mut log_s = LnChunks::new();
@@ -460,10 +486,10 @@ fn chandrasekhar_transient(
         }
         if let Some(tr) = trace.as_deref_mut() {
             tr.predicted.push(xp[0]);
-            tr.column.extend_from_slice(&g);
+            tr.column.extend_from_slice(g);
             tr.column.push(s);
         }
-        let e = filter_step(&ss.phi, &k, yt, xp, xf);
+        let e = filter_step(phi, k, yt, xp, xf);
         if s > 0.0 {
             if let Some(v) = log_s.push(two_pi * s) {
                 *ll -= 0.5 * v;
@@ -486,10 +512,10 @@ fn chandrasekhar_transient(
         } else {
             0.0
         };
-        companion(&ss.phi, &u, &mut l);
+        companion(phi, u, l);
         let inv = if s_next > 0.0 { 1.0 / s_next } else { 0.0 };
         let dk = (0..p)
-            .map(|i| (g[i] * inv - ss.k[i]).abs())
+            .map(|i| (g[i] * inv - k_ss[i]).abs())
             .fold(0.0f64, f64::max);
         if dk <= 1e-9 * kmax.max(f64::MIN_POSITIVE) || t + 1 >= TRANSIENT_CAP {
             break;
@@ -538,10 +564,26 @@ struct Trace {
 /// of a default denoise of one hour, the record's and its halves', took
 /// 3.3e9 instructions, now 0.42e9.)
 pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
-    let p = ss.p;
+    macro_rules! fixed {
+        ($($p:literal)*) => {
+            match ss.p {
+                $($p => run_with::<[f64; $p]>(ss, y, smooth),)*
+                _ => run_with::<Vec<f64>>(ss, y, smooth),
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+}
+
+/// [`run`] with state-sized vectors of type `V` ([`State`]).
+fn run_with<V: State>(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
+    let (phi_v, k_v) = (V::of(&ss.phi), V::of(&ss.k));
+    let (phi, k_ss) = (phi_v.as_ref(), k_v.as_ref());
+    let p = phi.len();
     let n = y.len();
-    let mut xp = vec![0.0; p]; // s_{t|t-1}
-    let mut xf = vec![0.0; p];
+    let zeros = vec![0.0; p];
+    let (mut xp_v, mut xf_v) = (V::of(&zeros), V::of(&zeros));
+    let (xp, xf) = (xp_v.as_mut(), xf_v.as_mut()); // s_{t|t-1}, s_{t|t}
     let mut filtered = Vec::with_capacity(n);
     let mut ll = 0.0;
     let two_pi = 2.0 * std::f64::consts::PI;
@@ -549,18 +591,20 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
         phi: ss.phi.clone(),
         sigma2: ss.q,
     });
-    let kmax = ss.k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let kmax = k_ss.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let mut trace = smooth.then(|| Trace {
         predicted: Vec::with_capacity(n),
         column: Vec::new(),
     });
-    let t_exact = chandrasekhar_transient(
+    let t_exact = chandrasekhar_transient::<V>(
         ss,
+        phi,
+        k_ss,
         &pi,
         y,
         kmax,
-        &mut xp,
-        &mut xf,
+        xp,
+        xf,
         &mut filtered,
         &mut ll,
         trace.as_mut(),
@@ -572,7 +616,7 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
         if let Some(tr) = trace.as_mut() {
             tr.predicted.push(xp[0]);
         }
-        let e = filter_step(&ss.phi, &ss.k, yt, &mut xp, &mut xf);
+        let e = filter_step(phi, k_ss, yt, xp, xf);
         ss_e2 += e * e;
         ss_count += 1;
         filtered.push(xf[0]);
@@ -582,37 +626,37 @@ pub fn run(ss: &SteadyState, y: &[f64], smooth: bool) -> Filtered {
     }
     let smoothed = trace.map(|tr| {
         let mut out = vec![0.0; n];
-        let g_ss: Vec<f64> = (0..p).map(|i| ss.pm[i * p]).collect();
-        let mut r = vec![0.0; p];
-        let mut k_t = vec![0.0; p];
+        let column: Vec<f64> = (0..p).map(|i| ss.pm[i * p]).collect();
+        let (g_v, mut r_v, mut k_t_v) = (V::of(&column), V::of(&zeros), V::of(&zeros));
+        let (g_ss, r, k_t) = (g_v.as_ref(), r_v.as_mut(), k_t_v.as_mut());
         for t in (0..n).rev() {
             let (g, s) = if t < t_exact {
                 let c = &tr.column[t * (p + 1)..(t + 1) * (p + 1)];
                 (&c[..p], c[p])
             } else {
-                (&g_ss[..], ss.s)
+                (g_ss, ss.s)
             };
             // The forward pass's gain at t, by the same arithmetic.
             let k: &[f64] = if t < t_exact {
                 for i in 0..p {
                     k_t[i] = if s > 0.0 { g[i] / s } else { 0.0 };
                 }
-                &k_t
+                k_t
             } else {
-                &ss.k
+                k_ss
             };
             let v = y[t] - tr.predicted[t];
             // r <- L_t' r + H' v / S: u = F' r, then u - H' (k . u).
             let r0 = r[0];
             for i in 0..p {
-                r[i] = ss.phi[i] * r0 + if i + 1 < p { r[i + 1] } else { 0.0 };
+                r[i] = phi[i] * r0 + if i + 1 < p { r[i + 1] } else { 0.0 };
             }
-            let ku: f64 = k.iter().zip(&r).map(|(a, b)| a * b).sum();
+            let ku: f64 = k.iter().zip(r.iter()).map(|(a, b)| a * b).sum();
             r[0] -= ku;
             if s > 0.0 {
                 r[0] += v / s;
             }
-            out[t] = tr.predicted[t] + g.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>();
+            out[t] = tr.predicted[t] + g.iter().zip(r.iter()).map(|(a, b)| a * b).sum::<f64>();
         }
         out
     });

@@ -327,6 +327,50 @@ fn ar_df(fit: Option<&NoiseFit>, n: usize, smoother: bool) -> f64 {
     n as f64 * mean
 }
 
+/// The noise candidate `c` removes from `inp`'s series.
+fn noise_of<'a>(c: Cand, inp: &Inputs<'a>) -> Noise<'a> {
+    Noise {
+        sigma: inp.levels.of(c.source),
+        model: if c.source == Source::NoiseModel {
+            inp.model
+        } else {
+            None
+        },
+        fs: inp.fs,
+    }
+}
+
+/// A whole-signal candidate's output: every IMF of class `class`.
+fn whole(inp: &Inputs, y: Vec<f64>, df: f64, class: Class) -> Applied {
+    Applied {
+        y,
+        model: None,
+        classes: vec![class; inp.d.n_imfs()],
+        df,
+    }
+}
+
+/// [`apply`] of one whole-signal gate (`Spectral(h)` or `Stft(l)`) at the
+/// levels of `cands`, all of that kind, at once ([`spectral::gate_levels`],
+/// [`stft::gate_levels`]: one forward transform for all), in their order:
+/// the same outputs as one [`apply`] each.
+fn apply_levels(
+    kind: Kind,
+    cands: &[Cand],
+    inp: &Inputs,
+    planner: &mut RealFftPlanner<f64>,
+) -> Vec<Applied> {
+    let noises: Vec<Noise> = cands.iter().map(|&c| noise_of(c, inp)).collect();
+    let outs = match kind {
+        Kind::Spectral(h) => spectral::gate_levels(inp.x, &noises, h, planner),
+        Kind::Stft(l) => stft::gate_levels(inp.x, &noises, l, planner),
+        _ => unreachable!("only the gates share their transforms"),
+    };
+    outs.into_iter()
+        .map(|(y, df)| whole(inp, y, df, Class::Signal))
+        .collect()
+}
+
 pub(crate) fn apply(
     c: Cand,
     inp: &Inputs,
@@ -337,21 +381,8 @@ pub(crate) fn apply(
     let n_imfs = inp.d.n_imfs();
     let n = inp.x.len() as f64;
     let sigma = inp.levels.of(c.source);
-    let noise = Noise {
-        sigma,
-        model: if c.source == Source::NoiseModel {
-            inp.model
-        } else {
-            None
-        },
-        fs: inp.fs,
-    };
-    let whole = |(y, df): (Vec<f64>, f64), class: Class| Applied {
-        y,
-        model: None,
-        classes: vec![class; n_imfs],
-        df,
-    };
+    let noise = noise_of(c, inp);
+    let whole = |(y, df), class| whole(inp, y, df, class);
     Ok(match c.kind {
         // Whole-signal filters drop no IMF.
         Kind::Spectral(h) => whole(spectral::gate(inp.x, &noise, h, planner), Class::Signal),
@@ -733,12 +764,33 @@ pub(crate) fn pick(
     // so the risks do not depend on the threads.
     let stein = |ids: &[usize], planner: &mut RealFftPlanner<f64>| -> Result<Vec<Stein>, Error> {
         let mut out: Vec<Stein> = Vec::with_capacity(ids.len());
-        for &i in ids {
+        // Outputs of gates computed beside an earlier one of the same kind
+        // (its other levels), until their turn.
+        let mut early: Vec<(usize, Applied)> = Vec::new();
+        for (pos, &i) in ids.iter().enumerate() {
             let cand = cands[i];
-            // In the low-memory way each candidate plans its FFTs afresh: a plan of
-            // the record's length holds twiddles of about its size, and a planner
-            // keeps every plan it made.
-            let r = if lean {
+            let gate = matches!(cand.kind, Kind::Spectral(_) | Kind::Stft(_));
+            let r = if let Some(at) = early.iter().position(|(j, _)| *j == i) {
+                early.swap_remove(at).1
+            } else if gate && !lean {
+                // This gate at every level of this thread's share.
+                let same: Vec<usize> = std::iter::once(i)
+                    .chain(
+                        ids[pos + 1..]
+                            .iter()
+                            .copied()
+                            .filter(|&j| cands[j].kind == cand.kind),
+                    )
+                    .collect();
+                let group: Vec<Cand> = same.iter().map(|&j| cands[j]).collect();
+                let mut outs = apply_levels(cand.kind, &group, inp, planner).into_iter();
+                let first = outs.next().expect("one output per level");
+                early.extend(same[1..].iter().copied().zip(outs));
+                first
+            } else if lean {
+                // In the low-memory way each candidate plans its FFTs afresh: a
+                // plan of the record's length holds twiddles of about its size,
+                // and a planner keeps every plan it made.
                 apply(cand, inp, cfg, &mut RealFftPlanner::new())?
             } else {
                 apply(cand, inp, cfg, planner)?
@@ -922,11 +974,12 @@ fn fold_errors(
     let mut half_cfg = cfg.clone();
     half_cfg.denoise.ml_max_samples = (cfg.denoise.ml_max_samples / 2).max(64);
     let mut real = RealFftPlanner::new();
+    let phases = shift_phases(f.train.len(), f.shift);
     cands
         .iter()
         .map(|&c| {
             let est = apply(c, &inp, &half_cfg, &mut real)?.y;
-            let pred = fractional_shift(&est, f.shift, f.test.len(), &mut real);
+            let pred = shift_by(&est, &phases, f.test.len(), &mut real);
             let m = f.test.len();
             Ok(std::array::from_fn(|k| {
                 let (lo, hi) = (k * m / CV_BLOCKS, (k + 1) * m / CV_BLOCKS);
@@ -950,19 +1003,45 @@ pub fn fractional_shift(
     len: usize,
     planner: &mut RealFftPlanner<f64>,
 ) -> Vec<f64> {
+    shift_by(v, &shift_phases(v.len(), shift), len, planner)
+}
+
+/// The phase factors of a shift by `shift` samples of a series of `m`
+/// samples, applied to the bins 0..=m of its symmetric extension (the last
+/// one dropped: [`fractional_shift`]); one table serves every series of
+/// that length and shift.
+fn shift_phases(m: usize, shift: f64) -> Vec<Complex<f64>> {
+    let l = 2 * m;
+    (0..=m)
+        .map(|k| {
+            if k == m {
+                return Complex::new(0.0, 0.0);
+            }
+            let ph = 2.0 * std::f64::consts::PI * k as f64 * shift / l as f64;
+            Complex::new(ph.cos(), ph.sin())
+        })
+        .collect()
+}
+
+/// [`fractional_shift`] with its phase table ([`shift_phases`]).
+fn shift_by(
+    v: &[f64],
+    phases: &[Complex<f64>],
+    len: usize,
+    planner: &mut RealFftPlanner<f64>,
+) -> Vec<f64> {
     let l = 2 * v.len();
     let (mut buf, mut spec) = spectral::symmetric_spectrum(v, planner);
     let inv = planner.plan_fft_inverse(l);
     // Bins 0..=l/2 of a real series (the others are their conjugates, shifted
     // by the conjugate phase); the DC bin stays real, the Nyquist bin goes.
     let last = spec.len() - 1;
-    for (k, c) in spec.iter_mut().enumerate() {
+    for (k, (c, p)) in spec.iter_mut().zip(phases).enumerate() {
         if k == last {
             *c = Complex::new(0.0, 0.0);
             continue;
         }
-        let ph = 2.0 * std::f64::consts::PI * k as f64 * shift / l as f64;
-        *c *= Complex::new(ph.cos(), ph.sin());
+        *c *= p;
     }
     spec[0].im = 0.0;
     inv.process(&mut spec, &mut buf)

@@ -110,9 +110,23 @@ pub fn gate(
     h: usize,
     planner: &mut RealFftPlanner<f64>,
 ) -> (Vec<f64>, f64) {
+    gate_levels(x, &[*noise], h, planner)
+        .pop()
+        .expect("one output per level")
+}
+
+/// [`gate`] at each of several noise levels, with one forward transform and
+/// one smoothed periodogram for all of them: output i is what [`gate`]
+/// gives at `noises[i]`, bit for bit.
+pub fn gate_levels(
+    x: &[f64],
+    noises: &[Noise],
+    h: usize,
+    planner: &mut RealFftPlanner<f64>,
+) -> Vec<(Vec<f64>, f64)> {
     let n = x.len();
     let l = 2 * n;
-    let (mut buf, mut spec) = symmetric_spectrum(x, planner);
+    let (mut buf, spec) = symmetric_spectrum(x, planner);
     let inv = planner.plan_fft_inverse(l);
     // Bin n is exactly zero for the symmetric extension: the bins tested are 1..n-1.
     let mut thresholds = Thresholds::default();
@@ -122,36 +136,54 @@ pub fn gate(
     for (i, c) in spec.iter().enumerate() {
         prefix[i + 1] = prefix[i] + c.norm_sqr() / l as f64;
     }
-    let mut df = 1.0;
-    for k in 1..spec.len() {
-        let g = if k < n {
-            let a = k.saturating_sub(h).max(1);
-            let b = (k + h).min(n - 1);
-            let m = b + 1 - a;
-            let p = (prefix[b + 1] - prefix[a]) / m as f64;
-            let nf = noise.density(k as f64 * noise.fs / l as f64, noise.fs / l as f64);
-            if p > thresholds.get(m, octave_size(k)) * nf {
-                1.0 - nf / p
+    let mut outs = Vec::with_capacity(noises.len());
+    let mut spec = Some(spec);
+    for (level, noise) in noises.iter().enumerate() {
+        // The last level gates the spectrum itself, the others a copy (the
+        // inverse transform uses its input as scratch).
+        let last_level = level + 1 == noises.len();
+        let mut out = if last_level {
+            spec.take().expect("taken at the last level only")
+        } else {
+            spec.clone().expect("taken at the last level only")
+        };
+        let mut df = 1.0;
+        for k in 1..out.len() {
+            let g = if k < n {
+                let a = k.saturating_sub(h).max(1);
+                let b = (k + h).min(n - 1);
+                let m = b + 1 - a;
+                let p = (prefix[b + 1] - prefix[a]) / m as f64;
+                let nf = noise.density(k as f64 * noise.fs / l as f64, noise.fs / l as f64);
+                if p > thresholds.get(m, octave_size(k)) * nf {
+                    1.0 - nf / p
+                } else {
+                    0.0
+                }
             } else {
                 0.0
-            }
+            };
+            df += g;
+            out[k] *= g;
+        }
+        // realfft's inverse needs real DC and Nyquist bins; the gain is real.
+        out[0].im = 0.0;
+        if let Some(last) = out.last_mut() {
+            *last = Complex::new(last.re, 0.0);
+        }
+        let mut y = if last_level {
+            std::mem::take(&mut buf)
         } else {
-            0.0
+            vec![0.0; l]
         };
-        df += g;
-        spec[k] *= g;
+        inv.process(&mut out, &mut y)
+            .expect("buffer lengths match the plan");
+        let scale = 1.0 / l as f64;
+        y.truncate(n);
+        // The extension's half is not kept with the output.
+        y.shrink_to_fit();
+        y.iter_mut().for_each(|v| *v *= scale);
+        outs.push((y, df));
     }
-    // realfft's inverse needs real DC and Nyquist bins; the gain is real.
-    spec[0].im = 0.0;
-    if let Some(last) = spec.last_mut() {
-        *last = Complex::new(last.re, 0.0);
-    }
-    inv.process(&mut spec, &mut buf)
-        .expect("buffer lengths match the plan");
-    let scale = 1.0 / l as f64;
-    buf.truncate(n);
-    // The extension's half is not kept with the output.
-    buf.shrink_to_fit();
-    buf.iter_mut().for_each(|v| *v *= scale);
-    (buf, df)
+    outs
 }

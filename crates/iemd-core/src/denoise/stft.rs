@@ -73,11 +73,11 @@ fn reflect(i: i64, n: i64) -> usize {
     (if r < n { r } else { p - 1 - r }) as usize
 }
 
-/// The gated estimate of `x` (at `noise.fs`) with windows of `l` samples; `x`
-/// itself when the record is shorter than two windows. Also its degrees of
-/// freedom, the trace of the gains applied as fixed: frame t maps its input
-/// by IFFT diag(g_t) FFT diag(w), whose diagonal is w_j mean_f g_{t,f} (a
-/// circulant's diagonal is the mean of its spectrum, over all L bins), so
+/// The gated estimate of `x` (at `noise.fs`) with windows of `l` samples;
+/// `x` itself when the record is shorter than two windows. Also its degrees
+/// of freedom, the trace of the gains applied as fixed: frame t maps its
+/// input by IFFT diag(g_t) FFT diag(w), whose diagonal is w_j mean_f g_{t,f}
+/// (a circulant's diagonal is the mean of its spectrum, over all L bins), so
 /// the trace over the record is sum_t mean_f g_{t,f} sum_j w_j / 2, j over
 /// the frame's samples inside the record (the overlap-add divides by 2).
 pub fn gate(
@@ -86,9 +86,24 @@ pub fn gate(
     l: usize,
     planner: &mut RealFftPlanner<f64>,
 ) -> (Vec<f64>, f64) {
+    gate_levels(x, &[*noise], l, planner)
+        .pop()
+        .expect("one output per level")
+}
+
+/// [`gate`] at each of several noise levels, with one forward transform
+/// per frame for all of them (the transform and the smoothed power do not
+/// depend on the level): output i is what [`gate`] gives at `noises[i]`,
+/// bit for bit.
+pub fn gate_levels(
+    x: &[f64],
+    noises: &[Noise],
+    l: usize,
+    planner: &mut RealFftPlanner<f64>,
+) -> Vec<(Vec<f64>, f64)> {
     let n = x.len();
     if n < 2 * l || l < 8 {
-        return (x.to_vec(), n as f64);
+        return noises.iter().map(|_| (x.to_vec(), n as f64)).collect();
     }
     let hop = l / 4;
     let pad = l;
@@ -105,8 +120,13 @@ pub fn gate(
     let t: Vec<f64> = (0..bins)
         .map(|k| thresholds.get_f(nu, frames * octave_size(k)))
         .collect();
-    let noise_bin: Vec<f64> = (0..bins)
-        .map(|k| s2 * noise.density(k as f64 * noise.fs / l as f64, noise.fs / l as f64))
+    let noise_bins: Vec<Vec<f64>> = noises
+        .iter()
+        .map(|noise| {
+            (0..bins)
+                .map(|k| s2 * noise.density(k as f64 * noise.fs / l as f64, noise.fs / l as f64))
+                .collect()
+        })
         .collect();
     let fwd = planner.plan_fft_forward(l);
     let inv = planner.plan_fft_inverse(l);
@@ -130,8 +150,9 @@ pub fn gate(
             *b = (ka..=kb).map(p).sum();
         }
     };
-    let mut out = vec![0.0; padded_len];
+    let mut outs = vec![vec![0.0; padded_len]; noises.len()];
     let mut frame_out = inv.make_output_vec();
+    let mut gated = fwd.make_output_vec();
     transform(0, &mut spec[0], &mut band[0]);
     let mut gains = vec![0.0; bins];
     gains[0] = 1.0;
@@ -141,7 +162,8 @@ pub fn gate(
         let b = (pad + n).saturating_sub(s).min(l);
         w[a.min(b)..b].iter().sum()
     };
-    let mut df = 0.0;
+    let mut dfs = vec![0.0; noises.len()];
+    let mut power = vec![0.0; bins];
     for f in 0..frames {
         if f + 1 < frames {
             let next = (f + 1) % 3;
@@ -150,40 +172,50 @@ pub fn gate(
         let lo = f.saturating_sub(1);
         let hi = (f + 1).min(frames - 1);
         let rows = (hi - lo + 1) as f64;
-        for k in 1..bins {
+        for (k, pk) in power.iter_mut().enumerate().skip(1) {
             let width = ((k + 1).min(bins - 1) - (k - 1).max(1) + 1) as f64;
             let sum: f64 = (lo..=hi).map(|g| band[g % 3][k]).sum();
-            let pk = sum / (rows * width);
-            let e = noise_bin[k];
-            gains[k] = if pk > t[k] * e { 1.0 - e / pk } else { 0.0 };
+            *pk = sum / (rows * width);
         }
-        // Mean gain over all L bins: 0 and (L even) L/2 once, the others twice.
-        let twice: f64 = gains[1..bins - 1 + (l % 2)].iter().sum();
-        let last = if l.is_multiple_of(2) {
-            gains[bins - 1]
-        } else {
-            0.0
-        };
-        df += (gains[0] + 2.0 * twice + last) / l as f64 * inside(f * hop) / 2.0;
-        // Frame f's spectrum is not read again (its band sums are kept apart):
-        // gated and inverted in place.
-        let y = &mut spec[f % 3];
-        y.iter_mut().zip(&gains).for_each(|(c, g)| *c *= g);
-        y[0].im = 0.0;
-        if l.is_multiple_of(2) {
-            y[bins - 1].im = 0.0;
+        for ((noise_bin, out), df) in noise_bins.iter().zip(&mut outs).zip(&mut dfs) {
+            for k in 1..bins {
+                let (pk, e) = (power[k], noise_bin[k]);
+                gains[k] = if pk > t[k] * e { 1.0 - e / pk } else { 0.0 };
+            }
+            // Mean gain over all L bins: 0 and (L even) L/2 once, the others twice.
+            let twice: f64 = gains[1..bins - 1 + (l % 2)].iter().sum();
+            let last = if l.is_multiple_of(2) {
+                gains[bins - 1]
+            } else {
+                0.0
+            };
+            *df += (gains[0] + 2.0 * twice + last) / l as f64 * inside(f * hop) / 2.0;
+            // Frame f's spectrum is read again only by the other levels (its
+            // band sums are kept apart): gated into a copy and inverted.
+            gated
+                .iter_mut()
+                .zip(&spec[f % 3])
+                .zip(&gains)
+                .for_each(|((o, c), g)| *o = c * g);
+            gated[0].im = 0.0;
+            if l.is_multiple_of(2) {
+                gated[bins - 1].im = 0.0;
+            }
+            inv.process(&mut gated, &mut frame_out)
+                .expect("buffer lengths match the plan");
+            let s = f * hop;
+            out[s..s + l]
+                .iter_mut()
+                .zip(&frame_out)
+                .for_each(|(o, v)| *o += v);
         }
-        inv.process(y, &mut frame_out)
-            .expect("buffer lengths match the plan");
-        let s = f * hop;
-        out[s..s + l]
-            .iter_mut()
-            .zip(&frame_out)
-            .for_each(|(o, v)| *o += v);
     }
     // Inverse FFT scale 1/L, window sum 2.
     let scale = 1.0 / (2.0 * l as f64);
-    (out[pad..pad + n].iter().map(|v| v * scale).collect(), df)
+    outs.into_iter()
+        .zip(dfs)
+        .map(|(out, df)| (out[pad..pad + n].iter().map(|v| v * scale).collect(), df))
+        .collect()
 }
 
 #[cfg(test)]
