@@ -804,39 +804,78 @@ impl Whittle {
         self.weight * self.len as f64
     }
 
-    /// The bins are taken [`LN_CHUNK`] at a time: A(e^{-iw}) = 1 - sum phi_j
-    /// e^{-i w j} of the chunk's bins side by side (the powers by rotation:
-    /// eight independent chains the processor overlaps, where one bin at a
-    /// time waited on each multiplication), and the sum of ln S(w_k) as the
-    /// logarithm of the chunk's product (one `ln` per chunk: per bin, `ln`
-    /// took more than half of an evaluation under `perf`), one `ln` per bin
-    /// where the product leaves the normal range. Together: a stream at
-    /// 100 Hz, whose time is mostly fits, went from 2.2e5 to 4.1e5 samples/s.
+    /// The bins are taken [`LN_CHUNK`] at a time, side by side (independent
+    /// chains the processor overlaps, where one bin at a time waited on each
+    /// multiplication). |A(e^{-iw})|^2, A = 1 - sum phi_j e^{-i w j}, is the
+    /// cosine series c_0 + 2 sum_{j=1..p} c_j cos(j w), c_j the
+    /// autocorrelation of (1, -phi_1, .., -phi_p), a Chebyshev series in x =
+    /// cos w: Clenshaw's recurrence b_j = d_j + 2 x b_{j+1} - b_{j+2} (d_0 =
+    /// c_0, d_j = 2 c_j), |A|^2 = d_0 + x b_1 - b_2, one real multiply-add
+    /// per power where the powers of e^{-iw} by rotation took four
+    /// multiplications and two sums (under callgrind, the 510 evaluations of
+    /// a default denoise of a 1 h record: 0.94e9 instructions by rotation,
+    /// 0.66e9 so; the divisions and the sums per bin stay). The series
+    /// cancels to a small difference next to a pole on the unit circle, so a
+    /// bin where it falls below [`CANCELLATION`] c_0 is evaluated again by
+    /// rotation. The sum of ln S(w_k) is the logarithm of the chunk's product
+    /// (one `ln` per chunk: per bin, `ln` took more than half of an
+    /// evaluation under `perf`), one `ln` per bin where the product leaves
+    /// the normal range. (The chunks and the one `ln` took a stream at 100
+    /// Hz, whose time is mostly fits, from 2.2e5 to 4.1e5 samples/s.)
     fn loglik(&self, ar: &ArModel, r: f64) -> f64 {
+        let p = ar.phi.len();
+        let a = |j: usize| if j == 0 { 1.0 } else { -ar.phi[j - 1] };
+        let d: Vec<f64> = (0..=p)
+            .map(|j| {
+                let c: f64 = (0..=p - j).map(|i| a(i) * a(i + j)).sum();
+                if j == 0 { c } else { 2.0 * c }
+            })
+            .collect();
+        let floor = CANCELLATION * d[0];
         let (mut sum, mut fit) = (0.0, 0.0);
         for chunk in self.bins.chunks(LN_CHUNK) {
-            let (mut c, mut s, mut i) = ([1.0; LN_CHUNK], [0.0; LN_CHUNK], [0.0; LN_CHUNK]);
-            for (m, &(cm, sm, im)) in chunk.iter().enumerate() {
-                (c[m], s[m], i[m]) = (cm, sm, im);
+            let (mut x, mut i) = ([0.0; LN_CHUNK], [0.0; LN_CHUNK]);
+            for (m, &(cm, _, im)) in chunk.iter().enumerate() {
+                (x[m], i[m]) = (cm, im);
             }
-            let (mut zr, mut zi) = ([1.0; LN_CHUNK], [0.0; LN_CHUNK]);
-            let (mut ar_re, mut ar_im) = ([1.0; LN_CHUNK], [0.0; LN_CHUNK]);
-            for &phi in &ar.phi {
+            let (mut b1, mut b2) = ([0.0; LN_CHUNK], [0.0; LN_CHUNK]);
+            for &dj in d[1..].iter().rev() {
                 for m in 0..LN_CHUNK {
-                    (zr[m], zi[m]) = (zr[m] * c[m] + zi[m] * s[m], zi[m] * c[m] - zr[m] * s[m]);
-                    ar_re[m] -= phi * zr[m];
-                    ar_im[m] -= phi * zi[m];
+                    let b0 = dj + 2.0 * x[m] * b1[m] - b2[m];
+                    (b2[m], b1[m]) = (b1[m], b0);
                 }
             }
             let mut spec = [1.0; LN_CHUNK];
-            for m in 0..chunk.len() {
-                spec[m] = ar.sigma2 / (ar_re[m] * ar_re[m] + ar_im[m] * ar_im[m]) + r;
+            for (m, &(c, s, _)) in chunk.iter().enumerate() {
+                let mut a2 = d[0] + x[m] * b1[m] - b2[m];
+                if !(a2 > floor) {
+                    a2 = by_rotation(&ar.phi, c, s);
+                }
+                spec[m] = ar.sigma2 / a2 + r;
                 fit += i[m] / spec[m];
             }
             sum += sum_ln(&spec);
         }
         -self.weight * (sum + fit)
     }
+}
+
+/// Below this share of c_0 the cosine series of |A|^2 in [`Whittle::loglik`]
+/// has lost too many digits to cancellation, and the bin is evaluated by
+/// rotation ([`by_rotation`]).
+const CANCELLATION: f64 = 1e-6;
+
+/// |1 - sum_j phi_j e^{-i w j}|^2 from the powers of e^{-iw} = c - i s by
+/// rotation.
+fn by_rotation(phi: &[f64], c: f64, s: f64) -> f64 {
+    let (mut zr, mut zi) = (1.0, 0.0);
+    let (mut re, mut im) = (1.0, 0.0);
+    for &ph in phi {
+        (zr, zi) = (zr * c + zi * s, zi * c - zr * s);
+        re -= ph * zr;
+        im -= ph * zi;
+    }
+    re * re + im * im
 }
 
 /// Bins per `ln` call in [`Whittle::loglik`]: a product of 8 spectral values
@@ -1203,10 +1242,12 @@ mod tests {
             .collect()
     }
 
-    /// The chunked evaluation (one `ln` per chunk of bins, the bins' rotations
-    /// side by side) is the plain per-bin sum, to rounding, for a smooth and
-    /// a sharply peaked model, with a bin count that leaves a partial chunk,
-    /// and for a spectrum whose chunk products underflow (the per-bin fallback).
+    /// The chunked evaluation (one `ln` per chunk of bins, the cosine series
+    /// of the bins side by side) is the plain per-bin sum, to rounding, for a
+    /// smooth and a sharply peaked model, with a bin count that leaves a
+    /// partial chunk, for a spectrum whose chunk products underflow (the
+    /// per-bin fallback), and for a pole next to the unit circle on a bin
+    /// (where the series cancels: those bins by rotation).
     #[test]
     fn chunked_whittle_is_the_per_bin_sum() {
         let y = wavy(1001, 0.37, 97);
@@ -1248,6 +1289,18 @@ mod tests {
                     sigma2: 1e-80,
                 },
                 1e-60,
+            ),
+            // A pole 1e-6 inside the unit circle at bin 59's frequency: the
+            // cosine series cancels there (the bins by rotation instead).
+            (
+                ArModel {
+                    phi: vec![
+                        2.0 * (1.0 - 1e-6) * (2.0 * std::f64::consts::PI * 59.0 / 1001.0).cos(),
+                        -(1.0 - 1e-6) * (1.0 - 1e-6),
+                    ],
+                    sigma2: 1e-4,
+                },
+                0.5,
             ),
         ];
         for (ar, r) in &models {

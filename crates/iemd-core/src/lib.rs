@@ -21,6 +21,7 @@ pub mod config;
 pub mod denoise;
 pub mod emd;
 pub mod error;
+pub mod fft;
 pub mod gaps;
 pub mod ins;
 pub mod kalman;

@@ -124,7 +124,7 @@
 //! folds (and, in the parent, the record's decomposition) may run on
 //! different threads, with the same result.
 
-use realfft::RealFftPlanner;
+use crate::fft::Plans;
 use rustfft::num_complex::Complex;
 
 use crate::config::Config;
@@ -354,16 +354,11 @@ fn whole(inp: &Inputs, y: Vec<f64>, df: f64, class: Class) -> Applied {
 /// levels of `cands`, all of that kind, at once ([`spectral::gate_levels`],
 /// [`stft::gate_levels`]: one forward transform for all), in their order:
 /// the same outputs as one [`apply`] each.
-fn apply_levels(
-    kind: Kind,
-    cands: &[Cand],
-    inp: &Inputs,
-    planner: &mut RealFftPlanner<f64>,
-) -> Vec<Applied> {
+fn apply_levels(kind: Kind, cands: &[Cand], inp: &Inputs, plans: &Plans) -> Vec<Applied> {
     let noises: Vec<Noise> = cands.iter().map(|&c| noise_of(c, inp)).collect();
     let outs = match kind {
-        Kind::Spectral(h) => spectral::gate_levels(inp.x, &noises, h, planner),
-        Kind::Stft(l) => stft::gate_levels(inp.x, &noises, l, planner),
+        Kind::Spectral(h) => spectral::gate_levels(inp.x, &noises, h, plans),
+        Kind::Stft(l) => stft::gate_levels(inp.x, &noises, l, plans),
         _ => unreachable!("only the gates share their transforms"),
     };
     outs.into_iter()
@@ -371,12 +366,7 @@ fn apply_levels(
         .collect()
 }
 
-pub(crate) fn apply(
-    c: Cand,
-    inp: &Inputs,
-    cfg: &Config,
-    planner: &mut RealFftPlanner<f64>,
-) -> Result<Applied, Error> {
+pub(crate) fn apply(c: Cand, inp: &Inputs, cfg: &Config, plans: &Plans) -> Result<Applied, Error> {
     let dc = &cfg.denoise;
     let n_imfs = inp.d.n_imfs();
     let n = inp.x.len() as f64;
@@ -385,12 +375,12 @@ pub(crate) fn apply(
     let whole = |(y, df), class| whole(inp, y, df, class);
     Ok(match c.kind {
         // Whole-signal filters drop no IMF.
-        Kind::Spectral(h) => whole(spectral::gate(inp.x, &noise, h, planner), Class::Signal),
-        Kind::Stft(l) => whole(stft::gate(inp.x, &noise, l, planner), Class::Signal),
+        Kind::Spectral(h) => whole(spectral::gate(inp.x, &noise, h, plans), Class::Signal),
+        Kind::Stft(l) => whole(stft::gate(inp.x, &noise, l, plans), Class::Signal),
         Kind::SlowSpectral(h) => {
             let (mut y, from) = slow_part(inp.d, inp.cal, sigma)?;
             let rest: Vec<f64> = inp.x.iter().zip(&y).map(|(a, b)| a - b).collect();
-            let (fast, fast_df) = spectral::gate(&rest, &noise, h, planner);
+            let (fast, fast_df) = spectral::gate(&rest, &noise, h, plans);
             y.iter_mut().zip(&fast).for_each(|(a, b)| *a += b);
             // The slow IMFs pass their noise whole; the gate, its share of the rest.
             let slow = 1.0 - noise_share(inp.cal, n_imfs, |k| if k < from { 1.0 } else { 0.0 });
@@ -738,7 +728,7 @@ pub(crate) fn pick(
     inp: &Inputs,
     cfg: &Config,
     lean: bool,
-    planner: &mut RealFftPlanner<f64>,
+    plans: &Plans,
 ) -> Result<(Cand, Applied, Vec<Candidate>, Option<f64>), Error> {
     let x = inp.x;
     let cands = candidates(inp.model.is_some());
@@ -758,11 +748,11 @@ pub(crate) fn pick(
     // outside it never returns (in the low-memory way none is kept and the
     // winner is applied again). Outside the low-memory way the candidates
     // are dealt to two threads (alternately, so each gets a like share of
-    // every kind), each with its own planner and its own running band (the
+    // every kind), sharing the call's FFT plans, each with its own running band (the
     // limit over a subset is never below the limit over all, so no output
     // the whole band holds is dropped); each candidate is sequential code,
     // so the risks do not depend on the threads.
-    let stein = |ids: &[usize], planner: &mut RealFftPlanner<f64>| -> Result<Vec<Stein>, Error> {
+    let stein = |ids: &[usize], plans: &Plans| -> Result<Vec<Stein>, Error> {
         let mut out: Vec<Stein> = Vec::with_capacity(ids.len());
         // Outputs of gates computed beside an earlier one of the same kind
         // (its other levels), until their turn.
@@ -783,7 +773,7 @@ pub(crate) fn pick(
                     )
                     .collect();
                 let group: Vec<Cand> = same.iter().map(|&j| cands[j]).collect();
-                let mut outs = apply_levels(cand.kind, &group, inp, planner).into_iter();
+                let mut outs = apply_levels(cand.kind, &group, inp, plans).into_iter();
                 let first = outs.next().expect("one output per level");
                 early.extend(same[1..].iter().copied().zip(outs));
                 first
@@ -791,9 +781,9 @@ pub(crate) fn pick(
                 // In the low-memory way each candidate plans its FFTs afresh: a
                 // plan of the record's length holds twiddles of about its size,
                 // and a planner keeps every plan it made.
-                apply(cand, inp, cfg, &mut RealFftPlanner::new())?
+                apply(cand, inp, cfg, &Plans::new())?
             } else {
-                apply(cand, inp, cfg, planner)?
+                apply(cand, inp, cfg, plans)?
             };
             let blocks = removed_blocks(x, &r.y);
             let removed = blocks.iter().sum();
@@ -823,13 +813,10 @@ pub(crate) fn pick(
     };
     let all: Vec<usize> = (0..cands.len()).collect();
     let steins: Vec<Stein> = if lean {
-        stein(&all, planner)?
+        stein(&all, plans)?
     } else {
         let (even, odd): (Vec<usize>, Vec<usize>) = all.iter().partition(|&&i| i % 2 == 0);
-        let (a, b) = crate::parallel::join(
-            || stein(&even, planner),
-            || stein(&odd, &mut RealFftPlanner::new()),
-        );
+        let (a, b) = crate::parallel::join(|| stein(&even, plans), || stein(&odd, plans));
         let (mut a, mut b) = (a?.into_iter(), b?.into_iter());
         all.iter()
             .map(|&i| if i % 2 == 0 { a.next() } else { b.next() }.expect("one per candidate"))
@@ -858,7 +845,7 @@ pub(crate) fn pick(
     let mut blocks = vec![[0.0; CV_BLOCKS]; cands.len()];
     for (&i, r) in ranked
         .iter()
-        .zip(cross_validate(h, inp, &subset, cfg, lean)?)
+        .zip(cross_validate(h, inp, &subset, cfg, lean, plans)?)
     {
         risks[i] = r.risk;
         blocks[i] = r.blocks;
@@ -879,9 +866,9 @@ pub(crate) fn pick(
     let (cand, r) = match winner {
         Some(i) => match kept[i].take() {
             Some(r) => (cands[i], r),
-            None => (cands[i], apply(cands[i], inp, cfg, planner)?),
+            None => (cands[i], apply(cands[i], inp, cfg, plans)?),
         },
-        None => (raw, apply(raw, inp, cfg, planner)?),
+        None => (raw, apply(raw, inp, cfg, plans)?),
     };
     let list = cands
         .iter()
@@ -915,6 +902,7 @@ fn cross_validate(
     cands: &[Cand],
     cfg: &Config,
     lean: bool,
+    plans: &Plans,
 ) -> Result<Vec<CvRisk>, Error> {
     if cands.is_empty() {
         return Ok(Vec::new());
@@ -923,15 +911,15 @@ fn cross_validate(
     let (r1, r2) = match &h.folds {
         Some([f1, f2]) => {
             let (r1, r2) = crate::parallel::join(
-                || fold_errors(f1, fs / 2.0, cands, cfg, model),
-                || fold_errors(f2, fs / 2.0, cands, cfg, model),
+                || fold_errors(f1, fs / 2.0, cands, cfg, model, plans),
+                || fold_errors(f2, fs / 2.0, cands, cfg, model, plans),
             );
             (r1?, r2?)
         }
         None => {
             let one = |which: usize| -> Result<Vec<Shares>, Error> {
                 let f = fold(x, which, fs, cfg, model, lean)?;
-                fold_errors(&f, fs / 2.0, cands, cfg, model)
+                fold_errors(&f, fs / 2.0, cands, cfg, model, &Plans::new())
             };
             (one(0)?, one(1)?)
         }
@@ -959,6 +947,7 @@ fn fold_errors(
     cands: &[Cand],
     cfg: &Config,
     model: Option<&NoiseModel>,
+    plans: &Plans,
 ) -> Result<Vec<Shares>, Error> {
     let inp = Inputs {
         x: &f.train,
@@ -973,13 +962,12 @@ fn fold_errors(
     // record's fit sees: half its samples, at half the rate.
     let mut half_cfg = cfg.clone();
     half_cfg.denoise.ml_max_samples = (cfg.denoise.ml_max_samples / 2).max(64);
-    let mut real = RealFftPlanner::new();
     let phases = shift_phases(f.train.len(), f.shift);
     cands
         .iter()
         .map(|&c| {
-            let est = apply(c, &inp, &half_cfg, &mut real)?.y;
-            let pred = shift_by(&est, &phases, f.test.len(), &mut real);
+            let est = apply(c, &inp, &half_cfg, plans)?.y;
+            let pred = shift_by(&est, &phases, f.test.len(), plans);
             let m = f.test.len();
             Ok(std::array::from_fn(|k| {
                 let (lo, hi) = (k * m / CV_BLOCKS, (k + 1) * m / CV_BLOCKS);
@@ -997,13 +985,8 @@ fn fold_errors(
 /// its half-sample-symmetric extension (v, reversed v), which has no jump at the
 /// ends. The Nyquist bin, whose phase a half-sample shift leaves undefined, is
 /// dropped. O(M log M).
-pub fn fractional_shift(
-    v: &[f64],
-    shift: f64,
-    len: usize,
-    planner: &mut RealFftPlanner<f64>,
-) -> Vec<f64> {
-    shift_by(v, &shift_phases(v.len(), shift), len, planner)
+pub fn fractional_shift(v: &[f64], shift: f64, len: usize, plans: &Plans) -> Vec<f64> {
+    shift_by(v, &shift_phases(v.len(), shift), len, plans)
 }
 
 /// The phase factors of a shift by `shift` samples of a series of `m`
@@ -1024,15 +1007,10 @@ fn shift_phases(m: usize, shift: f64) -> Vec<Complex<f64>> {
 }
 
 /// [`fractional_shift`] with its phase table ([`shift_phases`]).
-fn shift_by(
-    v: &[f64],
-    phases: &[Complex<f64>],
-    len: usize,
-    planner: &mut RealFftPlanner<f64>,
-) -> Vec<f64> {
+fn shift_by(v: &[f64], phases: &[Complex<f64>], len: usize, plans: &Plans) -> Vec<f64> {
     let l = 2 * v.len();
-    let (mut buf, mut spec) = spectral::symmetric_spectrum(v, planner);
-    let inv = planner.plan_fft_inverse(l);
+    let (mut buf, mut spec) = spectral::symmetric_spectrum(v, plans);
+    let inv = plans.inverse(l);
     // Bins 0..=l/2 of a real series (the others are their conjugates, shifted
     // by the conjugate phase); the DC bin stays real, the Nyquist bin goes.
     let last = spec.len() - 1;

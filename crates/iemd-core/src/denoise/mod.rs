@@ -276,10 +276,10 @@ pub fn candidate_outputs(
         model: model.as_ref(),
         ar: None,
     };
-    let mut planner = realfft::RealFftPlanner::new();
+    let plans = crate::fft::Plans::new();
     choice::candidates(model.is_some())
         .into_iter()
-        .map(|c| Ok((c.name(), choice::apply(c, &inp, cfg, &mut planner)?.y)))
+        .map(|c| Ok((c.name(), choice::apply(c, &inp, cfg, &plans)?.y)))
         .collect()
 }
 
@@ -486,10 +486,10 @@ fn denoise_checked(
                 model,
                 ar: ar.as_ref(),
             };
-            let mut planner = realfft::RealFftPlanner::new();
+            let plans = crate::fft::Plans::new();
             let (cand, r) = match halves {
                 Some(h) => {
-                    let (cand, r, list, drift) = choice::pick(&h, &inp, cfg, lean, &mut planner)?;
+                    let (cand, r, list, drift) = choice::pick(&h, &inp, cfg, lean, &plans)?;
                     report.drift_variance = drift;
                     report.chosen = Some(cand.name());
                     report.candidates = list;
@@ -501,7 +501,7 @@ fn denoise_checked(
                         kind: choice::Kind::Emd,
                         source: Source::Imf1Median,
                     };
-                    (cand, choice::apply(cand, &inp, cfg, &mut planner)?)
+                    (cand, choice::apply(cand, &inp, cfg, &plans)?)
                 }
             };
             report.classes = r.classes;

@@ -34,7 +34,7 @@
 //! steady). Cost: two real FFTs of 2n samples, O(n log n), and O(n) for the
 //! gate.
 
-use realfft::RealFftPlanner;
+use crate::fft::Plans;
 use rustfft::num_complex::Complex;
 
 use super::level::Noise;
@@ -88,11 +88,8 @@ impl Thresholds {
 /// The spectrum (bins 0..=n) of the half-sample symmetric extension (x,
 /// reversed x) of `x`, by a real FFT of length 2n, and a buffer of that
 /// length for the inverse transform.
-pub(crate) fn symmetric_spectrum(
-    x: &[f64],
-    planner: &mut RealFftPlanner<f64>,
-) -> (Vec<f64>, Vec<Complex<f64>>) {
-    let fwd = planner.plan_fft_forward(2 * x.len());
+pub(crate) fn symmetric_spectrum(x: &[f64], plans: &Plans) -> (Vec<f64>, Vec<Complex<f64>>) {
+    let fwd = plans.forward(2 * x.len());
     let mut buf: Vec<f64> = x.iter().chain(x.iter().rev()).copied().collect();
     let mut spec = fwd.make_output_vec();
     fwd.process(&mut buf, &mut spec)
@@ -104,13 +101,8 @@ pub(crate) fn symmetric_spectrum(
 /// half-width `h` bins, and its degrees of freedom sum_k g_k over the DCT
 /// bins k = 0..n-1 (the trace of the gain applied as fixed: the operator is
 /// the DCT-II, the gains, the inverse DCT).
-pub fn gate(
-    x: &[f64],
-    noise: &Noise,
-    h: usize,
-    planner: &mut RealFftPlanner<f64>,
-) -> (Vec<f64>, f64) {
-    gate_levels(x, &[*noise], h, planner)
+pub fn gate(x: &[f64], noise: &Noise, h: usize, plans: &Plans) -> (Vec<f64>, f64) {
+    gate_levels(x, &[*noise], h, plans)
         .pop()
         .expect("one output per level")
 }
@@ -118,16 +110,11 @@ pub fn gate(
 /// [`gate`] at each of several noise levels, with one forward transform and
 /// one smoothed periodogram for all of them: output i is what [`gate`]
 /// gives at `noises[i]`, bit for bit.
-pub fn gate_levels(
-    x: &[f64],
-    noises: &[Noise],
-    h: usize,
-    planner: &mut RealFftPlanner<f64>,
-) -> Vec<(Vec<f64>, f64)> {
+pub fn gate_levels(x: &[f64], noises: &[Noise], h: usize, plans: &Plans) -> Vec<(Vec<f64>, f64)> {
     let n = x.len();
     let l = 2 * n;
-    let (mut buf, spec) = symmetric_spectrum(x, planner);
-    let inv = planner.plan_fft_inverse(l);
+    let (mut buf, spec) = symmetric_spectrum(x, plans);
+    let inv = plans.inverse(l);
     // Bin n is exactly zero for the symmetric extension: the bins tested are 1..n-1.
     let mut thresholds = Thresholds::default();
     // Running sum of the periodogram |X_k|^2 / 2n, for means over the window

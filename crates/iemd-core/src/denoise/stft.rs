@@ -27,7 +27,7 @@
 //! cross-validation picks. Cost: 4 n / L frames of an L-point real FFT each
 //! way, O(n log L); memory three frames of spectra.
 
-use realfft::RealFftPlanner;
+use crate::fft::Plans;
 use rustfft::num_complex::Complex;
 
 use super::level::Noise;
@@ -80,13 +80,8 @@ fn reflect(i: i64, n: i64) -> usize {
 /// (a circulant's diagonal is the mean of its spectrum, over all L bins), so
 /// the trace over the record is sum_t mean_f g_{t,f} sum_j w_j / 2, j over
 /// the frame's samples inside the record (the overlap-add divides by 2).
-pub fn gate(
-    x: &[f64],
-    noise: &Noise,
-    l: usize,
-    planner: &mut RealFftPlanner<f64>,
-) -> (Vec<f64>, f64) {
-    gate_levels(x, &[*noise], l, planner)
+pub fn gate(x: &[f64], noise: &Noise, l: usize, plans: &Plans) -> (Vec<f64>, f64) {
+    gate_levels(x, &[*noise], l, plans)
         .pop()
         .expect("one output per level")
 }
@@ -95,12 +90,7 @@ pub fn gate(
 /// per frame for all of them (the transform and the smoothed power do not
 /// depend on the level): output i is what [`gate`] gives at `noises[i]`,
 /// bit for bit.
-pub fn gate_levels(
-    x: &[f64],
-    noises: &[Noise],
-    l: usize,
-    planner: &mut RealFftPlanner<f64>,
-) -> Vec<(Vec<f64>, f64)> {
+pub fn gate_levels(x: &[f64], noises: &[Noise], l: usize, plans: &Plans) -> Vec<(Vec<f64>, f64)> {
     let n = x.len();
     if n < 2 * l || l < 8 {
         return noises.iter().map(|_| (x.to_vec(), n as f64)).collect();
@@ -128,8 +118,8 @@ pub fn gate_levels(
                 .collect()
         })
         .collect();
-    let fwd = planner.plan_fft_forward(l);
-    let inv = planner.plan_fft_inverse(l);
+    let fwd = plans.forward(l);
+    let inv = plans.inverse(l);
     let mut seg = fwd.make_input_vec();
     // Ring of three frames' spectra and band sums: t-1, t, t+1.
     let mut spec: Vec<Vec<Complex<f64>>> = (0..3).map(|_| fwd.make_output_vec()).collect();
@@ -231,9 +221,9 @@ mod tests {
             model: None,
             fs: 100.0,
         };
-        let mut planner = RealFftPlanner::new();
+        let plans = Plans::new();
         for l in WINDOWS {
-            let (y, df) = gate(&x, &noise, l, &mut planner);
+            let (y, df) = gate(&x, &noise, l, &plans);
             // Gain 1 everywhere: the identity, n degrees of freedom.
             assert!(
                 (df - x.len() as f64).abs() < 1e-6 * x.len() as f64,

@@ -164,7 +164,7 @@ fn half_sample_shift_of_a_smooth_signal() {
         (2.0 * PI * 3.0 * t / m as f64).sin() + 0.5 * (2.0 * PI * 7.0 * t / m as f64).cos()
     };
     let v: Vec<f64> = (0..m).map(|i| f(i as f64)).collect();
-    let s = fractional_shift(&v, 0.5, m - 1, &mut realfft::RealFftPlanner::new());
+    let s = fractional_shift(&v, 0.5, m - 1, &crate::fft::Plans::new());
     // Away from the ends the band-limited shift is accurate.
     for i in 20..m - 20 {
         assert!(
@@ -560,7 +560,7 @@ fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
         model: None,
         ar: None,
     };
-    let mut planner = realfft::RealFftPlanner::new();
+    let plans = crate::fft::Plans::new();
     let se = sd * sd * (2.0 / n as f64).sqrt();
     let mut checked = 0;
     for cand in choice::candidates(false) {
@@ -573,7 +573,7 @@ fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
         {
             continue;
         }
-        let r = choice::apply(cand, &inp, &cfg, &mut planner).unwrap();
+        let r = choice::apply(cand, &inp, &cfg, &plans).unwrap();
         let y = &outs.iter().find(|(k, _)| *k == name).unwrap().1;
         assert_eq!(
             &r.y, y,
@@ -660,10 +660,10 @@ fn the_spectral_gate_passes_a_tone_and_not_chance_peaks() {
         model: None,
         fs,
     };
-    let mut planner = realfft::RealFftPlanner::new();
+    let plans = crate::fft::Plans::new();
     for h in choice::SPECTRAL_HALF_WIDTHS {
         // Pure noise: almost nothing passes (the output is about the mean).
-        let (y, _) = spectral::gate(&white, &noise_only, h, &mut planner);
+        let (y, _) = spectral::gate(&white, &noise_only, h, &plans);
         let m = model::mean(&white);
         let left = rmse(&y, &vec![m; n]);
         assert!(left < 0.05, "h {h}: {left}");
@@ -672,7 +672,7 @@ fn the_spectral_gate_passes_a_tone_and_not_chance_peaks() {
             .map(|i| 3.0 * (2.0 * PI * 1.3 * i as f64 / fs).sin())
             .collect();
         let x: Vec<f64> = tone.iter().zip(&white).map(|(a, b)| a + b).collect();
-        let (y, _) = spectral::gate(&x, &noise_only, h, &mut planner);
+        let (y, _) = spectral::gate(&x, &noise_only, h, &plans);
         assert!(rmse(&y, &tone) < 0.2, "h {h}: {}", rmse(&y, &tone));
     }
 }
