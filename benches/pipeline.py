@@ -5,12 +5,14 @@ default) and times, on one axis, each best of ``--repeat`` runs:
 
   emd        ``iemd.decompose``: one EMD of the record (the unit)
   scheme     ``iemd.denoise`` for each scheme (``--schemes``)
-  record     every ``iemd`` candidate applied to the record once, with the
-             record's EMD, levels and calibration (``_iemd.candidate_outputs``):
-             what the default spends beside its cross-validation
-  cv         the default minus ``record``: the cross-validation's share (two
-             half-length EMDs, which run beside the record's EMD on a second
-             core, and the band's candidates on each half)
+  record     every ``iemd`` candidate applied to the record once, one after
+             another on one thread, with the record's EMD, levels and
+             calibration (``_iemd.candidate_outputs``): the default's work on
+             the record without its cross-validation (two half-length EMDs and
+             the band's candidates on each half) and without its second core
+             (the default runs the record's AR fit and the halves beside the
+             record's EMD, and deals the candidates to two threads, so it can
+             take less time than this)
 
 and then the default on all three axes at once (axes in parallel). Printed:
 seconds and the ratio to one EMD. Target (issue "Speed"): the default at
@@ -44,24 +46,20 @@ def main() -> None:
     print(f"{x.shape[0]} samples x {x.shape[1]} axes at 100 Hz, {os.cpu_count()} CPUs; "
           f"best of {args.repeat}")
     t_emd, (imfs, _) = best_of(args.repeat, lambda: iemd.decompose(x0))
-    print(f"{'one EMD (1 axis)':34s} {t_emd:7.2f} s   1.00 EMD   ({imfs.shape[0]} IMFs)")
+    print(f"{'one EMD (1 axis)':40s} {t_emd:7.2f} s   1.00 EMD   ({imfs.shape[0]} IMFs)")
     cfg = _iemd.default_config_json()
     t_rec, _ = best_of(args.repeat, lambda: _iemd.candidate_outputs(x0, 100.0, cfg))
-    print(f"{'record: EMD + every candidate':34s} {t_rec:7.2f} s   {t_rec / t_emd:4.2f} EMD")
+    print(f"{'record: EMD + every candidate, 1 thread':40s} {t_rec:7.2f} s   {t_rec / t_emd:4.2f} EMD")
     for scheme in args.schemes.split(","):
         t1, r = best_of(args.repeat, lambda: iemd.iemd(x0, fs=100.0, scheme=scheme))
         rmse = float(np.sqrt(np.mean((r.denoised - truth[:, 0]) ** 2)))
         extra = f", chose {r.chosen}" if scheme == "iemd" else ""
-        print(f"{'scheme ' + scheme + ' (1 axis)':34s} {t1:7.2f} s   {t1 / t_emd:4.2f} EMD   "
+        print(f"{'scheme ' + scheme + ' (1 axis)':40s} {t1:7.2f} s   {t1 / t_emd:4.2f} EMD   "
               f"RMSE {rmse:.4f}{extra}")
-        if scheme == "iemd":
-            cv = t1 - t_rec
-            print(f"{'  of which beside the record':34s} {cv:7.2f} s   {cv / t_emd:4.2f} EMD   "
-                  "(cross-validation of the band not hidden by the second core)")
     for scheme in args.schemes.split(","):
         t3, y = best_of(1, lambda: iemd.denoise(x, fs=100.0, scheme=scheme))
         rmse = np.sqrt(np.mean((y - truth) ** 2, axis=0))
-        print(f"{'scheme ' + scheme + ' (3 axes at once)':34s} {t3:7.2f} s   "
+        print(f"{'scheme ' + scheme + ' (3 axes at once)':40s} {t3:7.2f} s   "
               f"{t3 / t_emd:4.2f} EMD of one axis; RMSE x,y,z "
               + ", ".join(f"{v:.4f}" for v in rmse))
 

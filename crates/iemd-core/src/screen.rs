@@ -26,7 +26,7 @@
 //!   the ACF itself is formed (forward and inverse FFT). L is the smallest even
 //!   5-smooth length >= 2N - 1. Cost O(N log N) per IMF.
 
-use realfft::RealFftPlanner;
+use crate::fft::Plans;
 use rustfft::{FftPlanner, num_complex::Complex};
 use serde::{Deserialize, Serialize};
 
@@ -80,13 +80,31 @@ type Visit<'v> = &'v mut dyn FnMut(usize, &[f64]);
 
 /// Screens the IMFs of `x`.
 pub fn screen(x: &[f64], imfs: &[Vec<f64>], cfg: &ScreenConfig) -> Screening {
-    screen_each(x, imfs.len(), &in_memory(imfs), cfg).expect("IMFs in memory cannot fail to read")
+    screen_each(x, imfs.len(), &in_memory(imfs), cfg, &Plans::new())
+        .expect("IMFs in memory cannot fail to read")
 }
 
 /// [`screen`] of IMFs in an [`ImfStore`] (read twice); errors only when the
 /// store's temporary file cannot be read.
 pub fn screen_stored(x: &[f64], imfs: &ImfStore, cfg: &ScreenConfig) -> Result<Screening, Error> {
-    screen_each(x, imfs.len(), &|f| imfs.for_each(|i, v| f(i, v)), cfg)
+    screen_stored_with(x, imfs, cfg, &Plans::new())
+}
+
+/// [`screen_stored`] with the FFT plans of the caller (a denoising call's,
+/// [`crate::fft`]).
+pub(crate) fn screen_stored_with(
+    x: &[f64],
+    imfs: &ImfStore,
+    cfg: &ScreenConfig,
+    plans: &Plans,
+) -> Result<Screening, Error> {
+    screen_each(
+        x,
+        imfs.len(),
+        &|f| imfs.for_each(|i, v| f(i, v)),
+        cfg,
+        plans,
+    )
 }
 
 fn in_memory(imfs: &[Vec<f64>]) -> impl Fn(Visit) -> Result<(), Error> + '_ {
@@ -101,6 +119,7 @@ fn screen_each(
     n_imfs: usize,
     each: Each,
     cfg: &ScreenConfig,
+    plans: &Plans,
 ) -> Result<Screening, Error> {
     let n = x.len();
     let m = x.iter().sum::<f64>() / n.max(1) as f64;
@@ -111,9 +130,8 @@ fn screen_each(
         .acf_max_lag
         .unwrap_or(usize::MAX)
         .min(n.saturating_sub(1));
-    let mut planner = RealFftPlanner::new();
     let mut acf_variance = Vec::with_capacity(n_imfs);
-    each(&mut |_, imf| acf_variance.push(acf_variance_of(imf, acf_lags, &mut planner)))?;
+    each(&mut |_, imf| acf_variance.push(acf_variance_of(imf, acf_lags, plans)))?;
     let k = acf_variance
         .iter()
         .rposition(|&v| v < cfg.acf_threshold)
@@ -297,11 +315,11 @@ fn fft_len(min: usize) -> usize {
 
 /// The power spectrum |X_f|^2, f = 0..=L/2, of the centred `x` zero-padded to
 /// L = [`fft_len`](2N - 1), and L.
-fn power_spectrum(x: &[f64], planner: &mut RealFftPlanner<f64>) -> (Vec<f64>, usize) {
+fn power_spectrum(x: &[f64], plans: &Plans) -> (Vec<f64>, usize) {
     let n = x.len();
     let m = x.iter().sum::<f64>() / n.max(1) as f64;
     let l = fft_len(2 * n.max(1) - 1);
-    let fwd = planner.plan_fft_forward(l);
+    let fwd = plans.forward(l);
     let mut a = fwd.make_input_vec();
     // The ACF does not depend on the scale: dividing by the largest deviation
     // keeps the squared (and, for the variance, fourth-power) spectrum from
@@ -316,10 +334,10 @@ fn power_spectrum(x: &[f64], planner: &mut RealFftPlanner<f64>) -> (Vec<f64>, us
 }
 
 /// Biased normalised ACF rho(0..=maxlag) by FFT. O(N log N).
-pub fn acf(x: &[f64], maxlag: usize, planner: &mut RealFftPlanner<f64>) -> Vec<f64> {
+pub fn acf(x: &[f64], maxlag: usize, plans: &Plans) -> Vec<f64> {
     let n = x.len();
-    let (power, l) = power_spectrum(x, planner);
-    let inv = planner.plan_fft_inverse(l);
+    let (power, l) = power_spectrum(x, plans);
+    let inv = plans.inverse(l);
     let mut spec: Vec<Complex<f64>> = power.iter().map(|&p| Complex::new(p, 0.0)).collect();
     let mut c = inv.make_output_vec();
     inv.process(&mut spec, &mut c)
@@ -340,19 +358,19 @@ pub fn acf(x: &[f64], maxlag: usize, planner: &mut RealFftPlanner<f64>) -> Vec<f
 
 /// Variance of rho(1..=maxlag) (population variance about its mean): over all
 /// lags by Parseval (module doc), else from the ACF itself.
-fn acf_variance_of(x: &[f64], maxlag: usize, planner: &mut RealFftPlanner<f64>) -> f64 {
+fn acf_variance_of(x: &[f64], maxlag: usize, plans: &Plans) -> f64 {
     let n = x.len();
     let maxlag = maxlag.min(n.saturating_sub(1));
     if maxlag == 0 {
         return 0.0;
     }
     if maxlag < n - 1 {
-        let r = acf(x, maxlag, planner);
+        let r = acf(x, maxlag, plans);
         let v = &r[1..];
         let m = v.iter().sum::<f64>() / v.len() as f64;
         return v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / v.len() as f64;
     }
-    let (power, l) = power_spectrum(x, planner);
+    let (power, l) = power_spectrum(x, plans);
     // c_0 = (1/L) sum_f |X_f|^2 and (1/L) sum_f |X_f|^4 over the full spectrum:
     // the bins 1..L/2 - 1 stand for two each (real input), 0 and L/2 for one.
     let (mut s2, mut s4) = (0.0, 0.0);
@@ -408,7 +426,7 @@ mod tests {
         let x: Vec<f64> = (0..300)
             .map(|i| ((i * 31 % 17) as f64).sin() + 0.01 * i as f64)
             .collect();
-        let r = acf(&x, 20, &mut RealFftPlanner::new());
+        let r = acf(&x, 20, &Plans::new());
         let m = x.iter().sum::<f64>() / 300.0;
         let c = |k: usize| {
             (0..300 - k)
@@ -424,7 +442,7 @@ mod tests {
     fn acf_variance_over_all_lags_matches_the_acf() {
         // The Parseval form (all lags) against the variance of the ACF itself,
         // on noise, a tone, and odd and even lengths.
-        let mut planner = RealFftPlanner::new();
+        let plans = Plans::new();
         for n in [2usize, 3, 17, 300, 1001] {
             for tone in [false, true] {
                 let x: Vec<f64> = (0..n)
@@ -437,19 +455,19 @@ mod tests {
                         }
                     })
                     .collect();
-                let r = acf(&x, n - 1, &mut planner);
+                let r = acf(&x, n - 1, &plans);
                 let v = &r[1..];
                 let m = v.iter().sum::<f64>() / v.len() as f64;
                 let direct = v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / v.len() as f64;
-                let fast = acf_variance_of(&x, n - 1, &mut planner);
+                let fast = acf_variance_of(&x, n - 1, &plans);
                 assert!(
                     (fast - direct).abs() <= 1e-12 * direct.max(1e-3),
                     "n {n}, tone {tone}: {fast} vs {direct}"
                 );
             }
         }
-        assert_eq!(acf_variance_of(&[1.0], 0, &mut planner), 0.0);
-        assert_eq!(acf_variance_of(&[2.0; 50], 49, &mut planner), 0.0);
+        assert_eq!(acf_variance_of(&[1.0], 0, &plans), 0.0);
+        assert_eq!(acf_variance_of(&[2.0; 50], 49, &plans), 0.0);
     }
 
     #[test]

@@ -104,6 +104,7 @@ use crate::config::{Config, Scheme};
 use crate::emd::store::StoredDecomposition;
 use crate::emd::{ImfDiagnostics, decompose_stored};
 use crate::error::Error;
+use crate::fft::Plans;
 use crate::gaps::Gap;
 use crate::kalman::NoiseFit;
 use crate::model::{ArModel, Checks, Family, Whiteness};
@@ -111,7 +112,7 @@ use std::sync::Arc;
 
 use crate::noise::{Calibration, calibration};
 use crate::noise_model::{NoiseModel, per_axis};
-use crate::screen::{Class, Screening, screen_stored};
+use crate::screen::{Class, Screening, screen_stored_with};
 
 pub use choice::fractional_shift;
 use level::{NoiseEstimates, NoiseLevel, Source};
@@ -265,7 +266,8 @@ pub fn candidate_outputs(
     cfg.validate()?;
     let model = models_of(cfg, 1)?.remove(0);
     let lean = low_memory(x.len(), cfg);
-    let (d, _) = decompose_and_screen(x, cfg, lean)?;
+    let plans = Plans::new();
+    let (d, _) = decompose_and_screen(x, cfg, lean, &plans)?;
     let (cal, levels) = record_levels(&d, cfg, model.as_ref(), fs)?;
     let inp = choice::Inputs {
         x,
@@ -276,7 +278,6 @@ pub fn candidate_outputs(
         model: model.as_ref(),
         ar: None,
     };
-    let plans = crate::fft::Plans::new();
     choice::candidates(model.is_some())
         .into_iter()
         .map(|c| Ok((c.name(), choice::apply(c, &inp, cfg, &plans)?.y)))
@@ -347,9 +348,10 @@ fn decompose_and_screen(
     x: &[f64],
     cfg: &Config,
     lean: bool,
+    plans: &Plans,
 ) -> Result<(StoredDecomposition, Screening), Error> {
     let d = decompose_stored(x, &cfg.emd, imf_budget(x.len(), lean))?;
-    let s = screen_stored(x, &d.imfs, &cfg.screen)?;
+    let s = screen_stored_with(x, &d.imfs, &cfg.screen, plans)?;
     Ok((d, s))
 }
 
@@ -417,12 +419,19 @@ fn denoise_checked(
 ) -> Result<Denoised, Error> {
     let dc = &cfg.denoise;
     let lean = low_memory(x.len(), cfg);
+    let plans = Plans::new();
     // The decomposition and screening of the record, and beside them what does
     // not need them (the whole-signal AR fit: scheme `ar`, and the `ar_rts`
     // candidate of `iemd`; the cross-validation's halves).
     let (record, side) = crate::parallel::join_if(
         !lean,
-        || decompose_and_screen(x, cfg, lean),
+        // The call's FFT plans, shared by the screening and the candidates;
+        // in the low-memory way the screening's are its own, dropped after it
+        // (a plan of the record's length holds twiddles of about its size).
+        || {
+            let own = lean.then(Plans::new);
+            decompose_and_screen(x, cfg, lean, own.as_ref().unwrap_or(&plans))
+        },
         || match dc.scheme {
             Scheme::Ar => Ok(Side::Ar(schemes::ar_scheme(x, dc))),
             Scheme::Iemd => {
@@ -486,7 +495,6 @@ fn denoise_checked(
                 model,
                 ar: ar.as_ref(),
             };
-            let plans = crate::fft::Plans::new();
             let (cand, r) = match halves {
                 Some(h) => {
                     let (cand, r, list, drift) = choice::pick(&h, &inp, cfg, lean, &plans)?;
