@@ -120,9 +120,10 @@
 //! never comes out constant. Steps, ramps, sweeps and bursts are
 //! tested exactly so (`denoise::tests`).
 //!
-//! Determinism: each fold is sequential code summed in a fixed order; the two
-//! folds (and, in the parent, the record's decomposition) may run on
-//! different threads, with the same result.
+//! Determinism: each candidate and each fold is sequential code summed in a
+//! fixed order; the candidates on the record (dealt to two threads), the two
+//! folds (and, in the parent, the record's decomposition beside its `ar_rts`
+//! fit and the halves) may run on different threads, with the same result.
 
 use crate::fft::Plans;
 use rustfft::num_complex::Complex;

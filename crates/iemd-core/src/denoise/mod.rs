@@ -74,20 +74,32 @@
 //! recomputed), and the few candidates the rule may pick applied to each
 //! half; the gates are O(N log N) each, the AR fits one FFT plus a Whittle
 //! scan and a few exact passes of O(N_fit p), N_fit <= `ml_max_samples`.
-//! The halves are decomposed beside the record's decomposition, side by side
-//! ([`crate::parallel::join`]), and their two folds run side by side; each is
-//! sequential code, so the result does not depend on the number of threads.
+//! Threads ([`crate::parallel::join`]): beside the record's decomposition
+//! and screening run what needs neither, the two halves' decompositions
+//! side by side and the record's `ar_rts` fit (the largest candidate:
+//! alone after the decomposition it left the second core idle); the
+//! candidates on the record are then dealt to two threads, and the two
+//! folds of the cross-validation run side by side. The gates at the two
+//! white levels share one forward transform, and the call's FFT plans
+//! ([`crate::fft`]) serve every stage and thread. Each part is sequential
+//! code, so the result does not depend on the number of threads. Measured
+//! (`benches/pipeline.py`, one axis of 1 h at 100 Hz): 5.5 EMDs of that
+//! record before these layouts, 3.05 after; callgrind, 9.2e9 instructions
+//! before, 7.8e9 after (the shared transforms and plans, and the Kalman
+//! passes with fixed-size state).
 //! Memory: the IMFs of the record and of both halves (2 n_imfs N), the kept
-//! outputs of the band (a few N), plus each running decomposition's buffers
-//! (about 10 N). A record of more than
+//! outputs of the band (a few N), the record's `ar_rts` output (N), plus
+//! each running decomposition's buffers (about 10 N). A record of more than
 //! `denoise.low_memory_above` samples (default 2^21) is denoised in the
 //! low-memory way ([`low_memory`]): every decomposition keeps IMF_1 in memory
 //! and the other IMFs in an anonymous temporary file ([`crate::emd::store`]),
 //! which each stage reads back one IMF at a time, and the parts above (and the
 //! axes in [`denoise_axes`]) run one after another, so one decomposition runs
-//! at a time, no candidate's output is kept (the winner is applied again)
-//! and each candidate plans its FFTs afresh (a planner keeps every plan, and
-//! a plan of the record's length holds about its size in twiddles). The
+//! at a time, the candidates run one after another on one thread, no
+//! candidate's output is kept (the winner is applied again) and each
+//! candidate and the screening plan their FFTs afresh (a planner keeps every
+//! plan, and a plan of the record's length holds about its size in
+//! twiddles). The
 //! arithmetic is the same, so is the output, bit for bit; the
 //! price is the lost parallelism and a few sequential reads of the file.
 

@@ -212,6 +212,42 @@ pub fn gate_levels(x: &[f64], noises: &[Noise], l: usize, plans: &Plans) -> Vec<
 mod tests {
     use super::*;
 
+    /// Gates at several levels from one transform give, level by level,
+    /// the bits of one gate each, in both whole-signal and short-time forms.
+    #[test]
+    fn gates_at_several_levels_are_the_single_gates() {
+        let x: Vec<f64> = (0..5000)
+            .map(|i| 3.0 * (0.05 * i as f64).sin() + ((i * 7919) % 101) as f64 / 50.0 - 1.0)
+            .collect();
+        let noises: Vec<Noise> = [0.3, 0.6, 1.2]
+            .iter()
+            .map(|&sigma| Noise {
+                sigma,
+                model: None,
+                fs: 100.0,
+            })
+            .collect();
+        let plans = Plans::new();
+        let bits = |(y, df): &(Vec<f64>, f64)| {
+            let mut b: Vec<u64> = y.iter().map(|v| v.to_bits()).collect();
+            b.push(df.to_bits());
+            b
+        };
+        for l in WINDOWS {
+            let together = gate_levels(&x, &noises, l, &plans);
+            for (noise, got) in noises.iter().zip(&together) {
+                assert_eq!(bits(got), bits(&gate(&x, noise, l, &plans)), "window {l}");
+            }
+        }
+        for h in super::super::choice::SPECTRAL_HALF_WIDTHS {
+            let together = super::super::spectral::gate_levels(&x, &noises, h, &plans);
+            for (noise, got) in noises.iter().zip(&together) {
+                let one = super::super::spectral::gate(&x, noise, h, &plans);
+                assert_eq!(bits(got), bits(&one), "half-width {h}");
+            }
+        }
+    }
+
     #[test]
     fn unit_gain_reconstructs_and_dof_is_sane() {
         // With sigma = 0 every bin with power passes at gain 1.
