@@ -167,6 +167,7 @@ pub fn gate_levels(x: &[f64], noises: &[Noise], l: usize, plans: &Plans) -> Vec<
             let sum: f64 = (lo..=hi).map(|g| band[g % 3][k]).sum();
             *pk = sum / (rows * width);
         }
+        let frame_inside = inside(f * hop);
         for ((noise_bin, out), df) in noise_bins.iter().zip(&mut outs).zip(&mut dfs) {
             for k in 1..bins {
                 let (pk, e) = (power[k], noise_bin[k]);
@@ -179,7 +180,7 @@ pub fn gate_levels(x: &[f64], noises: &[Noise], l: usize, plans: &Plans) -> Vec<
             } else {
                 0.0
             };
-            *df += (gains[0] + 2.0 * twice + last) / l as f64 * inside(f * hop) / 2.0;
+            *df += (gains[0] + 2.0 * twice + last) / l as f64 * frame_inside / 2.0;
             // Frame f's spectrum is read again only by the other levels (its
             // band sums are kept apart): gated into a copy and inverted.
             gated
