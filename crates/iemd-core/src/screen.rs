@@ -196,14 +196,19 @@ fn kde_on_grid(
     let mut counts = vec![0.0; g];
     for &v in x {
         let pos = (v - lo) / dx;
-        let i = pos.floor();
-        let f = pos - i;
-        let i = i as isize;
+        // floor(pos) by a cast: `f64::floor` is a call into libm on the
+        // baseline x86-64 target (no rounding instruction), 23 instructions a
+        // sample. The same integer wherever it is used (|pos| below 2^53; a
+        // cast saturates beyond, outside the grid either way).
+        let i = pos as isize;
+        let i = if (i as f64) > pos { i.saturating_sub(1) } else { i };
+        let f = pos - i as f64;
         if i >= 0 && (i as usize) < g {
             counts[i as usize] += 1.0 - f;
         }
-        if i + 1 >= 0 && ((i + 1) as usize) < g {
-            counts[(i + 1) as usize] += f;
+        let j = i.saturating_add(1);
+        if j >= 0 && (j as usize) < g {
+            counts[j as usize] += f;
         }
     }
     // Kernel sampled at the grid offsets; a bandwidth below the grid step
