@@ -814,7 +814,9 @@ impl Whittle {
     /// per power where the powers of e^{-iw} by rotation took four
     /// multiplications and two sums (under callgrind, the 510 evaluations of
     /// a default denoise of a 1 h record: 0.94e9 instructions by rotation,
-    /// 0.66e9 so; the divisions and the sums per bin stay). The series
+    /// 0.66e9 so; the divisions and the sums per bin stay; in wall time the
+    /// stream at 100 Hz, mostly fits, did not move measurably, 2.2-2.5e5
+    /// samples/s either way on one machine). The series
     /// cancels to a small difference next to a pole on the unit circle, so a
     /// bin where it falls below [`CANCELLATION`] c_0 is evaluated again by
     /// rotation. The sum of ln S(w_k) is the logarithm of the chunk's product

@@ -201,7 +201,11 @@ fn kde_on_grid(
         // sample. The same integer wherever it is used (|pos| below 2^53; a
         // cast saturates beyond, outside the grid either way).
         let i = pos as isize;
-        let i = if (i as f64) > pos { i.saturating_sub(1) } else { i };
+        let i = if (i as f64) > pos {
+            i.saturating_sub(1)
+        } else {
+            i
+        };
         let f = pos - i as f64;
         if i >= 0 && (i as usize) < g {
             counts[i as usize] += 1.0 - f;

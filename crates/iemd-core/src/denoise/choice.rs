@@ -749,10 +749,10 @@ pub(crate) fn pick(
     // outside it never returns (in the low-memory way none is kept and the
     // winner is applied again). Outside the low-memory way the candidates
     // are dealt to two threads (alternately, so each gets a like share of
-    // every kind), sharing the call's FFT plans, each with its own running band (the
-    // limit over a subset is never below the limit over all, so no output
-    // the whole band holds is dropped); each candidate is sequential code,
-    // so the risks do not depend on the threads.
+    // every kind), sharing the call's FFT plans, each with its own running
+    // band (the limit over a subset is never below the limit over all, so no
+    // output the whole band holds is dropped); each candidate is sequential
+    // code, so the risks do not depend on the threads.
     let stein = |ids: &[usize], plans: &Plans| -> Result<Vec<Stein>, Error> {
         let mut out: Vec<Stein> = Vec::with_capacity(ids.len());
         // Outputs of gates computed beside an earlier one of the same kind
