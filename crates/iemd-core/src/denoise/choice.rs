@@ -367,6 +367,45 @@ fn apply_levels(kind: Kind, cands: &[Cand], inp: &Inputs, plans: &Plans) -> Vec<
         .collect()
 }
 
+/// Applies `cands` in their order and hands each output to `take` with its
+/// position. With `share`, a gate is computed together with the later
+/// candidates of its kind (its other levels, [`apply_levels`]: one forward
+/// transform for all), whose outputs wait for their turn; without it (the
+/// low-memory way) one candidate at a time, each planning its FFTs afresh (a
+/// plan of the record's length holds twiddles of about its size, and a
+/// planner keeps every plan it made). The same outputs either way.
+fn apply_in_turn(
+    cands: &[Cand],
+    inp: &Inputs,
+    cfg: &Config,
+    plans: &Plans,
+    share: bool,
+    mut take: impl FnMut(usize, Applied) -> Result<(), Error>,
+) -> Result<(), Error> {
+    let mut early: Vec<(usize, Applied)> = Vec::new();
+    for (pos, &cand) in cands.iter().enumerate() {
+        let gate = matches!(cand.kind, Kind::Spectral(_) | Kind::Stft(_));
+        let r = if let Some(at) = early.iter().position(|(j, _)| *j == pos) {
+            early.swap_remove(at).1
+        } else if gate && share {
+            let same: Vec<usize> = (pos..cands.len())
+                .filter(|&j| cands[j].kind == cand.kind)
+                .collect();
+            let group: Vec<Cand> = same.iter().map(|&j| cands[j]).collect();
+            let mut outs = apply_levels(cand.kind, &group, inp, plans).into_iter();
+            let first = outs.next().expect("one output per level");
+            early.extend(same[1..].iter().copied().zip(outs));
+            first
+        } else if share {
+            apply(cand, inp, cfg, plans)?
+        } else {
+            apply(cand, inp, cfg, &Plans::new())?
+        };
+        take(pos, r)?;
+    }
+    Ok(())
+}
+
 pub(crate) fn apply(c: Cand, inp: &Inputs, cfg: &Config, plans: &Plans) -> Result<Applied, Error> {
     let dc = &cfg.denoise;
     let n_imfs = inp.d.n_imfs();
@@ -754,38 +793,9 @@ pub(crate) fn pick(
     // output the whole band holds is dropped); each candidate is sequential
     // code, so the risks do not depend on the threads.
     let stein = |ids: &[usize], plans: &Plans| -> Result<Vec<Stein>, Error> {
+        let mine: Vec<Cand> = ids.iter().map(|&i| cands[i]).collect();
         let mut out: Vec<Stein> = Vec::with_capacity(ids.len());
-        // Outputs of gates computed beside an earlier one of the same kind
-        // (its other levels), until their turn.
-        let mut early: Vec<(usize, Applied)> = Vec::new();
-        for (pos, &i) in ids.iter().enumerate() {
-            let cand = cands[i];
-            let gate = matches!(cand.kind, Kind::Spectral(_) | Kind::Stft(_));
-            let r = if let Some(at) = early.iter().position(|(j, _)| *j == i) {
-                early.swap_remove(at).1
-            } else if gate && !lean {
-                // This gate at every level of this thread's share.
-                let same: Vec<usize> = std::iter::once(i)
-                    .chain(
-                        ids[pos + 1..]
-                            .iter()
-                            .copied()
-                            .filter(|&j| cands[j].kind == cand.kind),
-                    )
-                    .collect();
-                let group: Vec<Cand> = same.iter().map(|&j| cands[j]).collect();
-                let mut outs = apply_levels(cand.kind, &group, inp, plans).into_iter();
-                let first = outs.next().expect("one output per level");
-                early.extend(same[1..].iter().copied().zip(outs));
-                first
-            } else if lean {
-                // In the low-memory way each candidate plans its FFTs afresh: a
-                // plan of the record's length holds twiddles of about its size,
-                // and a planner keeps every plan it made.
-                apply(cand, inp, cfg, &Plans::new())?
-            } else {
-                apply(cand, inp, cfg, plans)?
-            };
+        apply_in_turn(&mine, inp, cfg, plans, !lean, |pos, r| {
             let blocks = removed_blocks(x, &r.y);
             let removed = blocks.iter().sum();
             let risk = sure(removed, r.df, sigma, x.len());
@@ -797,9 +807,8 @@ pub(crate) fn pick(
                 kept: None,
             });
             if !lean {
-                let seen: Vec<Cand> = ids[..out.len()].iter().map(|&j| cands[j]).collect();
                 let risks: Vec<Option<f64>> = out.iter().map(|s| Some(s.risk)).collect();
-                let limit = band_limit(&seen, &risks, sigma, x.len());
+                let limit = band_limit(&mine[..=pos], &risks, sigma, x.len());
                 for s in out.iter_mut() {
                     if s.risk > limit {
                         s.kept = None;
@@ -809,7 +818,8 @@ pub(crate) fn pick(
                     out.last_mut().expect("pushed above").kept = Some(r);
                 }
             }
-        }
+            Ok(())
+        })?;
         Ok(out)
     };
     let all: Vec<usize> = (0..cands.len()).collect();
@@ -912,15 +922,15 @@ fn cross_validate(
     let (r1, r2) = match &h.folds {
         Some([f1, f2]) => {
             let (r1, r2) = crate::parallel::join(
-                || fold_errors(f1, fs / 2.0, cands, cfg, model, plans),
-                || fold_errors(f2, fs / 2.0, cands, cfg, model, plans),
+                || fold_errors(f1, fs / 2.0, cands, cfg, model, plans, true),
+                || fold_errors(f2, fs / 2.0, cands, cfg, model, plans, true),
             );
             (r1?, r2?)
         }
         None => {
             let one = |which: usize| -> Result<Vec<Shares>, Error> {
                 let f = fold(x, which, fs, cfg, model, lean)?;
-                fold_errors(&f, fs / 2.0, cands, cfg, model, &Plans::new())
+                fold_errors(&f, fs / 2.0, cands, cfg, model, &Plans::new(), false)
             };
             (one(0)?, one(1)?)
         }
@@ -949,6 +959,7 @@ fn fold_errors(
     cfg: &Config,
     model: Option<&NoiseModel>,
     plans: &Plans,
+    share: bool,
 ) -> Result<Vec<Shares>, Error> {
     let inp = Inputs {
         x: &f.train,
@@ -964,22 +975,21 @@ fn fold_errors(
     let mut half_cfg = cfg.clone();
     half_cfg.denoise.ml_max_samples = (cfg.denoise.ml_max_samples / 2).max(64);
     let phases = shift_phases(f.train.len(), f.shift);
-    cands
-        .iter()
-        .map(|&c| {
-            let est = apply(c, &inp, &half_cfg, plans)?.y;
-            let pred = shift_by(&est, &phases, f.test.len(), plans);
-            let m = f.test.len();
-            Ok(std::array::from_fn(|k| {
-                let (lo, hi) = (k * m / CV_BLOCKS, (k + 1) * m / CV_BLOCKS);
-                f.test[lo..hi]
-                    .iter()
-                    .zip(&pred[lo..hi])
-                    .map(|(a, b)| (a - b) * (a - b))
-                    .sum::<f64>()
-            }))
-        })
-        .collect()
+    let mut out = Vec::with_capacity(cands.len());
+    apply_in_turn(cands, &inp, &half_cfg, plans, share, |_, r| {
+        let pred = shift_by(&r.y, &phases, f.test.len(), plans);
+        let m = f.test.len();
+        out.push(std::array::from_fn(|k| {
+            let (lo, hi) = (k * m / CV_BLOCKS, (k + 1) * m / CV_BLOCKS);
+            f.test[lo..hi]
+                .iter()
+                .zip(&pred[lo..hi])
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+        }));
+        Ok(())
+    })?;
+    Ok(out)
 }
 
 /// Band-limited values of `v` at positions i + shift, i = 0..len, from the FFT of
