@@ -85,7 +85,7 @@
 //! code, so the result does not depend on the number of threads. Measured
 //! (`benches/pipeline.py`, one axis of 1 h at 100 Hz): 5.5 EMDs of that
 //! record before these layouts, 3.1-3.9 after; callgrind, 9.2e9 instructions
-//! before, 7.65e9 after (the shared transforms and plans, and the Kalman
+//! before, 7.5e9 after (the shared transforms and plans, and the Kalman
 //! passes with fixed-size state).
 //! Memory: the IMFs of the record and of both halves (2 n_imfs N), the kept
 //! outputs of the band (a few N), the record's `ar_rts` output (N), plus
