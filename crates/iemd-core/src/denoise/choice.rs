@@ -342,7 +342,7 @@ fn noise_of<'a>(c: Cand, inp: &Inputs<'a>) -> Noise<'a> {
 }
 
 /// A whole-signal candidate's output: every IMF of class `class`.
-fn whole(inp: &Inputs, y: Vec<f64>, df: f64, class: Class) -> Applied {
+fn whole_signal(inp: &Inputs, y: Vec<f64>, df: f64, class: Class) -> Applied {
     Applied {
         y,
         model: None,
@@ -363,7 +363,7 @@ fn apply_levels(kind: Kind, cands: &[Cand], inp: &Inputs, plans: &Plans) -> Vec<
         _ => unreachable!("only the gates share their transforms"),
     };
     outs.into_iter()
-        .map(|(y, df)| whole(inp, y, df, Class::Signal))
+        .map(|(y, df)| whole_signal(inp, y, df, Class::Signal))
         .collect()
 }
 
@@ -412,7 +412,7 @@ pub(crate) fn apply(c: Cand, inp: &Inputs, cfg: &Config, plans: &Plans) -> Resul
     let n = inp.x.len() as f64;
     let sigma = inp.levels.of(c.source);
     let noise = noise_of(c, inp);
-    let whole = |(y, df), class| whole(inp, y, df, class);
+    let whole = |(y, df), class| whole_signal(inp, y, df, class);
     Ok(match c.kind {
         // Whole-signal filters drop no IMF.
         Kind::Spectral(h) => whole(spectral::gate(inp.x, &noise, h, plans), Class::Signal),
