@@ -107,7 +107,28 @@ fn one_line_usage_error(rendered: &str) -> String {
     }
 }
 
+/// Keeps freed memory in the process for reuse (glibc's allocator on Linux).
+///
+/// By default glibc maps every allocation above 128 KiB-32 MiB afresh and
+/// returns freed memory at the heap's top to the system, so each record-length
+/// buffer of a long record (80 MB per value at 1e7 samples) costs a fresh
+/// `mmap`, a page fault per 4 KiB and a `munmap`. Measured on `benches/memory.sh`
+/// at 1e7 x 3: 227.8 s of denoising, 94 s of it system time; with freed memory
+/// kept, 152.6 s, and the peak 1,782 MiB against 1,654. A process that ends
+/// after one job loses nothing by holding its peak; the library leaves the
+/// allocator as its host set it.
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets two allocator parameters; it is called before
+    // any thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 30);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
+    }
+}
+
 fn main() -> ExitCode {
+    keep_freed_memory();
     // A panic is a bug: report it on one line and exit 1, without a backtrace.
     std::panic::set_hook(Box::new(|info| {
         let msg = info
