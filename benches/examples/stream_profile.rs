@@ -1,8 +1,10 @@
 //! One stream run to profile: 11 minutes of a simulated swing (`3dm-10a`) at
 //! `FS` Hz (default 1000), one axis, pushed one sample at a time at lag `LAG`
-//! seconds (default 0); prints the throughput of the last 10 minutes and the
-//! longest single push (with `refit = inline`, a push that runs a fit).
-//! `cargo run --release -p iemd-benches --example stream_profile [FS] [LAG]`
+//! seconds (default 0), a refit every `REFIT_EVERY` seconds (default the
+//! stream's, 30); prints the throughput of the last 10 minutes, the longest
+//! single push (with `refit = inline`, a push that runs a fit) and the bits
+//! of the outputs' sum (a change that claims the same outputs keeps them).
+//! `cargo run --release -p iemd-benches --example stream_profile [FS] [LAG] [REFIT_EVERY]`
 
 use iemd_core::{Config, Stream};
 use std::time::Instant;
@@ -18,6 +20,9 @@ fn main() {
     let g = iemd_benches::swing_gyros(fs, 660.0, 1).remove(0);
     let mut cfg = Config::default();
     cfg.stream.lag = lag;
+    if let Some(r) = args.next() {
+        cfg.stream.refit_every = r.parse().expect("REFIT_EVERY: seconds");
+    }
     let mut s = Stream::new(1, fs, &cfg).unwrap();
     let warm = (60.0 * fs) as usize;
     for v in &g[..warm] {
@@ -35,10 +40,11 @@ fn main() {
     }
     let dt = t0.elapsed().as_secs_f64();
     println!(
-        "{} samples in {dt:.3} s: {:.3e} samples/s (refits {}, longest push {:.1} ms, checksum {acc:.6e})",
+        "{} samples in {dt:.3} s: {:.3e} samples/s (refits {}, longest push {:.1} ms, checksum {acc:.6e} bits {:x})",
         g.len() - warm,
         (g.len() - warm) as f64 / dt,
         s.refits(0),
-        longest * 1e3
+        longest * 1e3,
+        acc.to_bits()
     );
 }

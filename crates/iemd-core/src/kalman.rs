@@ -102,6 +102,16 @@ impl SteadyState {
         filter_step(&self.phi, &self.k, yt, xp, xf)
     }
 
+    /// The AR coefficients phi (the companion form's first row).
+    pub fn phi(&self) -> &[f64] {
+        &self.phi
+    }
+
+    /// The steady-state Kalman gain K (p values).
+    pub fn k(&self) -> &[f64] {
+        &self.k
+    }
+
     /// The state dimension p.
     pub fn order(&self) -> usize {
         self.p

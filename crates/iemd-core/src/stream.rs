@@ -215,6 +215,64 @@ impl MinWindow {
     }
 }
 
+/// A filter's state vector (x_t, .., x_{t-p+1}) at an offset into a longer
+/// buffer: the companion form's shift of the state by one place is one step
+/// of the offset back, and only every [`SLIDE`] steps a copy of p - 1 values
+/// to the buffer's end, where a shift of p values per sample was a call to
+/// `memcpy` per filter and sample.
+#[derive(Debug, Clone)]
+struct Slide {
+    buf: Vec<f64>,
+    off: usize,
+    p: usize,
+}
+
+/// Steps of a [`Slide`] between two copies.
+const SLIDE: usize = 64;
+
+impl Slide {
+    fn new(p: usize) -> Self {
+        Slide {
+            buf: vec![0.0; SLIDE + p],
+            off: SLIDE,
+            p,
+        }
+    }
+
+    #[inline]
+    fn state(&self) -> &[f64] {
+        &self.buf[self.off..self.off + self.p]
+    }
+
+    fn set(&mut self, v: &[f64]) {
+        let off = self.off;
+        self.buf[off..off + self.p].copy_from_slice(v);
+    }
+
+    /// The steady-state filter step of [`SteadyState::step`] (the same
+    /// arithmetic in the same order, so the same bits) on the mean-removed
+    /// observation `y`: the state becomes s_{t+1|t}; returns the innovation.
+    #[inline]
+    fn step(&mut self, phi: &[f64], k: &[f64], y: f64) -> f64 {
+        let p = self.p;
+        let s = &mut self.buf[self.off..self.off + p];
+        let e = y - s[0];
+        // s_{t|t} = s_{t|t-1} + K e, in place.
+        for (v, &g) in s.iter_mut().zip(&k[..p]) {
+            *v += g * e;
+        }
+        let x0: f64 = phi[..p].iter().zip(s.iter()).map(|(a, b)| a * b).sum();
+        if self.off == 0 {
+            self.buf.copy_within(0..p - 1, SLIDE + 1);
+            self.off = SLIDE;
+        } else {
+            self.off -= 1;
+        }
+        self.buf[self.off] = x0;
+        e
+    }
+}
+
 /// One model running on one axis: the filter's state, its last L + 1
 /// predictions and innovations, the fixed-lag weights.
 #[derive(Debug)]
@@ -225,8 +283,8 @@ struct Filter {
     /// -ln S / 2: the constant part of each innovation's log-likelihood.
     half_log_s: f64,
     inv_s: f64,
-    xp: Vec<f64>,
-    xf: Vec<f64>,
+    /// The prediction s_{t|t-1}.
+    xp: Slide,
     pred: Recent,
     innov: Recent,
 }
@@ -243,8 +301,7 @@ impl Filter {
             inv_s: 1.0 / s,
             ss,
             weights,
-            xp: vec![0.0; p],
-            xf: vec![0.0; p],
+            xp: Slide::new(p),
             pred: Recent::new(lag + 1),
             innov: Recent::new(lag + 1),
         }
@@ -254,8 +311,8 @@ impl Filter {
     /// constant -ln(2 pi) / 2).
     #[inline]
     fn step(&mut self, y: f64) -> f64 {
-        let x0 = self.xp[0];
-        let e = self.ss.step(y - self.mean, &mut self.xp, &mut self.xf);
+        let x0 = self.xp.state()[0];
+        let e = self.xp.step(self.ss.phi(), self.ss.k(), y - self.mean);
         self.pred.push(x0);
         self.innov.push(e);
         self.half_log_s - 0.5 * e * e * self.inv_s
@@ -398,7 +455,7 @@ impl Estimator {
             // with it.
             let (slower, rest) = self.filters.split_at_mut(best);
             for (i, f) in slower.iter_mut().enumerate() {
-                f.xp.copy_from_slice(&rest[0].xp);
+                f.xp.set(rest[0].xp.state());
                 self.ll[i] = self.ll[best];
                 self.w[best] += self.w[i];
                 self.w[i] = 0.0;
