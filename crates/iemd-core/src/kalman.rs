@@ -94,14 +94,6 @@ impl SteadyState {
         w
     }
 
-    /// One steady-state filter step on the mean-removed observation `yt`
-    /// from the prediction `xp` = s_{t|t-1}: returns the innovation and
-    /// leaves s_{t|t} in `xf` and s_{t+1|t} in `xp` (both of length p).
-    #[inline]
-    pub fn step(&self, yt: f64, xp: &mut [f64], xf: &mut [f64]) -> f64 {
-        filter_step(&self.phi, &self.k, yt, xp, xf)
-    }
-
     /// The AR coefficients phi (the companion form's first row).
     pub fn phi(&self) -> &[f64] {
         &self.phi
@@ -352,8 +344,8 @@ pub const TRANSIENT_CAP: usize = 10_000;
 
 /// One steady-state filter step from the prediction `xp` = s_{t|t-1}: the
 /// innovation e, s_{t|t} into `xf`, and s_{t+1|t} back into `xp`. [`run`]'s
-/// transient (with its time-varying gain) and steady part, and the stream's
-/// [`SteadyState::step`], share it.
+/// transient (with its time-varying gain) and steady part share it; the
+/// stream's filters do the same arithmetic on a sliding state.
 #[inline(always)]
 fn filter_step(phi: &[f64], k: &[f64], yt: f64, xp: &mut [f64], xf: &mut [f64]) -> f64 {
     let p = phi.len();

@@ -249,8 +249,8 @@ impl Slide {
         self.buf[off..off + self.p].copy_from_slice(v);
     }
 
-    /// The steady-state filter step of [`SteadyState::step`] (the same
-    /// arithmetic in the same order, so the same bits) on the mean-removed
+    /// The steady-state filter step (the arithmetic of the offline filter's
+    /// steady part, in the same order, so the same bits) on the mean-removed
     /// observation `y`: the state becomes s_{t+1|t}; returns the innovation.
     #[inline]
     fn step(&mut self, phi: &[f64], k: &[f64], y: f64) -> f64 {
