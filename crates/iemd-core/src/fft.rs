@@ -43,3 +43,36 @@ impl Plans {
         self.planner().plan_fft_inverse(n)
     }
 }
+
+/// The smallest even 5-smooth number (2^a 3^b 5^c, a >= 1) >= `min`: a length
+/// that the FFT handles at full speed.
+pub(crate) fn fft_len(min: usize) -> usize {
+    let mut l = min.max(2);
+    l += l % 2;
+    loop {
+        let mut r = l / 2;
+        for f in [2, 3, 5] {
+            while r.is_multiple_of(f) {
+                r /= f;
+            }
+        }
+        if r == 1 {
+            return l;
+        }
+        l += 2;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fft_lengths_are_even_and_5_smooth() {
+        assert_eq!(fft_len(1), 2);
+        assert_eq!(fft_len(7), 8);
+        assert_eq!(fft_len(719_999), 720_000);
+        assert_eq!(fft_len(23), 24);
+        assert_eq!(fft_len(31), 32);
+    }
+}

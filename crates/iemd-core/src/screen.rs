@@ -26,7 +26,7 @@
 //!   the ACF itself is formed (forward and inverse FFT). L is the smallest even
 //!   5-smooth length >= 2N - 1. Cost O(N log N) per IMF.
 
-use crate::fft::Plans;
+use crate::fft::{Plans, fft_len};
 use rustfft::{FftPlanner, num_complex::Complex};
 use serde::{Deserialize, Serialize};
 
@@ -303,25 +303,6 @@ fn distances_each(
     Ok(out)
 }
 
-/// The smallest even 5-smooth number (2^a 3^b 5^c, a >= 1) >= `min`: a length
-/// that the FFT handles at full speed.
-fn fft_len(min: usize) -> usize {
-    let mut l = min.max(2);
-    l += l % 2;
-    loop {
-        let mut r = l / 2;
-        for f in [2, 3, 5] {
-            while r.is_multiple_of(f) {
-                r /= f;
-            }
-        }
-        if r == 1 {
-            return l;
-        }
-        l += 2;
-    }
-}
-
 /// The power spectrum |X_f|^2, f = 0..=L/2, of the centred `x` zero-padded to
 /// L = [`fft_len`](2N - 1), and L.
 fn power_spectrum(x: &[f64], plans: &Plans) -> (Vec<f64>, usize) {
@@ -477,15 +458,6 @@ mod tests {
         }
         assert_eq!(acf_variance_of(&[1.0], 0, &plans), 0.0);
         assert_eq!(acf_variance_of(&[2.0; 50], 49, &plans), 0.0);
-    }
-
-    #[test]
-    fn fft_lengths_are_even_and_5_smooth() {
-        assert_eq!(fft_len(1), 2);
-        assert_eq!(fft_len(7), 8);
-        assert_eq!(fft_len(719_999), 720_000);
-        assert_eq!(fft_len(23), 24);
-        assert_eq!(fft_len(31), 32);
     }
 
     #[test]

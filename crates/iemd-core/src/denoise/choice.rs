@@ -994,8 +994,9 @@ fn fold_errors(
 
 /// Band-limited values of `v` at positions i + shift, i = 0..len, from the FFT of
 /// its half-sample-symmetric extension (v, reversed v), which has no jump at the
-/// ends. The Nyquist bin, whose phase a half-sample shift leaves undefined, is
-/// dropped. O(M log M).
+/// ends (v first extended by its mirror image about its last sample to a length
+/// of a fast transform: [`spectral::symmetric_spectrum`]). The Nyquist bin,
+/// whose phase a half-sample shift leaves undefined, is dropped. O(M log M).
 pub fn fractional_shift(v: &[f64], shift: f64, len: usize, plans: &Plans) -> Vec<f64> {
     shift_by(v, &shift_phases(v.len(), shift), len, plans)
 }
@@ -1005,6 +1006,9 @@ pub fn fractional_shift(v: &[f64], shift: f64, len: usize, plans: &Plans) -> Vec
 /// one dropped: [`fractional_shift`]); one table serves every series of
 /// that length and shift.
 fn shift_phases(m: usize, shift: f64) -> Vec<Complex<f64>> {
+    // The transform is of the series extended to m' samples
+    // ([`spectral::symmetric_spectrum`]).
+    let m = spectral::extended_len(m);
     let l = 2 * m;
     (0..=m)
         .map(|k| {
@@ -1019,8 +1023,8 @@ fn shift_phases(m: usize, shift: f64) -> Vec<Complex<f64>> {
 
 /// [`fractional_shift`] with its phase table ([`shift_phases`]).
 fn shift_by(v: &[f64], phases: &[Complex<f64>], len: usize, plans: &Plans) -> Vec<f64> {
-    let l = 2 * v.len();
     let (mut buf, mut spec) = spectral::symmetric_spectrum(v, plans);
+    let l = buf.len();
     let inv = plans.inverse(l);
     // Bins 0..=l/2 of a real series (the others are their conjugates, shifted
     // by the conjugate phase); the DC bin stays real, the Nyquist bin goes.

@@ -33,6 +33,19 @@
 //! (broadband motion, whose per-bin SNR is low but whose smoothed power is
 //! steady). Cost: two real FFTs of 2n samples, O(n log n), and O(n) for the
 //! gate.
+//!
+//! Lengths: where 2n is not a 5-smooth number (a record of 359,999 samples:
+//! 2 x 599 x 601), the FFT of 2n samples falls back to Bluestein's
+//! algorithm, several times slower and with twiddle tables of several times
+//! its size (measured: a default denoise of 359,999 samples took 2.35 s of
+//! CPU against 1.39 s for 360,000). So the record is first extended to n' =
+//! [`extended_len`](n) >= n samples, the least with 2n' 5-smooth (n' - n is
+//! a fraction of a percent of n beyond a few thousand samples), by its
+//! mirror image about its last sample (x_{n-2}, x_{n-3}, ..: no jump and no
+//! kink in the slope), and everything above runs on the extended record,
+//! the output cut back to its first n samples; the degrees of freedom, a
+//! trace over the n' bins, are scaled by n / n'. Where 2n is 5-smooth
+//! already nothing changes.
 
 use crate::fft::Plans;
 use rustfft::num_complex::Complex;
@@ -85,12 +98,25 @@ impl Thresholds {
     }
 }
 
-/// The spectrum (bins 0..=n) of the half-sample symmetric extension (x,
-/// reversed x) of `x`, by a real FFT of length 2n, and a buffer of that
-/// length for the inverse transform.
+/// The length n' >= n to which a series of n samples is extended before the
+/// transform of its symmetric extension: the least with 2n' 5-smooth
+/// (module doc, "Lengths").
+pub(crate) fn extended_len(n: usize) -> usize {
+    crate::fft::fft_len(2 * n) / 2
+}
+
+/// The spectrum (bins 0..=n') of the half-sample symmetric extension (z,
+/// reversed z) of z = `x` extended to n' = [`extended_len`](n) samples by its
+/// mirror image about its last sample, by a real FFT of length 2n', and a
+/// buffer of that length for the inverse transform.
 pub(crate) fn symmetric_spectrum(x: &[f64], plans: &Plans) -> (Vec<f64>, Vec<Complex<f64>>) {
-    let fwd = plans.forward(2 * x.len());
-    let mut buf: Vec<f64> = x.iter().chain(x.iter().rev()).copied().collect();
+    let n = x.len();
+    let ne = extended_len(n);
+    let fwd = plans.forward(2 * ne);
+    // n' - n < n - 1 for every n >= 2 (a 5-smooth number lies in [m, 2m)).
+    let mirror = (0..ne - n).map(|j| x[n.saturating_sub(2 + j)]);
+    let z: Vec<f64> = x.iter().copied().chain(mirror).collect();
+    let mut buf: Vec<f64> = z.iter().chain(z.iter().rev()).copied().collect();
     let mut spec = fwd.make_output_vec();
     fwd.process(&mut buf, &mut spec)
         .expect("buffer lengths match the plan");
@@ -111,9 +137,11 @@ pub fn gate(x: &[f64], noise: &Noise, h: usize, plans: &Plans) -> (Vec<f64>, f64
 /// one smoothed periodogram for all of them: output i is what [`gate`]
 /// gives at `noises[i]`, bit for bit.
 pub fn gate_levels(x: &[f64], noises: &[Noise], h: usize, plans: &Plans) -> Vec<(Vec<f64>, f64)> {
-    let n = x.len();
-    let l = 2 * n;
+    let n_out = x.len();
     let (mut buf, spec) = symmetric_spectrum(x, plans);
+    // The bins of the extended record (n' >= n samples: module doc).
+    let l = buf.len();
+    let n = l / 2;
     let inv = plans.inverse(l);
     // Bin n is exactly zero for the symmetric extension: the bins tested are 1..n-1.
     let mut thresholds = Thresholds::default();
@@ -166,11 +194,54 @@ pub fn gate_levels(x: &[f64], noises: &[Noise], h: usize, plans: &Plans) -> Vec<
         inv.process(&mut out, &mut y)
             .expect("buffer lengths match the plan");
         let scale = 1.0 / l as f64;
-        y.truncate(n);
+        y.truncate(n_out);
+        if n != n_out {
+            df *= n_out as f64 / n as f64;
+        }
         // The extension's half is not kept with the output.
         y.shrink_to_fit();
         y.iter_mut().for_each(|v| *v *= scale);
         outs.push((y, df));
     }
     outs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_are_extended_to_the_least_length_of_a_fast_transform() {
+        for n in [2, 3, 7, 509, 512, 19_997, 30_000, 179_999, 359_999, 360_000] {
+            let ne = extended_len(n);
+            assert!(ne >= n && ne < 2 * n, "n {n}: {ne}");
+            assert_eq!(crate::fft::fft_len(2 * ne), 2 * ne, "n {n}: {ne}");
+            // No shorter extension is fast.
+            assert!(
+                (n..ne).all(|m| crate::fft::fft_len(2 * m) != 2 * m),
+                "n {n}"
+            );
+        }
+        assert_eq!(extended_len(360_000), 360_000);
+        assert_eq!(extended_len(359_999), 360_000);
+    }
+
+    #[test]
+    fn the_extension_is_the_mirror_image_about_the_last_sample() {
+        let x: Vec<f64> = (0..509).map(|i| (i as f64 * 0.01).sin()).collect();
+        let (buf, spec) = symmetric_spectrum(&x, &Plans::new());
+        assert_eq!(buf.len(), 2 * extended_len(509));
+        assert_eq!(spec.len(), extended_len(509) + 1);
+        // The transform's input is consumed; the extension is checked on a
+        // fresh copy of what was transformed: its inverse.
+        let inv = Plans::new().inverse(buf.len());
+        let (mut s, mut z) = (spec.clone(), vec![0.0; buf.len()]);
+        inv.process(&mut s, &mut z).unwrap();
+        let l = z.len() as f64;
+        let z: Vec<f64> = z.iter().map(|v| v / l).collect();
+        for (i, want) in x.iter().chain([x[507], x[506], x[505]].iter()).enumerate() {
+            assert!((z[i] - want).abs() < 1e-12, "i {i}: {} vs {want}", z[i]);
+            assert!((z[z.len() - 1 - i] - want).abs() < 1e-12, "mirror of {i}");
+        }
+    }
 }

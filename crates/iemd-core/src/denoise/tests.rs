@@ -159,20 +159,23 @@ fn constant_and_tiny_inputs_stay_finite() {
 
 #[test]
 fn half_sample_shift_of_a_smooth_signal() {
-    let m = 512;
-    let f = |t: f64| {
-        (2.0 * PI * 3.0 * t / m as f64).sin() + 0.5 * (2.0 * PI * 7.0 * t / m as f64).cos()
-    };
-    let v: Vec<f64> = (0..m).map(|i| f(i as f64)).collect();
-    let s = fractional_shift(&v, 0.5, m - 1, &crate::fft::Plans::new());
-    // Away from the ends the band-limited shift is accurate.
-    for i in 20..m - 20 {
-        assert!(
-            (s[i] - f(i as f64 + 0.5)).abs() < 1e-2,
-            "i {i}: {} vs {}",
-            s[i],
-            f(i as f64 + 0.5)
-        );
+    // 512 samples, and 509 (2 x 509 is not 5-smooth: the series is extended
+    // to 512 samples by its mirror image first).
+    for m in [512, 509] {
+        let f =
+            |t: f64| (2.0 * PI * 3.0 * t / 512.0).sin() + 0.5 * (2.0 * PI * 7.0 * t / 512.0).cos();
+        let v: Vec<f64> = (0..m).map(|i| f(i as f64)).collect();
+        let s = fractional_shift(&v, 0.5, m - 1, &crate::fft::Plans::new());
+        assert_eq!(s.len(), m - 1);
+        // Away from the ends the band-limited shift is accurate.
+        for i in 20..m - 20 {
+            assert!(
+                (s[i] - f(i as f64 + 0.5)).abs() < 1e-2,
+                "m {m}, i {i}: {} vs {}",
+                s[i],
+                f(i as f64 + 0.5)
+            );
+        }
     }
 }
 
@@ -652,28 +655,51 @@ fn every_candidate_is_deterministic_across_thread_counts() {
 #[test]
 fn the_spectral_gate_passes_a_tone_and_not_chance_peaks() {
     use level::Noise;
-    let n = 20_000;
     let fs = 100.0;
-    let white = noise(n, 9, 1.0);
     let noise_only = Noise {
         sigma: 1.0,
         model: None,
         fs,
     };
     let plans = crate::fft::Plans::new();
-    for h in choice::SPECTRAL_HALF_WIDTHS {
-        // Pure noise: almost nothing passes (the output is about the mean).
-        let (y, _) = spectral::gate(&white, &noise_only, h, &plans);
-        let m = model::mean(&white);
-        let left = rmse(&y, &vec![m; n]);
-        assert!(left < 0.05, "h {h}: {left}");
-        // A tone 3 deg/s in unit noise comes through with most of its power.
-        let tone: Vec<f64> = (0..n)
-            .map(|i| 3.0 * (2.0 * PI * 1.3 * i as f64 / fs).sin())
-            .collect();
-        let x: Vec<f64> = tone.iter().zip(&white).map(|(a, b)| a + b).collect();
-        let (y, _) = spectral::gate(&x, &noise_only, h, &plans);
-        assert!(rmse(&y, &tone) < 0.2, "h {h}: {}", rmse(&y, &tone));
+    // 20,000 samples (2n 5-smooth), and 19,997 (2n = 2 x 19,997, prime:
+    // the record is extended to n' > n first).
+    assert_eq!(spectral::extended_len(20_000), 20_000);
+    assert!(spectral::extended_len(19_997) > 19_997);
+    // The error over the last 200 samples, per width, at 20,000 samples.
+    let mut tails = Vec::new();
+    for n in [20_000, 19_997] {
+        let white = noise(n, 9, 1.0);
+        for h in choice::SPECTRAL_HALF_WIDTHS {
+            // Pure noise: almost nothing passes (the output is about the mean).
+            let (y, df) = spectral::gate(&white, &noise_only, h, &plans);
+            assert_eq!(y.len(), n);
+            let m = model::mean(&white);
+            let left = rmse(&y, &vec![m; n]);
+            assert!(left < 0.05, "n {n}, h {h}: {left}");
+            assert!((0.5..50.0).contains(&df), "n {n}, h {h}: df {df}");
+            // A tone 3 deg/s in unit noise comes through with most of its power;
+            // near the end (where the symmetric extension turns the tone back)
+            // the extended record fares as the exact one.
+            let tone: Vec<f64> = (0..n)
+                .map(|i| 3.0 * (2.0 * PI * 1.3 * i as f64 / fs).sin())
+                .collect();
+            let x: Vec<f64> = tone.iter().zip(&white).map(|(a, b)| a + b).collect();
+            let (y, _) = spectral::gate(&x, &noise_only, h, &plans);
+            assert_eq!(y.len(), n);
+            assert!(rmse(&y, &tone) < 0.2, "n {n}, h {h}: {}", rmse(&y, &tone));
+            let end = n - 200..n;
+            let tail = rmse(&y[end.clone()], &tone[end]);
+            if n == 20_000 {
+                tails.push(tail);
+            } else {
+                let exact = tails.remove(0);
+                assert!(
+                    tail < 1.1 * exact + 0.05,
+                    "h {h}: the last 200 samples {tail} against {exact}"
+                );
+            }
+        }
     }
 }
 
