@@ -422,11 +422,12 @@ impl Estimator {
         }
     }
 
+    /// Steps every filter and its evidence: leaves Lambda_i + pi_i in `w`
+    /// and returns the likeliest filter.
     #[inline]
-    fn step(&mut self, y: f64) {
-        let k = self.filters.len();
+    fn evidence(&mut self, y: f64) -> usize {
         let mut best = 0;
-        for i in 0..k {
+        for i in 0..self.filters.len() {
             let l = self.filters[i].step(y);
             self.ll[i] = self.forget * self.ll[i] + l;
             self.w[i] = self.ll[i] + self.prior[i];
@@ -434,6 +435,12 @@ impl Estimator {
                 best = i;
             }
         }
+        best
+    }
+
+    /// The shares w_i from the evidence in `w` (the likeliest `best`).
+    #[inline]
+    fn normalise(&mut self, best: usize) {
         let top = self.w[best];
         let mut total = 0.0;
         for v in self.w.iter_mut() {
@@ -448,15 +455,26 @@ impl Estimator {
         for v in self.w.iter_mut() {
             *v /= total;
         }
+    }
+
+    /// The fitted model has lost the signal (a step, a burst, motion after a
+    /// still warm-up): it and every filter slower than the likeliest `best`
+    /// restart from that one's state, their evidence level with it.
+    fn restart(&mut self, best: usize) {
+        let (slower, rest) = self.filters.split_at_mut(best);
+        for (i, f) in slower.iter_mut().enumerate() {
+            f.xp.set(rest[0].xp.state());
+            self.ll[i] = self.ll[best];
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, y: f64) {
+        let best = self.evidence(y);
+        self.normalise(best);
         if self.w[0] < RESTART_SHARE && best > 0 {
-            // The fitted model has lost the signal (a step, a burst, motion
-            // after a still warm-up): it and every filter slower than the
-            // likeliest restart from that one's state, their evidence level
-            // with it.
-            let (slower, rest) = self.filters.split_at_mut(best);
-            for (i, f) in slower.iter_mut().enumerate() {
-                f.xp.set(rest[0].xp.state());
-                self.ll[i] = self.ll[best];
+            self.restart(best);
+            for i in 0..best {
                 self.w[best] += self.w[i];
                 self.w[i] = 0.0;
             }
@@ -464,6 +482,38 @@ impl Estimator {
         for ((r, m), &v) in self.shares.iter_mut().zip(&mut self.least).zip(&self.w) {
             r.push(v);
             m.push(v);
+        }
+    }
+
+    /// [`step`](Self::step) for a sample whose shares are never read (a
+    /// warm-up's samples before its last L + 1, [`Axis::adopt`]): the same
+    /// filters, evidence and restarts, the shares computed only where the
+    /// restart's decision needs them. With d = Lambda_0 + pi_0 less the
+    /// likeliest's and k filters, w_0 = e^d / total, 1 <= total <= k (the
+    /// likeliest's term is e^0 = 1, each other one at most 1): w_0 is below
+    /// [`RESTART_SHARE`] when e^d is, and not below it when e^d >= k
+    /// RESTART_SHARE; a margin of 1e-6 in d, far above the rounding of `exp`
+    /// and of the sum, keeps every decision that of `step`, and between the
+    /// two bounds the shares are computed as there. (Warming a new model is
+    /// most of a refit's cost at 1 kHz; the shares' `exp` calls were about a
+    /// third of a step.)
+    fn step_unread(&mut self, y: f64) {
+        let best = self.evidence(y);
+        if best == 0 {
+            return;
+        }
+        let d = self.w[0] - self.w[best];
+        let k = self.filters.len() as f64;
+        let restart = if d < RESTART_SHARE.ln() - 1e-6 {
+            true
+        } else if d > (k * RESTART_SHARE).ln() + 1e-6 {
+            false
+        } else {
+            self.normalise(best);
+            self.w[0] < RESTART_SHARE
+        };
+        if restart {
+            self.restart(best);
         }
     }
 
@@ -977,7 +1027,16 @@ impl Axis {
         }
         let mut est = Estimator::new(fit, sizes.lag, sizes.evidence, sizes.ladder);
         let warm = est.settling(self.window.len, sizes.lag, sizes.evidence);
-        for &y in self.window.last(warm) {
+        // Only the last L + 1 samples' shares are ever read (the output's
+        // weights over the lag).
+        let (unread, read) = self
+            .window
+            .last(warm)
+            .split_at(warm.saturating_sub(sizes.lag + 1));
+        for &y in unread {
+            est.step_unread(y);
+        }
+        for &y in read {
             est.step(y);
         }
         let old = self.current.replace(est);

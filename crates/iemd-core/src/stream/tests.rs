@@ -425,3 +425,64 @@ fn a_still_record_is_smoothed() {
     let got = rmse(&out[tail.clone()], &truth[0][tail]);
     assert!(got < 0.3 * raw, "still: {got} vs raw {raw}");
 }
+
+/// A warm-up's samples before its last L + 1 step the estimator without its
+/// shares (`step_unread`): the filters, evidence and restarts, and so every
+/// estimate over the lag after the last L + 1 full steps, are those of full
+/// steps throughout, bit for bit. The input switches between still noise and
+/// steps of 30 deg/s, so the fitted (slow) model loses the signal and the
+/// filters restart, many times; it ends on 100 still samples, after which
+/// an earlier restart still shows in the evidence.
+#[test]
+fn steps_without_shares_restart_and_estimate_as_full_steps() {
+    let ar = ArModel {
+        phi: vec![1.6, -0.7],
+        sigma2: 1e-3,
+    };
+    let fit = NoiseFit {
+        model: StateSpace { ar, r: 0.1 },
+        mean: 0.0,
+        loglik: 0.0,
+        bic: vec![],
+    };
+    let (noise, _) = record("static", 40.0, 1, 7);
+    let y: Vec<f64> = noise[0]
+        .iter()
+        .enumerate()
+        .map(|(t, v)| v + if (t / 500) % 2 == 1 { 30.0 } else { 0.0 })
+        .take(3100)
+        .collect();
+    for lag in [0usize, 5, 60] {
+        let (mut full, mut quiet) = (
+            Estimator::new(fit.clone(), lag, 50, true),
+            Estimator::new(fit.clone(), lag, 50, true),
+        );
+        let mut restarts = 0;
+        let unread = y.len() - (lag + 1);
+        for (t, &v) in y.iter().enumerate() {
+            full.step(v);
+            // A restart leaves the fitted filter's share at exactly 0.
+            if full.w[0] == 0.0 {
+                restarts += 1;
+            }
+            if t < unread {
+                quiet.step_unread(v);
+            } else {
+                quiet.step(v);
+            }
+        }
+        // Restarts at the steps, none in most of the still stretches.
+        assert!(
+            (5..y.len() / 2).contains(&restarts),
+            "lag {lag}: {restarts} restarts"
+        );
+        assert_eq!(full.ll, quiet.ll, "lag {lag}");
+        for back in 0..=lag {
+            assert_eq!(
+                full.estimate(back).to_bits(),
+                quiet.estimate(back).to_bits(),
+                "lag {lag}, back {back}"
+            );
+        }
+    }
+}
