@@ -103,7 +103,11 @@
 //! # Refit cost and where it runs
 //! A fit costs a Whittle evaluation (O(B p)) per order and grid point, and a
 //! golden-section refinement of the two best orders (the same cost per
-//! step); taking over costs O(p) per sample of the span it is warmed over.
+//! step); taking over costs O(p) per sample of the span it is warmed over
+//! (each filter's step and evidence; the shares, an `exp` per filter, only
+//! over the last L + 1 samples and where a restart's decision needs them:
+//! `Estimator::step_unread`, the same bits; at 1 kHz that took
+//! `stream_profile` from 8.1e5 to 1.08e6 samples/s on one machine).
 //! With `refit = inline` the fit runs inside the push that starts it and
 //! that push takes its time (bounded by B and the window, never by the
 //! stream's length); with `refit = thread` it runs on a `std` thread started
