@@ -47,6 +47,21 @@ fn per_sample(s: &mut Stream, input: &[f64]) -> Vec<f64> {
     out
 }
 
+/// A fitted model: the AR(2) x_t = 1.6 x_{t-1} - 0.7 x_{t-2} + a_t (variance
+/// `sigma2`) in white noise of variance `r`, mean 0.
+fn ar2_fit(sigma2: f64, r: f64) -> NoiseFit {
+    let ar = ArModel {
+        phi: vec![1.6, -0.7],
+        sigma2,
+    };
+    NoiseFit {
+        model: StateSpace { ar, r },
+        mean: 0.0,
+        loglik: 0.0,
+        bic: vec![],
+    }
+}
+
 fn rmse(a: &[f64], b: &[f64]) -> f64 {
     (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64).sqrt()
 }
@@ -67,16 +82,7 @@ fn recent_keeps_the_newest_values_contiguous() {
 /// (time-varying) start.
 #[test]
 fn fixed_lag_estimates_match_the_filter_and_the_smoother() {
-    let ar = ArModel {
-        phi: vec![1.6, -0.7],
-        sigma2: 0.01,
-    };
-    let fit = NoiseFit {
-        model: StateSpace { ar, r: 0.25 },
-        mean: 0.0,
-        loglik: 0.0,
-        bic: vec![],
-    };
+    let fit = ar2_fit(0.01, 0.25);
     let (y, _) = record("swing", 60.0, 1, 3);
     let y = &y[0];
     let ss = fit.model.steady_state();
@@ -435,16 +441,7 @@ fn a_still_record_is_smoothed() {
 /// an earlier restart still shows in the evidence.
 #[test]
 fn steps_without_shares_restart_and_estimate_as_full_steps() {
-    let ar = ArModel {
-        phi: vec![1.6, -0.7],
-        sigma2: 1e-3,
-    };
-    let fit = NoiseFit {
-        model: StateSpace { ar, r: 0.1 },
-        mean: 0.0,
-        loglik: 0.0,
-        bic: vec![],
-    };
+    let fit = ar2_fit(1e-3, 0.1);
     let (noise, _) = record("static", 40.0, 1, 7);
     let y: Vec<f64> = noise[0]
         .iter()
