@@ -113,8 +113,8 @@ fn one_line_usage_error(rendered: &str) -> String {
 /// returns freed memory at the heap's top to the system, so each record-length
 /// buffer of a long record (80 MB per value at 1e7 samples) costs a fresh
 /// `mmap`, a page fault per 4 KiB and a `munmap`. Measured on `benches/memory.sh`
-/// at 1e7 x 3: 227.8 s of denoising, 94 s of it system time; with freed memory
-/// kept, 152.6 s, and the peak 1,782 MiB against 1,654. A process that ends
+/// at 1e7 x 3: 227.8 s of denoising and 94 s of the run in the kernel; with
+/// freed memory kept, 140.9 s, and the peak 1,782 MiB against 1,654. A process that ends
 /// after one job loses nothing by holding its peak; the library leaves the
 /// allocator as its host set it.
 fn keep_freed_memory() {
