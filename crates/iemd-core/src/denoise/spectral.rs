@@ -126,7 +126,9 @@ pub(crate) fn symmetric_spectrum(x: &[f64], plans: &Plans) -> (Vec<f64>, Vec<Com
 /// The gated estimate of `x` (sampled at `noise.fs`) with smoothing
 /// half-width `h` bins, and its degrees of freedom sum_k g_k over the DCT
 /// bins k = 0..n-1 (the trace of the gain applied as fixed: the operator is
-/// the DCT-II, the gains, the inverse DCT).
+/// the DCT-II, the gains, the inverse DCT; for a record extended to n' > n
+/// samples first, the sum over its n' bins times n / n': module doc,
+/// "Lengths").
 pub fn gate(x: &[f64], noise: &Noise, h: usize, plans: &Plans) -> (Vec<f64>, f64) {
     gate_levels(x, &[*noise], h, plans)
         .pop()
