@@ -184,9 +184,11 @@ fn low_memory_way_gives_the_same_bits() {
     // A swing and a still record, each above a lowered `low_memory_above`: the
     // IMFs but IMF_1 go to a temporary file and everything runs serially, and
     // every scheme's output, report and (read back) IMFs are those of the
-    // in-memory way.
+    // in-memory way. 5,999 samples: 2n is not 5-smooth, so the gates and the
+    // shifts run on the extended record (`spectral::extended_len`) in both ways.
     let fs = 100.0;
-    let n = 6000;
+    let n = 5999;
+    assert!(spectral::extended_len(n) > n);
     let swing: Vec<f64> = (0..n)
         .map(|i| 8.0 * (2.0 * PI * 0.4 * i as f64 / fs).sin())
         .zip(noise(n, 3, 0.45))
