@@ -112,11 +112,11 @@ fn one_line_usage_error(rendered: &str) -> String {
 /// By default glibc maps every allocation above 128 KiB-32 MiB afresh and
 /// returns freed memory at the heap's top to the system, so each record-length
 /// buffer of a long record (80 MB per value at 1e7 samples) costs a fresh
-/// `mmap`, a page fault per 4 KiB and a `munmap`. Measured on `benches/memory.sh`
-/// at 1e7 x 3: 227.8 s of denoising and 94 s of the run in the kernel; with
-/// freed memory kept, 140.9 s, and the peak 1,782 MiB against 1,654. A process that ends
-/// after one job loses nothing by holding its peak; the library leaves the
-/// allocator as its host set it.
+/// `mmap`, a page fault per 4 KiB and a `munmap`. Measured on
+/// `benches/memory.sh` at 1e7 x 3: 227.8 s of denoising and 94 s of the run
+/// in the kernel; with freed memory kept, 140.9 s, and the peak 1,782 MiB
+/// against 1,654. A process that ends after one job loses nothing by holding
+/// its peak; the library leaves the allocator as its host set it.
 fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: mallopt only sets two allocator parameters; it is called before

@@ -377,6 +377,10 @@ struct Estimator {
     ll: Vec<f64>,
     prior: Vec<f64>,
     forget: f64,
+    /// Bounds on d of [`Estimator::step_unread`]: below the first a restart,
+    /// above the second none (ln RESTART_SHARE and ln(k RESTART_SHARE), each
+    /// with its margin).
+    restart_bounds: (f64, f64),
     /// Each filter's share at each of the last L + 1 samples, and the least
     /// of them.
     shares: Vec<Recent>,
@@ -420,6 +424,10 @@ impl Estimator {
             ll: vec![0.0; k],
             prior,
             forget: 1.0 - 1.0 / memory as f64,
+            restart_bounds: (
+                RESTART_SHARE.ln() - 1e-6,
+                (k as f64 * RESTART_SHARE).ln() + 1e-6,
+            ),
             shares: (0..k).map(|_| Recent::new(lag + 1)).collect(),
             least: (0..k).map(|_| MinWindow::new(lag + 1)).collect(),
             w: vec![0.0; k],
@@ -507,10 +515,10 @@ impl Estimator {
             return;
         }
         let d = self.w[0] - self.w[best];
-        let k = self.filters.len() as f64;
-        let restart = if d < RESTART_SHARE.ln() - 1e-6 {
+        let (below, above) = self.restart_bounds;
+        let restart = if d < below {
             true
-        } else if d > (k * RESTART_SHARE).ln() + 1e-6 {
+        } else if d > above {
             false
         } else {
             self.normalise(best);

@@ -115,8 +115,14 @@ pub(crate) fn symmetric_spectrum(x: &[f64], plans: &Plans) -> (Vec<f64>, Vec<Com
     let fwd = plans.forward(2 * ne);
     // n' - n < n - 1 for every n >= 2 (a 5-smooth number lies in [m, 2m)).
     let mirror = (0..ne - n).map(|j| x[n.saturating_sub(2 + j)]);
-    let z: Vec<f64> = x.iter().copied().chain(mirror).collect();
-    let mut buf: Vec<f64> = z.iter().chain(z.iter().rev()).copied().collect();
+    // (z, reversed z) with z = (x, mirror), written once.
+    let mut buf: Vec<f64> = x
+        .iter()
+        .copied()
+        .chain(mirror.clone())
+        .chain(mirror.rev())
+        .chain(x.iter().rev().copied())
+        .collect();
     let mut spec = fwd.make_output_vec();
     fwd.process(&mut buf, &mut spec)
         .expect("buffer lengths match the plan");
