@@ -34,6 +34,24 @@
 //! steady). Cost: two real FFTs of 2n samples, O(n log n), and O(n) for the
 //! gate.
 //!
+//! Ends, measured and not kept: the symmetric extension has no jump but a
+//! kink wherever the motion has a slope at an end (a swing ends mid-cycle),
+//! and the kink spreads the motion's power with amplitudes falling only as
+//! 1/f^2: on a 10 deg/s 0.4 Hz swing of 60,000 samples its bins exceed the
+//! white level up to 2 Hz, so they pass with their noise (0.063 deg/s left
+//! in white noise of sd 0.3). Continuing each end first by the forecast of
+//! a BIC-ordered AR model of its last samples, tapered to a level, removed
+//! that (0.021), and on the 3dm-10a records of `benches/quality.py` (3
+//! seeds, the true white level) took the gate's error on the swings from
+//! 0.083 to 0.054 deg/s and on two tones from 0.085 to 0.074.
+//! But the choice then took the gate over `ar_rts` on every swing: both
+//! risks see the sensor's slow wander as motion, the continued gate follows
+//! it, and `ar_rts` (whose AR model of the swing leaves the wander out) is
+//! the closer to the motion alone. Blind, the swings went from 1.00 to 1.15
+//! times the best peer and the real-noise swings from 0.97 to 1.39 (worst
+//! record 1.74); with a noise model, the 3dm-10a swing from 1.00 to 0.89 and
+//! the real-noise swing from 0.97 to 1.13. So the ends stay as they are.
+//!
 //! Lengths: where 2n is not a 5-smooth number (a record of 359,999 samples:
 //! 2 x 599 x 601), the FFT of 2n samples falls back to Bluestein's
 //! algorithm, several times slower and with twiddle tables of several times
