@@ -73,17 +73,34 @@ impl SteadyState {
     /// the vector A^k P e_1 has fallen below 1e-12 of its start (A is stable,
     /// so every later weight is smaller still). O(m p).
     pub fn lag_weights(&self, max_lag: usize) -> Vec<f64> {
+        let mut w = Vec::with_capacity(max_lag.min(1 << 16) + 1);
+        self.each_lag_weight(max_lag, 1e-12, |c| w.push(c));
+        w
+    }
+
+    /// How many weights [`Self::lag_weights`] would return were they cut
+    /// where A^k P e_1 falls below `tol` (instead of 1e-12) of its start,
+    /// without storing them: the span in which a start from state 0 is
+    /// forgotten to `tol` (a stream's warm-up of a new model).
+    pub fn lag_weight_count(&self, max_lag: usize, tol: f64) -> usize {
+        let mut count = 0;
+        self.each_lag_weight(max_lag, tol, |_| count += 1);
+        count
+    }
+
+    /// Hands the weights of [`Self::lag_weights`], cut at `tol`, to `put` in
+    /// order.
+    fn each_lag_weight(&self, max_lag: usize, tol: f64, mut put: impl FnMut(f64)) {
         let p = self.p;
         let mut v: Vec<f64> = (0..p).map(|i| self.pm[i * p]).collect();
         let norm = |v: &[f64]| v.iter().map(|x| x.abs()).sum::<f64>();
         let start = norm(&v);
-        let mut w = Vec::with_capacity(max_lag.min(1 << 16) + 1);
         let mut u = vec![0.0; p];
         for k in 0..=max_lag {
-            if !(self.s > 0.0) || (k > 0 && !(norm(&v) > 1e-12 * start)) {
+            if !(self.s > 0.0) || (k > 0 && !(norm(&v) > tol * start)) {
                 break;
             }
-            w.push(v[0] / self.s);
+            put(v[0] / self.s);
             // v <- F (v - K v_0)
             for i in 0..p {
                 u[i] = v[i] - self.k[i] * v[0];
@@ -91,7 +108,6 @@ impl SteadyState {
             v[0] = (0..p).map(|i| self.phi[i] * u[i]).sum();
             v[1..p].copy_from_slice(&u[..p - 1]);
         }
-        w
     }
 
     /// The AR coefficients phi (the companion form's first row).
@@ -167,9 +183,13 @@ fn stationary_covariance(ar: &ArModel) -> Vec<f64> {
     eye
 }
 
-// The dense p x p products and the inverse below are nalgebra's; the
-// Riccati code keeps row-major slices, converted at these few calls (p <= 40,
-// a few tens of calls per model).
+// The inverse below is nalgebra's (LU with partial pivoting); the Riccati
+// code keeps row-major slices, converted at that call. The p x p products
+// and the transpose are written out instead: through nalgebra (a DMatrix
+// per operand and per result, and matrixmultiply's packing for a 10 x 10
+// product) one steady state of an AR(10) model took 225 us, of which the
+// arithmetic is a small part (`benches/examples/ss_time.rs`), and a stream's
+// refit solves a few tens of them (its ladder of faster filters).
 fn mat(a: &[f64], p: usize) -> DMatrix<f64> {
     DMatrix::from_row_slice(p, p, a)
 }
@@ -178,12 +198,22 @@ fn flat(m: &DMatrix<f64>) -> Vec<f64> {
     m.transpose().as_slice().to_vec()
 }
 
+/// The product of two row-major p x p matrices: row i of the result is the
+/// sum over k of a_ik times row k of b, k in order.
 fn matmul(a: &[f64], b: &[f64], p: usize) -> Vec<f64> {
-    flat(&(mat(a, p) * mat(b, p)))
+    let mut c = vec![0.0; p * p];
+    for (row, ai) in c.chunks_exact_mut(p).zip(a.chunks_exact(p)) {
+        for (&aik, bk) in ai.iter().zip(b.chunks_exact(p)) {
+            for (cj, &bkj) in row.iter_mut().zip(bk) {
+                *cj += aik * bkj;
+            }
+        }
+    }
+    c
 }
 
 fn transpose(a: &[f64], p: usize) -> Vec<f64> {
-    flat(&mat(a, p).transpose())
+    (0..p * p).map(|ij| a[(ij % p) * p + ij / p]).collect()
 }
 
 /// Steady-state prediction covariance by the structure-preserving doubling

@@ -87,11 +87,19 @@
 //! The fitted model takes over `handover` samples after the last sample it
 //! was fitted on: it is first run over the end of the window (up to the
 //! current sample) so that its state, evidence and last L + 1 innovations are
-//! those of a filter that had always run: over the span in which a start
-//! from state 0 decays to 1e-12 (its closed loop's, as the lag weights are
-//! cut, or 28 evidence memories, the longer; plus L + 1), the whole window
-//! when that is longer (measured: warming over the whole 90 s window at each
-//! 30 s refit tripled the per-sample cost), and the output then fades
+//! those of a filter that had always run, to [`WARM_TOLERANCE`] = 1e-6 of
+//! their scale: over the span in which a start from state 0 decays to that
+//! (its closed loop's, measured as the lag weights are, or 14 evidence
+//! memories, e^-14 < 1e-6, the longer; plus L + 1), the whole window when
+//! that is longer (measured: warming over the whole 90 s window at each 30 s
+//! refit tripled the per-sample cost). The output of such a model differs
+//! from an always-run one's by 1e-6 of the motion at the handover, and less
+//! after it (1e-5 deg/s on a 10 deg/s swing, against noise of 0.3). At 1e-12
+//! the warm-up was twice as long, and at 1 kHz it was most of the stream's
+//! work: the closed loop of a swing's model at 1 kHz decays to 1e-12 in
+//! 35,000-83,000 samples, stepped by each of the ladder's five filters at
+//! each refit (`stream_profile 1000 0.25` under callgrind: the warm-ups
+//! stepped three times the samples the stream was given). The output then fades
 //! linearly from the old model's estimate to the new one's over `blend`
 //! samples (both run meanwhile), so a change of model is no step in the
 //! output.
@@ -295,7 +303,11 @@ struct Filter {
 
 impl Filter {
     fn new(model: &StateSpace, mean: f64, lag: usize) -> Self {
-        let ss = model.steady_state();
+        Self::of(model.steady_state(), mean, lag)
+    }
+
+    /// The filter of a steady state already solved.
+    fn of(ss: SteadyState, mean: f64, lag: usize) -> Self {
         let weights = ss.lag_weights(lag);
         let p = ss.order();
         let s = ss.innovation_variance();
@@ -365,6 +377,9 @@ const PRIOR_LOG_ODDS: f64 = 4.6; // ln 100
 const R_CAP: f64 = 2.0;
 /// Below this share the fitted filter is restarted from the likeliest one.
 const RESTART_SHARE: f64 = 1e-3;
+/// Relative error to which a new model's warm-up forgets its start (module
+/// doc, "The model follows the signal").
+pub const WARM_TOLERANCE: f64 = 1e-6;
 
 /// A fitted model and its faster variants ([`LADDER`]), each weighted by the
 /// evidence of its recent innovations (module doc).
@@ -389,6 +404,54 @@ struct Estimator {
     w: Vec<f64>,
 }
 
+/// Raises `model`'s process noise from q_0 (its own) to q_k = q_0 2^k, k the
+/// least with gain(q_k) >= `target` or q_k >= `q_cap`, and returns that
+/// steady state; `short` when gain(q_0) is known to fall short already. The
+/// same k as stepping k = 0, 1, 2, .. (one steady state each), found by
+/// bisection: the gain grows with q, and it is at least q / (q + R), the
+/// prediction variance being at least q, so k lies at or below the least h
+/// with q_h / (q_h + R) >= target, or q_h >= `q_cap`; about log2 h steady
+/// states instead of k + 1 (at 1 kHz a fitted model's gain is 0.01-0.1, and
+/// the ladder's rungs of 0.5 .. 0.999 took 30-40 steps at each refit). A
+/// bound the solver's rounding breaks is caught: then the steps go on from
+/// h. q_0 2^k is computed as q_0 times an exact power of 2, the bits of k
+/// doublings.
+fn raise_to_gain(model: &mut StateSpace, target: f64, q_cap: f64, short: bool) -> SteadyState {
+    let (q0, r) = (model.ar.sigma2, model.r);
+    let q = |k: usize| q0 * 2f64.powi(k as i32);
+    let mut solve = |k: usize| {
+        model.ar.sigma2 = q(k);
+        model.steady_state()
+    };
+    let reached = |k: usize, ss: &SteadyState| ss.gain() >= target || q(k) >= q_cap;
+    let mut h = 0;
+    while !(q(h) >= q_cap || q(h) / (q(h) + r) >= target) && h < 2100 {
+        h += 1;
+    }
+    let (mut lo, mut hi) = (usize::from(short), h);
+    let mut at_hi = solve(hi);
+    if lo > hi || !reached(hi, &at_hi) {
+        // The bound failed to the solver's rounding: step on from h.
+        while !reached(hi, &at_hi) {
+            hi += 1;
+            at_hi = solve(hi);
+        }
+        model.ar.sigma2 = q(hi);
+        return at_hi;
+    }
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        let ss = solve(mid);
+        if reached(mid, &ss) {
+            (hi, at_hi) = (mid, ss);
+        } else {
+            lo = mid + 1;
+        }
+    }
+    model.ar.sigma2 = q(hi);
+    at_hi
+}
+
 impl Estimator {
     fn new(fit: NoiseFit, lag: usize, memory: usize, ladder: bool) -> Self {
         let slow = Filter::new(&fit.model, fit.mean, lag);
@@ -405,15 +468,17 @@ impl Estimator {
             // stretch may have q ~ 0, from which a bound relative to q alone
             // would never get there.
             // Only the steady state is solved in the search; the filter
-            // (lag weights, rings) is built once at the end.
+            // (lag weights, rings) is built once at the end, from the
+            // steady state found.
             let r = fit.model.r.max(f64::MIN_POSITIVE);
-            model.ar.sigma2 = model.ar.sigma2.max(1e-6 * r);
-            gain = model.steady_state().gain();
-            while gain < target && model.ar.sigma2 < 1e12 * r {
-                model.ar.sigma2 *= 2.0;
-                gain = model.steady_state().gain();
-            }
-            filters.push(Filter::new(&model, fit.mean, lag));
+            let from = model.ar.sigma2.max(1e-6 * r);
+            // The gain at `from` is known to fall short when it is the last
+            // model's (the fitted one, or the previous rung).
+            let short = from == model.ar.sigma2;
+            model.ar.sigma2 = from;
+            let ss = raise_to_gain(&mut model, target, 1e12 * r, short);
+            gain = ss.gain();
+            filters.push(Filter::of(ss, fit.mean, lag));
         }
         let k = filters.len();
         let mut prior = vec![-PRIOR_LOG_ODDS; k];
@@ -530,13 +595,13 @@ impl Estimator {
     }
 
     /// Samples (at most `cap`) after which a start from state 0 and no
-    /// evidence is forgotten to 1e-12: the slowest filter's closed-loop decay
-    /// (the span of its lag weights, cut at 1e-12 of the first; the fitted
-    /// model is the slowest), or 28 evidence memories (e^-28 < 1e-12),
+    /// evidence is forgotten to [`WARM_TOLERANCE`]: the slowest filter's
+    /// closed-loop decay (the span of its lag weights, cut there; the fitted
+    /// model is the slowest), or 14 evidence memories (e^-14 < 1e-6),
     /// whichever is longer, plus the L + 1 samples the shares are kept over.
     fn settling(&self, cap: usize, lag: usize, memory: usize) -> usize {
-        let decay = self.filters[0].ss.lag_weights(cap).len();
-        (decay.max(28 * memory) + lag + 1).min(cap)
+        let decay = self.filters[0].ss.lag_weight_count(cap, WARM_TOLERANCE);
+        (decay.max(14 * memory) + lag + 1).min(cap)
     }
 
     /// The estimate of the sample `back` steps before the newest: the

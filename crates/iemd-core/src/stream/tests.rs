@@ -483,3 +483,119 @@ fn steps_without_shares_restart_and_estimate_as_full_steps() {
         }
     }
 }
+
+#[test]
+fn the_ladders_bisection_finds_the_stepping_search_s_process_noise() {
+    // Stepping q_0, 2 q_0, 4 q_0, .. until the gain reaches the target (or
+    // the cap) solves k + 1 steady states; the bisection must land on the
+    // same k, so on the same bits. Models: a swing's AR(8) at 100 Hz, one of
+    // 1 kHz (near unit root), an AR(2), and one with q ~ 0 (a still fit).
+    let models: [(&[f64], f64, f64); 4] = [
+        (
+            &[
+                1.48421146,
+                -0.50246878,
+                -0.48930943,
+                1.01234998,
+                -0.47922261,
+                -0.51362525,
+                1.47426631,
+                -0.98944565,
+            ],
+            3.927e-5,
+            0.08854,
+        ),
+        (
+            &[
+                0.5267017655410482,
+                0.14847302961695683,
+                0.1777963903659024,
+                -0.5122095704386506,
+                1.318923026157341,
+                -0.5133360701630164,
+                0.17842562155847108,
+                0.14851476788919338,
+                0.5247674858589,
+                -0.9981861582352682,
+            ],
+            2.064e-5,
+            0.8978,
+        ),
+        (&[0.9, -0.2], 0.01, 0.09),
+        (&[0.5], 1e-9, 0.09),
+    ];
+    for (phi, q, r) in models {
+        let fitted = StateSpace {
+            ar: ArModel {
+                phi: phi.to_vec(),
+                sigma2: q,
+            },
+            r,
+        };
+        let (mut stepped, mut bisected) = (fitted.clone(), fitted.clone());
+        let mut gain = fitted.steady_state().gain();
+        for target in LADDER {
+            if gain >= target {
+                continue;
+            }
+            let from = stepped.ar.sigma2.max(1e-6 * r);
+            let short = from == stepped.ar.sigma2;
+            stepped.ar.sigma2 = from;
+            let mut ss = stepped.steady_state();
+            while ss.gain() < target && stepped.ar.sigma2 < 1e12 * r {
+                stepped.ar.sigma2 *= 2.0;
+                ss = stepped.steady_state();
+            }
+            bisected.ar.sigma2 = from;
+            let found = raise_to_gain(&mut bisected, target, 1e12 * r, short);
+            assert_eq!(
+                bisected.ar.sigma2.to_bits(),
+                stepped.ar.sigma2.to_bits(),
+                "AR({}) target {target}: q {} against {}",
+                phi.len(),
+                bisected.ar.sigma2,
+                stepped.ar.sigma2
+            );
+            assert_eq!(found.gain().to_bits(), ss.gain().to_bits());
+            assert!(found.gain() >= target);
+            gain = ss.gain();
+        }
+    }
+}
+
+#[test]
+fn a_warm_up_forgets_its_start_to_the_tolerance_in_half_the_span_of_1e_12() {
+    // The warm-up span of a near-unit-root model (a swing's at 1 kHz) is cut
+    // where its closed loop has decayed to WARM_TOLERANCE: about half the
+    // span of the smoother's 1e-12 cut (the decay is geometric), and a
+    // filter started from 0 that far back agrees with one that always ran to
+    // within the tolerance of the signal.
+    let (x, _) = record("swing", 120.0, 1, 3);
+    let fit = crate::kalman::fit_ar_plus_noise(&x[0], 1, 10, 8192).unwrap();
+    let ss = fit.model.steady_state();
+    let full = ss.lag_weights(usize::MAX >> 1).len();
+    let warm = ss.lag_weight_count(usize::MAX >> 1, WARM_TOLERANCE);
+    assert_eq!(ss.lag_weight_count(usize::MAX >> 1, 1e-12), full);
+    assert!(
+        warm < full && (warm as f64) < 0.6 * full as f64 + 10.0,
+        "{warm} of {full}"
+    );
+    let y: Vec<f64> = x[0].iter().map(|v| v - fit.mean).collect();
+    let n = y.len();
+    let start = n.saturating_sub(warm);
+    let (mut always, mut late) = (Slide::new(ss.order()), Slide::new(ss.order()));
+    let (mut a, mut b) = (0.0, 0.0);
+    for (t, &v) in y.iter().enumerate() {
+        a = always.state()[0];
+        always.step(ss.phi(), ss.k(), v);
+        if t >= start {
+            b = late.state()[0];
+            late.step(ss.phi(), ss.k(), v);
+        }
+    }
+    let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(
+        (a - b).abs() <= 10.0 * WARM_TOLERANCE * scale,
+        "{a} against {b} (scale {scale})"
+    );
+}
