@@ -1,9 +1,9 @@
-//! Times the steady-state Riccati solve (`StateSpace::steady_state`) of three
+//! Times the steady-state Riccati solve (`StateSpace::steady_state`) of four
 //! AR + white noise models: an AR(8) and an AR(10) fitted to a 0.4 Hz swing
 //! (a stream's and the offline `ar` scheme's; nearly unit-root, the slow
 //! case), an AR(2), and an AR(10) of a stream of that swing at 1 kHz. A
-//! stream's refit solves a few tens of them (the
-//! ladder's search for each faster filter's process noise).
+//! stream's refit solves a few tens of them (the ladder's search for each
+//! faster filter's process noise).
 //! `cargo run --release -p iemd-benches --example ss_time`
 
 use iemd_core::kalman::StateSpace;

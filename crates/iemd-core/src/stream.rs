@@ -94,12 +94,12 @@
 //! that is longer (measured: warming over the whole 90 s window at each 30 s
 //! refit tripled the per-sample cost). The output of such a model differs
 //! from an always-run one's by 1e-6 of the motion at the handover, and less
-//! after it (1e-5 deg/s on a 10 deg/s swing, against noise of 0.3). At 1e-12
-//! the warm-up was twice as long, and at 1 kHz it was most of the stream's
-//! work: the closed loop of a swing's model at 1 kHz decays to 1e-12 in
+//! after it (measured against 1e-12: at most 3e-5 deg/s on 10-minute
+//! simulated swings, drives and sweeps, against noise of 0.3). At 1e-12 the
+//! warm-up was twice as long, and at 1 kHz it was most of the stream's
+//! work: the closed loop of a swing's model there decays to 1e-12 in
 //! 35,000-83,000 samples, stepped by each of the ladder's five filters at
-//! each refit (`stream_profile 1000 0.25` under callgrind: the warm-ups
-//! stepped three times the samples the stream was given). The output then fades
+//! each refit, one every 30,000 samples pushed. The output then fades
 //! linearly from the old model's estimate to the new one's over `blend`
 //! samples (both run meanwhile), so a change of model is no step in the
 //! output.
