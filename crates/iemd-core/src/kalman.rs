@@ -1001,8 +1001,9 @@ fn fit_with_autocovariance(
 }
 
 /// y = AR(p) + white(R) fitted to a spectrum alone: Whittle's likelihood of
-/// `whittle` (one block, or the average of many: [`Whittle::merge`]) ranks
-/// the orders and sets R, as in [`fit_ar_plus_noise`] with Whittle's
+/// `whittle` (one block, or the average of many:
+/// [`Whittle::add_spectrum`]) ranks the orders and sets R, as in
+/// [`fit_ar_plus_noise`] with Whittle's
 /// likelihood in place of the exact one in the golden-section refinement;
 /// the AR parts come from `gamma` (lags 0..=pmax). With `white` = Some(R),
 /// R is that; a fitted R above `r_cap` is lowered

@@ -57,7 +57,7 @@
 //! algorithm, several times slower and with twiddle tables of several times
 //! its size (measured: a default denoise of 359,999 samples took 2.35 s of
 //! CPU against 1.39 s for 360,000). So the record is first extended to n' =
-//! [`extended_len`](n) >= n samples, the least with 2n' 5-smooth (n' - n is
+//! `extended_len(n)` >= n samples, the least with 2n' 5-smooth (n' - n is
 //! a fraction of a percent of n beyond a few thousand samples), by its
 //! mirror image about its last sample (x_{n-2}, x_{n-3}, ..: no jump and no
 //! kink in the slope), and everything above runs on the extended record,
