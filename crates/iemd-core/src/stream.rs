@@ -411,8 +411,9 @@ struct Estimator {
 /// bisection: the gain grows with q, and it is at least q / (q + R), the
 /// prediction variance being at least q, so k lies at or below the least h
 /// with q_h / (q_h + R) >= target, or q_h >= `q_cap`; about log2 h steady
-/// states instead of k + 1 (at 1 kHz a fitted model's gain is 0.01-0.1, and
-/// the ladder's rungs of 0.5 .. 0.999 took 30-40 steps at each refit). A
+/// states instead of k + 1 (`stream_profile 1000 0.25` under callgrind: 834
+/// steady states over its 34 refits stepping, 363 so, the fitted models'
+/// own included). A
 /// bound the solver's rounding breaks is caught: then the steps go on from
 /// h. q_0 2^k is computed as q_0 times an exact power of 2, the bits of k
 /// doublings.
