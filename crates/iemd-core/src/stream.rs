@@ -413,10 +413,9 @@ struct Estimator {
 /// with q_h / (q_h + R) >= target, or q_h >= `q_cap`; about log2 h steady
 /// states instead of k + 1 (`stream_profile 1000 0.25` under callgrind: 834
 /// steady states over its 34 refits stepping, 363 so, the fitted models'
-/// own included). A
-/// bound the solver's rounding breaks is caught: then the steps go on from
-/// h. q_0 2^k is computed as q_0 times an exact power of 2, the bits of k
-/// doublings.
+/// own included). A bound the solver's rounding breaks is caught: then the
+/// steps go on from h. q_0 2^k is computed as q_0 times an exact power of 2,
+/// the bits of k doublings.
 fn raise_to_gain(model: &mut StateSpace, target: f64, q_cap: f64, short: bool) -> SteadyState {
     let (q0, r) = (model.ar.sigma2, model.r);
     let q = |k: usize| q0 * 2f64.powi(k as i32);
@@ -598,11 +597,13 @@ impl Estimator {
     /// Samples (at most `cap`) after which a start from state 0 and no
     /// evidence is forgotten to [`WARM_TOLERANCE`]: the slowest filter's
     /// closed-loop decay (the span of its lag weights, cut there; the fitted
-    /// model is the slowest), or 14 evidence memories (e^-14 < 1e-6),
-    /// whichever is longer, plus the L + 1 samples the shares are kept over.
+    /// model is the slowest), or the evidence memories that take e^-m below
+    /// it (m = 14 for 1e-6), whichever is longer, plus the L + 1 samples the
+    /// shares are kept over.
     fn settling(&self, cap: usize, lag: usize, memory: usize) -> usize {
         let decay = self.filters[0].ss.lag_weight_count(cap, WARM_TOLERANCE);
-        (decay.max(14 * memory) + lag + 1).min(cap)
+        let memories = (-WARM_TOLERANCE.ln()).ceil() as usize;
+        (decay.max(memories * memory) + lag + 1).min(cap)
     }
 
     /// The estimate of the sample `back` steps before the newest: the

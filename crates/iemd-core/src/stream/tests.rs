@@ -565,7 +565,7 @@ fn the_ladders_bisection_finds_the_stepping_search_s_process_noise() {
 
 #[test]
 fn a_warm_up_forgets_its_start_to_the_tolerance_in_half_the_span_of_1e_12() {
-    // The warm-up span of a near-unit-root model (a swing's at 1 kHz) is cut
+    // The warm-up span of a near-unit-root model (a swing's at 100 Hz) is cut
     // where its closed loop has decayed to WARM_TOLERANCE: about half the
     // span of the smoother's 1e-12 cut (the decay is geometric), and a
     // filter started from 0 that far back agrees with one that always ran to
