@@ -61,6 +61,11 @@ impl Extrema {
     /// Scans `x`, told whether two successive samples are equal or one is
     /// zero (`has_ties`; false when it is not so gives wrong extrema).
     pub(crate) fn scan_with(&mut self, x: &[f64], has_ties: bool) {
+        scan_with(self, x, has_ties)
+    }
+
+    #[inline(always)]
+    fn scan_with_inline(&mut self, x: &[f64], has_ties: bool) {
         let cap = x.len() / 2 + 2;
         if self.max_buf.len() < cap {
             self.max_buf.resize(cap, 0);
@@ -89,6 +94,7 @@ impl Extrema {
     /// crossing lies between i and i+1 where Z and Z >> 1 differ. The indices
     /// are then read off the set bits. About four instructions per sample
     /// and per extremum instead of some thirty.
+    #[inline(always)]
     fn scan_strict(&mut self, x: &[f64]) {
         let n = x.len();
         let (mut n_max, mut n_min, mut zc) = (0usize, 0usize, 0usize);
@@ -140,6 +146,15 @@ impl Extrema {
     }
 }
 
+/// [`Extrema::scan_with`], compiled twice, for the baseline x86-64 (SSE2)
+/// and for AVX2, the processor's features choosing at run time
+/// (`multiversion`): the strict scan's sign bits are gathered four lanes at
+/// a time. Integer and comparison work only, so the same result either way.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn scan_with(e: &mut Extrema, x: &[f64], has_ties: bool) {
+    e.scan_with_inline(x, has_ties)
+}
+
 /// State of a scan in progress; `push` takes the samples in order.
 struct Scanner<'a> {
     max_buf: &'a mut [i64],
@@ -165,6 +180,7 @@ impl<'a> Scanner<'a> {
     /// Starts a scan; the buffers must hold n/2 + 2 entries (extrema
     /// alternate, so there are at most n/2 + 1 of each kind, and one more slot
     /// takes the unconditional store after the last).
+    #[inline(always)]
     fn start(e: &'a mut Extrema, first: f64) -> Self {
         Scanner {
             max_buf: &mut e.max_buf,
@@ -199,6 +215,7 @@ impl<'a> Scanner<'a> {
     }
 
     /// The counts: (maxima, minima, zero crossings).
+    #[inline(always)]
     fn finish(self) -> (usize, usize, usize) {
         (self.n_max, self.n_min, self.zc)
     }
@@ -212,6 +229,26 @@ mod tests {
         let mut e = Extrema::default();
         e.scan(x);
         (e.maxima().to_vec(), e.minima().to_vec(), e.zero_crossings)
+    }
+
+    #[test]
+    fn the_scan_compiled_for_this_processor_matches_the_baseline_build() {
+        // `scan_with` runs the clone the processor's features choose (AVX2
+        // where it has it); its body called here is this test's baseline
+        // build. Noise, and the same noise on a coarse grid (plateaus and
+        // exact zeros: the general scan).
+        let noise = crate::emd::tests::gauss(10_001, 4);
+        let coarse: Vec<f64> = noise.iter().map(|v| (v * 2.0).round() / 2.0).collect();
+        for x in [noise, coarse] {
+            let ties = x.windows(2).any(|w| w[0] == w[1]) || x.contains(&0.0);
+            let (mut a, mut b) = (Extrema::default(), Extrema::default());
+            a.scan_with(&x, ties);
+            b.scan_with_inline(&x, ties);
+            assert!(a.count() > 1000);
+            assert_eq!(a.maxima(), b.maxima());
+            assert_eq!(a.minima(), b.minima());
+            assert_eq!(a.zero_crossings, b.zero_crossings);
+        }
     }
 
     #[test]

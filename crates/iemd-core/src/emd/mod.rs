@@ -31,7 +31,9 @@
 //! IMFs about log2(n). A sifting streams over memory three times: the
 //! envelopes are evaluated a tile of 4096 samples at a time and h - m formed
 //! there, with the stop rule's sums (one read of h, one write of h - m),
-//! then h - m is scanned for extrema. Beside the residue and the IMFs a
+//! then h - m is scanned for extrema. These per-sample loops are compiled
+//! for the baseline x86-64 and for AVX2, chosen at run time, with the same
+//! bits (see `cauchy_pass`). Beside the residue and the IMFs a
 //! decomposition holds two series of n values (h and h - m). Axes of a
 //! recording are decomposed in parallel ([`decompose_axes`]), each by the
 //! same sequential code, so the result does not depend on the number of
@@ -409,19 +411,20 @@ impl<'a> Sifter<'a> {
     /// and what the stop rule measures (Rilling's counts, or Cauchy's
     /// energies as four partial sums by sample index mod 4, each in sample
     /// order: it vectorises, and the tiling leaves the bits as they are);
-    /// then the extrema of h - m go into `self.next`.
+    /// then the extrema of h - m go into `self.next`. The loops over a tile
+    /// ([`cauchy_pass`], [`difference_pass`], [`rilling_pass`]), the
+    /// spline's evaluation and the extrema scan are each compiled twice,
+    /// for the baseline x86-64 (SSE2) and for AVX2, and the processor's
+    /// features choose at run time (`multiversion`).
     fn step(&mut self) -> EnvelopeStats {
         let n = self.n;
         let (up, lo) = (&self.upper, &self.lower);
         let (tu, tm) = (&mut self.tile_u, &mut self.tile_m);
         let mut st = EnvelopeStats::default();
         let (mut me, mut en) = ([0.0f64; 4], [0.0f64; 4]);
-        let (mut ties, mut prev) = (false, f64::NAN);
-        // Writes one sample of h - m and notes a plateau or an exact zero.
-        let mut put = |o: &mut f64, v: f64| {
-            *o = v;
-            ties |= (v == prev) | (v == 0.0);
-            prev = v;
+        let mut ties = Ties {
+            any: false,
+            prev: f64::NAN,
         };
         let (mut seg_u, mut seg_l) = (0usize, 0usize);
         let rilling = matches!(self.cfg.stop, StopRule::Rilling { .. });
@@ -438,40 +441,146 @@ impl<'a> Sifter<'a> {
                     .eval_range_mean(&lo.knot_t, &lo.knot_y, n, &mut seg_l, r.clone(), tu, tm);
             }
             let (h, out) = (&self.h[r.clone()], &mut self.h_next[r]);
-            let (tu, tm) = (&tu[..len], &tm[..len]);
+            let (tu, tm) = (&tu[..len], &mut tm[..len]);
             match self.cfg.stop {
                 StopRule::Rilling { theta1, theta2, .. } => {
-                    for (((o, &hv), &uv), &lv) in out.iter_mut().zip(h).zip(tu).zip(tm) {
-                        let m = 0.5 * (uv + lv);
-                        let a = 0.5 * (uv - lv).abs();
-                        // |m| > theta a is sigma = |m|/a > theta without the
-                        // division; a = 0 with m != 0 counts as above (sigma
-                        // = inf), 0/0 does not.
-                        st.above1 += (m.abs() > theta1 * a) as usize;
-                        st.above2 += (m.abs() > theta2 * a) as usize;
-                        put(o, hv - m);
-                    }
+                    let (a1, a2) = rilling_pass(tu, tm, theta1, theta2);
+                    st.above1 += a1;
+                    st.above2 += a2;
+                    difference_pass(out, h, tm, &mut ties);
                 }
                 StopRule::Cauchy { .. } => {
-                    // Tiles start at multiples of 4, so k % 4 is the sample's lane.
-                    for (k, ((o, &hv), &mv)) in out.iter_mut().zip(h).zip(tm).enumerate() {
-                        me[k % 4] += mv * mv;
-                        en[k % 4] += hv * hv;
-                        put(o, hv - mv);
-                    }
+                    // Tiles start at multiples of 4, so a sample's lane is
+                    // its place in a block of four.
+                    cauchy_pass(out, h, tm, &mut me, &mut en, &mut ties);
                 }
                 StopRule::SNumber { .. } | StopRule::Fixed { .. } => {
-                    for ((o, &hv), &mv) in out.iter_mut().zip(h).zip(tm) {
-                        put(o, hv - mv);
-                    }
+                    difference_pass(out, h, tm, &mut ties);
                 }
             }
         }
         st.mean_energy = me.iter().sum();
         st.energy = en.iter().sum();
-        self.next.scan_with(&self.h_next, ties);
+        self.next.scan_with(&self.h_next, ties.any);
         st
     }
+}
+
+/// Whether a series written in order has two equal successive values or an
+/// exact zero (the extrema scan then takes its general path).
+struct Ties {
+    any: bool,
+    /// The last value written.
+    prev: f64,
+}
+
+// The passes over a tile below, the spline's evaluations and the extrema
+// scan are compiled twice, for the baseline x86-64 (SSE2) and for AVX2, the
+// processor's features choosing at run time (`multiversion`), so the AVX2
+// clone's loops run at four lanes where SSE2 has two. Rust neither contracts
+// a * b + c into a fused multiply-add nor reorders floating-point sums, so
+// both clones give the same bits (tests `the_*_compiled_for_this_processor_
+// match_the_baseline_build`). Each stays its own function: inlining the
+// whole sifting into one clone vectorised the spline's blocks worse
+// (callgrind, `emd_profile`'s default EMD: 0.81e9 instructions against 0.71e9
+// for the leaves; 1.07e9 all at SSE2). The Thomas solves (`fit_pair`), a
+// chain of divisions, stay at the baseline: their AVX2 clone took more
+// instructions (128M against 101M).
+
+/// h - m into `out` for one tile, with Cauchy's energies: `me[j]` and `en[j]`
+/// take m^2 and h^2 of the tile's samples k with k % 4 = j, each lane in
+/// sample order (the bits of one loop over k), and `ties` notes what h - m
+/// holds.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn cauchy_pass(
+    out: &mut [f64],
+    h: &[f64],
+    m: &[f64],
+    me: &mut [f64; 4],
+    en: &mut [f64; 4],
+    ties: &mut Ties,
+) {
+    let (mut sm, mut sh) = (*me, *en);
+    difference_blocks(out, h, m, ties, |j, hv, mv| {
+        sm[j] += mv * mv;
+        sh[j] += hv * hv;
+    });
+    (*me, *en) = (sm, sh);
+}
+
+/// Rilling's counts for one tile of the envelopes U (`u`) and L (`l`): the
+/// samples with |m| > theta1 a and with |m| > theta2 a, m = (U + L)/2 and a =
+/// |U - L|/2; `l` is overwritten with m.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn rilling_pass(u: &[f64], l: &mut [f64], theta1: f64, theta2: f64) -> (usize, usize) {
+    rilling_counts(u, l, theta1, theta2)
+}
+
+/// The body of [`rilling_pass`].
+#[inline(always)]
+fn rilling_counts(u: &[f64], l: &mut [f64], theta1: f64, theta2: f64) -> (usize, usize) {
+    let (mut above1, mut above2) = (0usize, 0usize);
+    for (&uv, lv) in u.iter().zip(l.iter_mut()) {
+        let m = 0.5 * (uv + *lv);
+        let a = 0.5 * (uv - *lv).abs();
+        // |m| > theta a is sigma = |m|/a > theta without the division; a = 0
+        // with m != 0 counts as above (sigma = inf), 0/0 does not.
+        above1 += (m.abs() > theta1 * a) as usize;
+        above2 += (m.abs() > theta2 * a) as usize;
+        *lv = m;
+    }
+    (above1, above2)
+}
+
+/// h - m into `out` for one tile, and `ties` notes what it holds.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn difference_pass(out: &mut [f64], h: &[f64], m: &[f64], ties: &mut Ties) {
+    difference_blocks(out, h, m, ties, |_, _, _| {});
+}
+
+/// h - m into `out`, in blocks of four samples and then one by one, handing
+/// each sample's lane (its index mod 4) and values to `lane`; `ties` notes
+/// what h - m holds. A block keeps its lanes' sums in registers and tests
+/// its four samples' ties at once: in one loop over k the sums indexed by
+/// k % 4 went through memory, a store and a load per sample, and each tie
+/// test waited on the last.
+#[inline(always)]
+fn difference_blocks(
+    out: &mut [f64],
+    h: &[f64],
+    m: &[f64],
+    ties: &mut Ties,
+    mut lane: impl FnMut(usize, f64, f64),
+) {
+    let mut last = ties.prev;
+    let mut tie = false;
+    let blocks = out.len() / 4 * 4;
+    for ((o, hb), mb) in out[..blocks]
+        .chunks_exact_mut(4)
+        .zip(h.chunks_exact(4))
+        .zip(m.chunks_exact(4))
+    {
+        let mut v = [0.0f64; 4];
+        for j in 0..4 {
+            lane(j, hb[j], mb[j]);
+            v[j] = hb[j] - mb[j];
+        }
+        let before = [last, v[0], v[1], v[2]];
+        for j in 0..4 {
+            tie |= (v[j] == before[j]) | (v[j] == 0.0);
+        }
+        o.copy_from_slice(&v);
+        last = v[3];
+    }
+    for k in blocks..out.len() {
+        lane(k % 4, h[k], m[k]);
+        let v = h[k] - m[k];
+        out[k] = v;
+        tie |= (v == last) | (v == 0.0);
+        last = v;
+    }
+    ties.prev = last;
+    ties.any |= tie;
 }
 
 /// Knots of one envelope: the reflected extrema at the left end, the extrema,

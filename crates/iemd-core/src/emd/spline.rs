@@ -222,6 +222,19 @@ impl SplineScratch {
         range: std::ops::Range<usize>,
         out: &mut [f64],
     ) {
+        eval_range(self, t, y, n, segment, range, out)
+    }
+
+    #[inline(always)]
+    fn eval_range_inline(
+        &self,
+        t: &[i64],
+        y: &[f64],
+        n: usize,
+        segment: &mut usize,
+        range: std::ops::Range<usize>,
+        out: &mut [f64],
+    ) {
         let a = range.start;
         assert!(
             out.len() >= range.len() + PAD,
@@ -239,6 +252,21 @@ impl SplineScratch {
     /// [`Self::eval_range`].
     #[allow(clippy::too_many_arguments)]
     pub fn eval_range_mean(
+        &self,
+        t: &[i64],
+        y: &[f64],
+        n: usize,
+        segment: &mut usize,
+        range: std::ops::Range<usize>,
+        other: &[f64],
+        out: &mut [f64],
+    ) {
+        eval_range_mean(self, t, y, n, segment, range, other, out)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn eval_range_mean_inline(
         &self,
         t: &[i64],
         y: &[f64],
@@ -334,6 +362,40 @@ impl SplineScratch {
         }
         *segment = i;
     }
+}
+
+// The evaluations, each compiled twice, for the baseline x86-64 (SSE2) and
+// for AVX2, the processor's features choosing at run time (`multiversion`),
+// with the method's body inlined into each: the AVX2 clone's blocks run at
+// four lanes where SSE2 has two, with the same bits (Rust neither fuses nor
+// reorders floating-point operations; tested against the baseline build).
+
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn eval_range(
+    sp: &SplineScratch,
+    t: &[i64],
+    y: &[f64],
+    n: usize,
+    segment: &mut usize,
+    range: std::ops::Range<usize>,
+    out: &mut [f64],
+) {
+    sp.eval_range_inline(t, y, n, segment, range, out)
+}
+
+#[allow(clippy::too_many_arguments)]
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn eval_range_mean(
+    sp: &SplineScratch,
+    t: &[i64],
+    y: &[f64],
+    n: usize,
+    segment: &mut usize,
+    range: std::ops::Range<usize>,
+    other: &[f64],
+    out: &mut [f64],
+) {
+    sp.eval_range_mean_inline(t, y, n, segment, range, other, out)
 }
 
 /// Padding that [`SplineScratch::eval_padded`] needs past the last sample.
@@ -461,6 +523,50 @@ mod tests {
             if (0..n as i64).contains(&t) {
                 assert!((u[t as usize] - ya[k]).abs() < 1e-12);
             }
+        }
+    }
+
+    #[test]
+    fn the_evaluations_compiled_for_this_processor_match_the_baseline_build() {
+        // `eval_range` and `eval_range_mean` run the clone the processor's
+        // features choose (AVX2 where it has it); their bodies called here
+        // are this test's baseline build. Knots every 1 to 7 samples, beyond
+        // both ends, evaluated in tiles of 37 samples.
+        let n = 2000usize;
+        let knots = |seed: i64| -> (Vec<i64>, Vec<f64>) {
+            let mut t = vec![-4i64];
+            while *t.last().unwrap() < n as i64 + 4 {
+                let last = *t.last().unwrap();
+                t.push(last + 1 + (last * 7 + seed).rem_euclid(7));
+            }
+            let y = t
+                .iter()
+                .map(|&v| ((v + seed) as f64 * 0.37).sin())
+                .collect();
+            (t, y)
+        };
+        let ((ta, ya), (tb, yb)) = (knots(1), knots(2));
+        let (mut a, mut b) = (SplineScratch::default(), SplineScratch::default());
+        a.fit(&ta, &ya);
+        b.fit(&tb, &yb);
+        let (mut sa, mut sb, mut ra, mut rb) = (0usize, 0usize, 0usize, 0usize);
+        for start in (0..n).step_by(37) {
+            let r = start..(start + 37).min(n);
+            let len = r.len() + PAD;
+            let (mut u, mut m, mut u0, mut m0) = (
+                vec![0.0; len],
+                vec![0.0; len],
+                vec![0.0; len],
+                vec![0.0; len],
+            );
+            a.eval_range(&ta, &ya, n, &mut sa, r.clone(), &mut u);
+            b.eval_range_mean(&tb, &yb, n, &mut sb, r.clone(), &u, &mut m);
+            a.eval_range_inline(&ta, &ya, n, &mut ra, r.clone(), &mut u0);
+            b.eval_range_mean_inline(&tb, &yb, n, &mut rb, r.clone(), &u0, &mut m0);
+            let bits = |v: &[f64]| v[..r.len()].iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&u), bits(&u0), "tile at {start}");
+            assert_eq!(bits(&m), bits(&m0), "tile at {start}");
+            assert_eq!((sa, sb), (ra, rb));
         }
     }
 

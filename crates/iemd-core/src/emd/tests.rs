@@ -278,3 +278,57 @@ fn stored_decomposition_spills_and_matches() {
     assert_eq!(s.residue, d.residue);
     assert_eq!(s.imfs.into_vecs().unwrap(), d.imfs);
 }
+
+#[test]
+fn the_tile_passes_compiled_for_this_processor_match_the_baseline_build() {
+    // The passes run the clone the processor's features choose (AVX2 where
+    // it has it); their bodies called here are this test's baseline build.
+    // Tiles of 4096 and of 4093 samples (a remainder past the blocks of 4),
+    // with and without ties.
+    let (h, u) = (gauss(8189, 5), gauss(8189, 6));
+    let l: Vec<f64> = u.iter().map(|v| v - 0.3).collect();
+    let coarse: Vec<f64> = h.iter().map(|v| (v * 2.0).round() / 2.0).collect();
+    for h in [&h, &coarse] {
+        for r in [0..4096, 4096..8189] {
+            let (h, m) = (&h[r.clone()], &l[r.clone()]);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let fresh = || Ties {
+                any: false,
+                prev: f64::NAN,
+            };
+            let (mut out, mut out0) = (vec![0.0; h.len()], vec![0.0; h.len()]);
+            let (mut me, mut en, mut ties) = ([0.1; 4], [0.2; 4], fresh());
+            cauchy_pass(&mut out, h, m, &mut me, &mut en, &mut ties);
+            let (mut me0, mut en0, mut ties0) = ([0.1; 4], [0.2; 4], fresh());
+            difference_blocks(&mut out0, h, m, &mut ties0, |j, hv, mv| {
+                me0[j] += mv * mv;
+                en0[j] += hv * hv;
+            });
+            assert_eq!(bits(&out), bits(&out0));
+            assert_eq!((bits(&me), bits(&en)), (bits(&me0), bits(&en0)));
+            assert_eq!(
+                (ties.any, ties.prev.to_bits()),
+                (ties0.any, ties0.prev.to_bits())
+            );
+            // And the sums are those of one loop over the samples by lane.
+            let (mut me1, mut en1) = ([0.1f64; 4], [0.2f64; 4]);
+            for k in 0..h.len() {
+                me1[k % 4] += m[k] * m[k];
+                en1[k % 4] += h[k] * h[k];
+            }
+            assert_eq!((bits(&me), bits(&en)), (bits(&me1), bits(&en1)));
+            let (mut out, mut out0) = (vec![0.0; h.len()], vec![0.0; h.len()]);
+            let (mut ties, mut ties0) = (fresh(), fresh());
+            difference_pass(&mut out, h, m, &mut ties);
+            difference_blocks(&mut out0, h, m, &mut ties0, |_, _, _| {});
+            assert_eq!(bits(&out), bits(&out0));
+            assert_eq!(ties.any, ties0.any);
+            let (mut lm, mut lm0) = (u[r.clone()].to_vec(), u[r.clone()].to_vec());
+            let uu: Vec<f64> = lm.iter().map(|v| v + 0.5).collect();
+            let a = rilling_pass(&uu, &mut lm, 0.05, 0.5);
+            let a0 = rilling_counts(&uu, &mut lm0, 0.05, 0.5);
+            assert_eq!(a, a0);
+            assert_eq!(bits(&lm), bits(&lm0));
+        }
+    }
+}
