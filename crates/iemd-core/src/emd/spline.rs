@@ -225,26 +225,6 @@ impl SplineScratch {
         eval_range(self, t, y, n, segment, range, out)
     }
 
-    #[inline(always)]
-    fn eval_range_inline(
-        &self,
-        t: &[i64],
-        y: &[f64],
-        n: usize,
-        segment: &mut usize,
-        range: std::ops::Range<usize>,
-        out: &mut [f64],
-    ) {
-        let a = range.start;
-        assert!(
-            out.len() >= range.len() + PAD,
-            "spline output needs {PAD} samples of padding"
-        );
-        self.eval_blocks(t, y, n, segment, range, |at, v| {
-            out[at - a..at - a + PAD].copy_from_slice(&v)
-        });
-    }
-
     /// Writes the mean of `other` and the spline, 0.5 (other_k + S(i)), for
     /// the samples i = `range.start + k` of `range` into `out[k]`: the
     /// envelope mean without a pass over a second envelope's values. `other`
@@ -262,32 +242,6 @@ impl SplineScratch {
         out: &mut [f64],
     ) {
         eval_range_mean(self, t, y, n, segment, range, other, out)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn eval_range_mean_inline(
-        &self,
-        t: &[i64],
-        y: &[f64],
-        n: usize,
-        segment: &mut usize,
-        range: std::ops::Range<usize>,
-        other: &[f64],
-        out: &mut [f64],
-    ) {
-        let a = range.start;
-        assert!(
-            out.len() >= range.len() + PAD && other.len() >= range.len() + PAD,
-            "spline output needs {PAD} samples of padding"
-        );
-        self.eval_blocks(t, y, n, segment, range, |at, v| {
-            let k = at - a;
-            let (o, w) = (&mut out[k..k + PAD], &other[k..k + PAD]);
-            for j in 0..PAD {
-                o[j] = 0.5 * (w[j] + v[j]);
-            }
-        });
     }
 
     /// The spline at the samples of `range`, handed to `put(at, values)` in
@@ -364,11 +318,11 @@ impl SplineScratch {
     }
 }
 
-// The evaluations, each compiled twice, for the baseline x86-64 (SSE2) and
-// for AVX2, the processor's features choosing at run time (`multiversion`),
-// with the method's body inlined into each: the AVX2 clone's blocks run at
-// four lanes where SSE2 has two, with the same bits (Rust neither fuses nor
-// reorders floating-point operations; tested against the baseline build).
+// The evaluations of the methods above, each compiled twice, for the
+// baseline x86-64 (SSE2) and for AVX2, the processor's features choosing at
+// run time (`multiversion`): the AVX2 clone's blocks run at four lanes where
+// SSE2 has two, with the same bits (Rust neither fuses nor reorders
+// floating-point operations; tested against a per-sample evaluation).
 
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn eval_range(
@@ -380,7 +334,14 @@ fn eval_range(
     range: std::ops::Range<usize>,
     out: &mut [f64],
 ) {
-    sp.eval_range_inline(t, y, n, segment, range, out)
+    let a = range.start;
+    assert!(
+        out.len() >= range.len() + PAD,
+        "spline output needs {PAD} samples of padding"
+    );
+    sp.eval_blocks(t, y, n, segment, range, |at, v| {
+        out[at - a..at - a + PAD].copy_from_slice(&v)
+    });
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -395,7 +356,18 @@ fn eval_range_mean(
     other: &[f64],
     out: &mut [f64],
 ) {
-    sp.eval_range_mean_inline(t, y, n, segment, range, other, out)
+    let a = range.start;
+    assert!(
+        out.len() >= range.len() + PAD && other.len() >= range.len() + PAD,
+        "spline output needs {PAD} samples of padding"
+    );
+    sp.eval_blocks(t, y, n, segment, range, |at, v| {
+        let k = at - a;
+        let (o, w) = (&mut out[k..k + PAD], &other[k..k + PAD]);
+        for j in 0..PAD {
+            o[j] = 0.5 * (w[j] + v[j]);
+        }
+    });
 }
 
 /// Padding that [`SplineScratch::eval_padded`] needs past the last sample.
@@ -527,11 +499,12 @@ mod tests {
     }
 
     #[test]
-    fn the_evaluations_compiled_for_this_processor_match_the_baseline_build() {
+    fn the_evaluations_compiled_for_this_processor_match_a_per_sample_evaluation() {
         // `eval_range` and `eval_range_mean` run the clone the processor's
-        // features choose (AVX2 where it has it); their bodies called here
-        // are this test's baseline build. Knots every 1 to 7 samples, beyond
-        // both ends, evaluated in tiles of 37 samples.
+        // features choose (AVX2 where it has it); each sample must have the
+        // bits of the segment's polynomial evaluated here, one sample at a
+        // time, by the same formula (the module doc's). Knots every 1 to 7
+        // samples, beyond both ends, evaluated in tiles of 37 samples.
         let n = 2000usize;
         let knots = |seed: i64| -> (Vec<i64>, Vec<f64>) {
             let mut t = vec![-4i64];
@@ -545,28 +518,34 @@ mod tests {
                 .collect();
             (t, y)
         };
+        // S(i) on segment j (the first from 0, the last to n).
+        let at = |sp: &SplineScratch, t: &[i64], y: &[f64], i: usize| -> f64 {
+            let segs = t.len() - 1;
+            let j = (0..segs)
+                .find(|&j| j == segs - 1 || (i as i64) < t[j + 1])
+                .unwrap();
+            let (ih, s0, s1, d) = (sp.inv_h[j], sp.slope[j], sp.slope[j + 1], sp.secant[j]);
+            let c2 = (3.0 * d - 2.0 * s0 - s1) * ih;
+            let c3 = (s0 + s1 - 2.0 * d) * ih * ih;
+            let u = (i as i64 - t[j]) as f64;
+            y[j] + u * (s0 + u * (c2 + u * c3))
+        };
         let ((ta, ya), (tb, yb)) = (knots(1), knots(2));
         let (mut a, mut b) = (SplineScratch::default(), SplineScratch::default());
         a.fit(&ta, &ya);
         b.fit(&tb, &yb);
-        let (mut sa, mut sb, mut ra, mut rb) = (0usize, 0usize, 0usize, 0usize);
+        let (mut sa, mut sb) = (0usize, 0usize);
         for start in (0..n).step_by(37) {
             let r = start..(start + 37).min(n);
             let len = r.len() + PAD;
-            let (mut u, mut m, mut u0, mut m0) = (
-                vec![0.0; len],
-                vec![0.0; len],
-                vec![0.0; len],
-                vec![0.0; len],
-            );
+            let (mut u, mut m) = (vec![0.0; len], vec![0.0; len]);
             a.eval_range(&ta, &ya, n, &mut sa, r.clone(), &mut u);
             b.eval_range_mean(&tb, &yb, n, &mut sb, r.clone(), &u, &mut m);
-            a.eval_range_inline(&ta, &ya, n, &mut ra, r.clone(), &mut u0);
-            b.eval_range_mean_inline(&tb, &yb, n, &mut rb, r.clone(), &u0, &mut m0);
-            let bits = |v: &[f64]| v[..r.len()].iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&u), bits(&u0), "tile at {start}");
-            assert_eq!(bits(&m), bits(&m0), "tile at {start}");
-            assert_eq!((sa, sb), (ra, rb));
+            for (k, i) in r.enumerate() {
+                let (ua, ub) = (at(&a, &ta, &ya, i), at(&b, &tb, &yb, i));
+                assert_eq!(u[k].to_bits(), ua.to_bits(), "sample {i}");
+                assert_eq!(m[k].to_bits(), (0.5 * (ua + ub)).to_bits(), "sample {i}");
+            }
         }
     }
 
