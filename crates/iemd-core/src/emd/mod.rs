@@ -479,13 +479,14 @@ struct Ties {
 // processor's features choosing at run time (`multiversion`), so the AVX2
 // clone's loops run at four lanes where SSE2 has two. Rust neither contracts
 // a * b + c into a fused multiply-add nor reorders floating-point sums, so
-// both clones give the same bits (tests `the_*_compiled_for_this_processor_
-// match_the_baseline_build`). Each stays its own function: inlining the
-// whole sifting into one clone vectorised the spline's blocks worse
-// (callgrind, `emd_profile`'s default EMD: 0.81e9 instructions against 0.71e9
-// for the leaves; 1.07e9 all at SSE2). The Thomas solves (`fit_pair`), a
-// chain of divisions, stay at the baseline: their AVX2 clone took more
-// instructions (128M against 101M).
+// both clones give the same bits (the tests named
+// `the_*_compiled_for_this_processor_*`). Each stays its own function:
+// inlining the whole sifting into one clone vectorised the spline's blocks
+// worse (callgrind, `emd_profile`'s default EMD: 1.07e9 instructions before
+// the clones, 0.71e9 with these, 0.81e9 with one clone of the whole
+// sifting). The Thomas solves (`fit_pair`), a chain of divisions, stay at
+// the baseline: their AVX2 clone took more instructions (128M against
+// 101M).
 
 /// h - m into `out` for one tile, with Cauchy's energies: `me[j]` and `en[j]`
 /// take m^2 and h^2 of the tile's samples k with k % 4 = j, each lane in
