@@ -275,28 +275,35 @@ impl SplineScratch {
             return;
         }
         let segs = t.len() - 1;
+        // Slices of the lengths the segments index, so that the loop's
+        // indices need no bounds checks.
+        let (t, y) = (&t[..=segs], &y[..segs]);
+        let (slope, secant, inv_h) = (
+            &self.slope[..=segs],
+            &self.secant[..segs],
+            &self.inv_h[..segs],
+        );
         let clamp = |v: i64| v.clamp(0, n as i64) as usize;
-        let lo = |i: usize| if i == 0 { 0 } else { clamp(t[i]) };
-        let hi = |i: usize| if i == segs - 1 { n } else { clamp(t[i + 1]) };
+        // Segments that end at or before `a` pass with nothing to write.
         let mut i = *segment;
-        while hi(i) <= a {
-            i += 1;
-        }
-        loop {
-            let (from, to) = (lo(i).max(a), hi(i).min(b));
+        for j in *segment..segs {
+            i = j;
+            let lo = if j == 0 { 0 } else { clamp(t[j]) };
+            let hi = if j == segs - 1 { n } else { clamp(t[j + 1]) };
+            let (from, to) = (lo.max(a), hi.min(b));
             if from < to {
-                let ih = self.inv_h[i];
-                let (s0, s1, di) = (self.slope[i], self.slope[i + 1], self.secant[i]);
+                let ih = inv_h[j];
+                let (s0, s1, di) = (slope[j], slope[j + 1], secant[j]);
                 let c2 = (3.0 * di - 2.0 * s0 - s1) * ih;
                 let c3 = (s0 + s1 - 2.0 * di) * ih * ih;
-                let y0 = y[i];
+                let y0 = y[j];
                 // The offsets u of a block step by PAD from integer values,
                 // exactly, so each sample gets the same u (and bits) as
-                // `(at - t_i) as f64` would give; without integer-to-float
+                // `(at - t_j) as f64` would give; without integer-to-float
                 // conversions the blocks vectorise.
                 let mut u = [0.0f64; PAD];
                 for (k, v) in u.iter_mut().enumerate() {
-                    *v = (from as i64 - t[i]) as f64 + k as f64;
+                    *v = (from as i64 - t[j]) as f64 + k as f64;
                 }
                 let mut at = from;
                 while at < to {
@@ -309,10 +316,9 @@ impl SplineScratch {
                     at += PAD;
                 }
             }
-            if hi(i) >= b {
+            if hi >= b {
                 break;
             }
-            i += 1;
         }
         *segment = i;
     }
