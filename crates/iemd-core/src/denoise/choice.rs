@@ -23,7 +23,11 @@
 //! sigma^2 + 2 sigma^2 df / n, df the trace of the candidate's map with its
 //! decisions held fixed ([`Applied::df`]; exact for `raw` and `mean`, the
 //! gains' sum for the gates, the passed noise share for the IMF-wise ones,
-//! the smoother's mean response for `ar_rts`). The eligible candidates are
+//! the smoother's mean response for `ar_rts`; for the `wavelet`, whose gains
+//! follow a pilot estimate of the same samples, that dependence too: held
+//! fixed, its gains' sum was a half to a third of the divergence, and the
+//! optimistic estimate took it on rate steps at twice the error of interval
+//! thresholding, [`wavelet`]). The eligible candidates are
 //! those whose estimate is within [`SURE_BAND`] = 4 standard errors,
 //! sigma^2 sqrt(2 / n), of the least and no worse than `raw`'s (sigma^2),
 //! and that pass the guard below; the least cross-validated risk among them
@@ -74,7 +78,8 @@
 //! predictable from neighbouring samples and smooth, so both risks keep it
 //! as signal; with a model it is noise, and a candidate that rejects it (the
 //! record's `mean`, or a `spectral` gate whose noise density holds the
-//! model's drift PSD) pays for that in risk: the held-out samples and the
+//! model's drift PSD; not the `wavelet`, which keeps its coarsest
+//! approximation, and the drift in it, whole) pays for that in risk: the held-out samples and the
 //! record hold the drift. The eligible drift-rejecting candidate r of least
 //! cross-validated risk is taken instead of b when each of its two risks
 //! exceeds b's by no more than 2 D_t, D_t the drift variance that the model
@@ -139,7 +144,7 @@ use crate::screen::Class;
 
 use super::level::{Noise, NoiseEstimates, Source};
 use super::schemes::{ar_scheme, emd_scheme};
-use super::{Candidate, interval, spectral, stft};
+use super::{Candidate, interval, spectral, stft, wavelet};
 
 /// Smoothing half-widths of the `spectral` candidates (bins).
 pub const SPECTRAL_HALF_WIDTHS: [usize; 2] = [2, 16];
@@ -156,6 +161,8 @@ pub(crate) enum Kind {
     /// whole-signal gate of half-width h on the rest.
     SlowSpectral(usize),
     IntervalThreshold,
+    /// The translation-invariant wavelet Wiener filter on the whole signal.
+    Wavelet,
     ArRts,
     Emd,
     Mean,
@@ -173,7 +180,11 @@ impl Cand {
     fn uses_level(self) -> bool {
         matches!(
             self.kind,
-            Kind::Spectral(_) | Kind::Stft(_) | Kind::SlowSpectral(_) | Kind::IntervalThreshold
+            Kind::Spectral(_)
+                | Kind::Stft(_)
+                | Kind::SlowSpectral(_)
+                | Kind::IntervalThreshold
+                | Kind::Wavelet
         )
     }
 
@@ -183,6 +194,7 @@ impl Cand {
             Kind::Stft(l) => format!("stft_{l}"),
             Kind::SlowSpectral(h) => format!("slow+spectral_{}", 2 * h + 1),
             Kind::IntervalThreshold => "interval_threshold".into(),
+            Kind::Wavelet => "wavelet".into(),
             Kind::ArRts => "ar_rts".into(),
             Kind::Emd => "emd".into(),
             Kind::Mean => "mean".into(),
@@ -207,7 +219,12 @@ impl Cand {
     fn sets_the_band(self) -> bool {
         matches!(
             self.kind,
-            Kind::Spectral(_) | Kind::Stft(_) | Kind::ArRts | Kind::Mean | Kind::Raw
+            Kind::Spectral(_)
+                | Kind::Stft(_)
+                | Kind::Wavelet
+                | Kind::ArRts
+                | Kind::Mean
+                | Kind::Raw
         )
     }
 
@@ -251,6 +268,17 @@ pub(crate) fn candidates(with_model: bool) -> Vec<Cand> {
             source,
         });
     }
+    // The wavelet, the costliest gate, at one level: the stillest windows'
+    // blind (the level Stein's estimate reads), the model's density with a
+    // model (at the two blind levels its risks differed by under 0.1%).
+    out.push(Cand {
+        kind: Kind::Wavelet,
+        source: if with_model {
+            Source::NoiseModel
+        } else {
+            Source::StillWindows
+        },
+    });
     for kind in [Kind::ArRts, Kind::Emd, Kind::Mean, Kind::Raw] {
         out.push(Cand {
             kind,
@@ -434,6 +462,10 @@ pub(crate) fn apply(c: Cand, inp: &Inputs, cfg: &Config, plans: &Plans) -> Resul
                 model: None,
                 classes: t.classes,
             }
+        }
+        Kind::Wavelet => {
+            let budget = super::imf_budget(2 * inp.x.len(), super::low_memory(inp.x.len(), cfg));
+            whole(wavelet::filter(inp.x, &noise, budget)?, Class::Signal)
         }
         Kind::ArRts => {
             let (y, model) = match inp.ar {

@@ -1,8 +1,8 @@
 //! The denoiser: decompose -> screen -> candidates -> choice -> reconstruct,
 //! and the paper's three schemes. One file per part: [`schemes`] (`paper`,
 //! `ar`, `emd`), [`level`] (the noise each candidate removes), one per
-//! candidate ([`spectral`], [`stft`], [`interval`]), and [`choice`] (the
-//! risk estimate and the rule).
+//! candidate ([`spectral`], [`stft`], [`wavelet`], [`interval`]), and
+//! [`choice`] (the risk estimate and the rule).
 //!
 //! Schemes ([`Scheme`]):
 //! * `paper` (scheme 3, literally): EMD; Bhattacharyya j and ACF k
@@ -36,6 +36,11 @@
 //!       nothing from the ends);
 //!     - `stft_L` ([`stft`]): the same gate in short-time Fourier frames of
 //!       L = 64, 256, 1024 samples: drives, bursts, steps, walks;
+//!     - `wavelet` ([`wavelet`]): a translation-invariant wavelet Wiener
+//!       filter on the whole signal (a pilot by soft thresholding, then
+//!       Wiener gains per coefficient): ramps, slow sweeps and hand-turned
+//!       rotations, where a gate's fixed resolution smears the slow part;
+//!       at one level only (the stillest windows', or the model's density);
 //!     - `interval_threshold` ([`interval`]): EMD interval thresholding,
 //!       steps and bursts;
 //!     - `ar_rts` (scheme 1: tones and swings, where its Wiener-like
@@ -109,6 +114,7 @@ pub mod level;
 pub mod schemes;
 pub mod spectral;
 pub mod stft;
+pub mod wavelet;
 
 use serde::{Deserialize, Serialize};
 

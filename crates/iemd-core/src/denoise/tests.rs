@@ -536,7 +536,8 @@ fn paired_standard_error_is_that_of_the_block_differences() {
 fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
     // A tone plus a slow swing in white noise: for the candidates whose
     // decisions barely move with the noise (raw, mean, gates, the AR
-    // smoother), the Stein estimate at the true level matches the error
+    // smoother) and for the wavelet (whose divergence counts its pilot), the
+    // Stein estimate at the true level matches the error
     // against the truth within a few of its standard errors plus 15%.
     let fs = 100.0;
     let n = 20000;
@@ -572,6 +573,7 @@ fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
         let name = cand.name();
         if !(name.starts_with("spectral")
             || name.starts_with("stft")
+            || name.starts_with("wavelet")
             || name == "ar_rts"
             || name == "raw"
             || name == "mean")
@@ -593,7 +595,7 @@ fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 2 * 2 + 2 * 3 + 3);
+    assert_eq!(checked, 2 * 2 + 2 * 3 + 1 + 3);
 }
 
 #[test]

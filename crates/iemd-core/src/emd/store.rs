@@ -97,14 +97,31 @@ impl ImfStore {
                 .map_err(|e| io_error("cannot create the temporary IMF file", e))?;
             self.file = Some(Mutex::new(f));
         }
+        self.write_at(self.on_disk, imf)?;
+        self.on_disk += 1;
+        Ok(())
+    }
+
+    /// Overwrites IMF `i` (0-based) with `imf`, in memory or in the file.
+    pub fn replace(&mut self, i: usize, imf: &[f64]) -> Result<(), Error> {
+        assert!(i < self.len() && imf.len() == self.n, "IMF index or length");
+        if i < self.memory.len() {
+            self.memory[i].copy_from_slice(imf);
+            return Ok(());
+        }
+        self.write_at(i - self.memory.len(), imf)
+    }
+
+    /// Writes `imf` as the file's IMF `k`.
+    fn write_at(&self, k: usize, imf: &[f64]) -> Result<(), Error> {
         let mut guard = self
             .file
             .as_ref()
-            .expect("made above")
+            .expect("the file exists once an IMF is on disk")
             .lock()
             .unwrap_or_else(|p| p.into_inner());
         let f: &mut File = &mut guard;
-        f.seek(SeekFrom::Start((bytes * self.on_disk) as u64))
+        f.seek(SeekFrom::Start((8 * self.n * k) as u64))
             .map_err(|e| io_error("cannot write the temporary IMF file", e))?;
         let mut w = BufWriter::with_capacity(8 * CHUNK, f);
         for v in imf {
@@ -112,11 +129,7 @@ impl ImfStore {
                 .map_err(|e| io_error("cannot write the temporary IMF file", e))?;
         }
         w.flush()
-            .map_err(|e| io_error("cannot write the temporary IMF file", e))?;
-        drop(w);
-        drop(guard);
-        self.on_disk += 1;
-        Ok(())
+            .map_err(|e| io_error("cannot write the temporary IMF file", e))
     }
 
     /// IMF `i` (0-based), borrowed from memory or read from the file.
@@ -236,6 +249,24 @@ mod tests {
         }
         assert!(matches!(s.get(1).unwrap(), Cow::Borrowed(_)));
         assert_eq!(s.into_vecs().unwrap(), imfs);
+    }
+
+    /// A replaced IMF reads back as its replacement, in memory and on disk;
+    /// its neighbours are untouched.
+    #[test]
+    fn replaced_imfs_read_back_as_replaced() {
+        let n = CHUNK + 3;
+        let mut s = ImfStore::new(n, 8 * n);
+        let imfs: Vec<Vec<f64>> = (0..3).map(|k| series(n, k)).collect();
+        for imf in &imfs {
+            s.push(imf).unwrap();
+        }
+        let new: Vec<Vec<f64>> = (0..3).map(|k| series(n, k + 2)).collect();
+        s.replace(0, &new[0]).unwrap();
+        s.replace(1, &new[1]).unwrap();
+        assert_eq!(&*s.get(0).unwrap(), &new[0][..]);
+        assert_eq!(&*s.get(1).unwrap(), &new[1][..]);
+        assert_eq!(&*s.get(2).unwrap(), &imfs[2][..]);
     }
 
     #[test]
