@@ -77,9 +77,8 @@
 //! a model the record's slow wander (bias instability, rate random walk) is
 //! predictable from neighbouring samples and smooth, so both risks keep it
 //! as signal; with a model it is noise, and a candidate that rejects it (the
-//! record's `mean`, or a `spectral` gate whose noise density holds the
-//! model's drift PSD; not the `wavelet`, which keeps its coarsest
-//! approximation, and the drift in it, whole) pays for that in risk: the held-out samples and the
+//! record's `mean`, or a `spectral` gate or the `wavelet` whose noise
+//! density holds the model's drift PSD) pays for that in risk: the held-out samples and the
 //! record hold the drift. The eligible drift-rejecting candidate r of least
 //! cross-validated risk is taken instead of b when each of its two risks
 //! exceeds b's by no more than 2 D_t, D_t the drift variance that the model
@@ -230,7 +229,7 @@ impl Cand {
 
     /// Rejects the model's drift as noise (module doc).
     fn drift_rejecting(self) -> bool {
-        self.source == Source::NoiseModel && matches!(self.kind, Kind::Spectral(_))
+        self.source == Source::NoiseModel && matches!(self.kind, Kind::Spectral(_) | Kind::Wavelet)
             || self.kind == Kind::Mean
     }
 }

@@ -58,8 +58,8 @@
 //!   the record is within a few standard errors of the least (where the
 //!   cross-validation cannot tell two apart, the one of significantly lower
 //!   Stein risk); with a noise
-//!   model a drift-rejecting candidate (`mean`, `spectral` at the model's
-//!   density) is preferred while both its risks exceed those of that choice
+//!   model a drift-rejecting candidate (`mean`, `spectral` or `wavelet` at
+//!   the model's density) is preferred while both its risks exceed those of that choice
 //!   by no more than twice the drift variance the model predicts a tracking
 //!   estimate could follow over the record. No shortcut decides before the
 //!   risk estimates, so no motion well above the noise comes out flat

@@ -34,7 +34,15 @@
 //!    sigma_x, sigma_x^2 = max(mean(d_j^2) - sigma_j^2, 0) (no T_j when it is
 //!    0: the level is dropped); a_J kept; inverted;
 //! 2. p transformed the same way (details q_j), each d_j scaled by the gain
-//!    q_j^2 / (q_j^2 + sigma_j^2), a_J kept, inverted; the first N samples.
+//!    q_j^2 / (q_j^2 + sigma_j^2), inverted; the first N samples. a_J is kept
+//!    whole, except with a noise model: then its part about the record's mean
+//!    is scaled by the global gain max(0, 1 - D_A / var(a_J - mean)), D_A the
+//!    variance the model's drift and lines put into a_J's band ((1/pi) int
+//!    (N(w) - sigma^2) |L_J(w)|^2 dw from the record's lowest frequency 2 pi /
+//!    N up, L_J = prod_{i<J} H(2^i w)). So the drift is noise at every scale:
+//!    a still record's approximation is all drift and comes out near its
+//!    mean, a ramp's is far above it and passes (the choice counts the
+//!    candidate as drift-rejecting, [`super::choice`]).
 //!
 //! Degrees of freedom: Stein's divergence of the map, sum_i dy_i/dx_i, the
 //! thresholds T_j held fixed. With y = W^T (g . d), d = W e, gains g_c =
@@ -48,7 +56,8 @@
 //! 2^j samples of c (P's rows are concentrated there); the whole is halved
 //! (the record is half the extension; the terms coupling a sample to its
 //! mirror image, near the ends only, are left out) and the approximation adds
-//! N 2^-J. Measured against the Monte-Carlo divergence b . (f(x + eps b) -
+//! N 2^-J (with the model's gain c on a_J, 1 + c (N 2^-J - 1): the mean
+//! passes whole). Measured against the Monte-Carlo divergence b . (f(x + eps b) -
 //! f(x)) / eps on `benches/quality.py` records: within 1% on rate steps,
 //! sweeps, bursts and a still record, 5-10% low on ramps, slow sweeps and a
 //! drive; the first term alone (the gains held fixed) is a half to a third of
@@ -248,6 +257,50 @@ fn box_mean(v: &[u32], w: usize, prefix: &mut Vec<u32>, out: &mut [f64]) {
         .for_each(|(o, (a, b))| *o = (b - a) as f64 * inv);
 }
 
+/// Points per octave of the log-spaced frequency sums.
+const PER_OCTAVE: usize = 64;
+
+/// |F(w)|^2 for the filter `f`.
+fn resp2(f: &[f64; TAPS], w: f64) -> f64 {
+    let (re, im) = f.iter().enumerate().fold((0.0, 0.0), |(re, im), (k, c)| {
+        let ph = w * k as f64;
+        (re + c * ph.cos(), im - c * ph.sin())
+    });
+    re * re + im * im
+}
+
+/// With a noise model, the variance its drift and lines put into the
+/// approximation a_J of a record of `n` samples about the record's mean:
+/// (1/pi) int (N(w) - sigma^2) |L_J(w)|^2 dw from the record's lowest
+/// frequency, w = 2 pi / n, to pi, L_J(w) = prod_{i<J} H(2^i w) (module doc);
+/// `None` without a model.
+pub(crate) fn approx_drift_variance(noise: &Noise, j_max: usize, n: usize) -> Option<f64> {
+    noise.model?;
+    let (h, _) = filters();
+    let pi = std::f64::consts::PI;
+    let white = noise.sigma * noise.sigma;
+    let step = std::f64::consts::LN_2 / PER_OCTAVE as f64;
+    let lowest = 2.0 * pi / n as f64;
+    let mut var = 0.0;
+    for i in 0.. {
+        let w = pi * (-(i as f64 + 0.5) * step).exp();
+        if w < lowest {
+            break;
+        }
+        let dw = w * step;
+        let (f, width) = (w * noise.fs / (2.0 * pi), dw * noise.fs / (2.0 * pi));
+        let excess = noise.density(f, width) - white;
+        if excess <= 0.0 || !excess.is_finite() {
+            continue;
+        }
+        let low: f64 = (0..j_max)
+            .map(|j| resp2(&h, w * (1u64 << j) as f64))
+            .product();
+        var += excess * low * dw / pi;
+    }
+    Some(var)
+}
+
 /// Variance of the noise in the details of each level 1..=`j_max` of a
 /// transform at `noise` (module doc): sigma^2 2^-j plus the model's coloured
 /// part.
@@ -259,15 +312,7 @@ pub(crate) fn level_variances(noise: &Noise, j_max: usize) -> Vec<f64> {
     }
     let (h, g) = filters();
     let pi = std::f64::consts::PI;
-    const PER_OCTAVE: usize = 64;
     let step = std::f64::consts::LN_2 / PER_OCTAVE as f64;
-    let resp2 = |f: &[f64; TAPS], w: f64| -> f64 {
-        let (re, im) = f.iter().enumerate().fold((0.0, 0.0), |(re, im), (k, c)| {
-            let ph = w * k as f64;
-            (re + c * ph.cos(), im - c * ph.sin())
-        });
-        re * re + im * im
-    };
     for i in 0..PER_OCTAVE * (j_max + 12) {
         let w = pi * (-(i as f64 + 0.5) * step).exp();
         let dw = w * step;
@@ -325,11 +370,12 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
     // Synthesis from the coarsest level down, from the held details or, with
     // `map`, from map(j, held) written into `hi`.
     type Map<'a> = Option<&'a dyn Fn(usize, &[f64], &mut [f64])>;
-    let invert = |store: &ImfStore,
+    let invert = |approx: &[f64],
+                  store: &ImfStore,
                   wraps: &mut (Vec<f64>, Vec<f64>),
                   (out, mapped): (&mut Vec<f64>, &mut Vec<f64>),
                   map: Map| {
-        let mut cur = approx.clone();
+        let mut cur = approx.to_vec();
         for j in (0..j_max).rev() {
             let held = store.get(j)?;
             let d: &[f64] = match map {
@@ -351,7 +397,13 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
             .zip(held)
             .for_each(|(o, d)| *o = d.signum() * (d.abs() - t).max(0.0));
     };
-    let mut b = invert(&store, &mut wraps, (&mut next, &mut hi), Some(&soft))?;
+    let mut b = invert(
+        &approx,
+        &store,
+        &mut wraps,
+        (&mut next, &mut hi),
+        Some(&soft),
+    )?;
     // Pass 3: the pilot analysed; each level's details replaced by their
     // Wiener-scaled values.
     let mut df = 0.0;
@@ -390,9 +442,31 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
         store.replace(j, &hi)?;
         std::mem::swap(&mut b, &mut lo);
     }
-    df += n as f64 * 0.5f64.powi(j_max as i32);
+    // The approximation: kept whole, or, with a model, its part about the
+    // record's mean scaled by the global gain 1 - D_A / var(a_J - mean) (0 at
+    // most), D_A the model's drift variance in its band: on a still record
+    // the drift is all it holds.
+    let mean = lane_sum(m, |i| approx[i]) / m as f64;
+    let spread = lane_sum(m, |i| (approx[i] - mean) * (approx[i] - mean)) / m as f64;
+    let approx_gain = match approx_drift_variance(noise, j_max, n) {
+        Some(drift) if spread > 0.0 => (1.0 - drift / spread).max(0.0),
+        Some(_) => 0.0,
+        None => 1.0,
+    };
+    let kept = n as f64 * 0.5f64.powi(j_max as i32);
+    let approx = if approx_gain == 1.0 {
+        df += kept;
+        approx
+    } else {
+        // The mean passes whole (trace 1), the rest at the gain.
+        df += 1.0 + approx_gain * (kept - 1.0);
+        approx
+            .iter()
+            .map(|a| mean + approx_gain * (a - mean))
+            .collect()
+    };
     // Pass 4: the estimate.
-    let mut y = invert(&store, &mut wraps, (&mut next, &mut hi), None)?;
+    let mut y = invert(&approx, &store, &mut wraps, (&mut next, &mut hi), None)?;
     y.truncate(n);
     Ok((y, df))
 }
@@ -543,6 +617,67 @@ mod tests {
         for j in 1..14 {
             assert!(coloured[j] / plain[j] >= coloured[j - 1] / plain[j - 1]);
         }
+    }
+
+    /// With a model, a still record's drift is noise at every scale: the
+    /// output about its mean is smaller than blind (0.14 against 0.18 when
+    /// written: a random walk's realised variance at the record's scale can
+    /// be several times its expectation, which the gain allows for), while a
+    /// ramp well above the drift passes.
+    #[test]
+    fn with_a_model_the_drift_goes_and_a_ramp_stays() {
+        let model = crate::noise_model::NoiseModel {
+            n_deg_per_sqrt_h: 1.8,
+            b_deg_per_h: 0.0,
+            k_deg_per_h_1p5: 4000.0,
+            lines: Vec::new(),
+        };
+        let fs = 100.0;
+        let n = 60_000;
+        let sigma = model.white_sigma(fs);
+        // Rate random walk: increments of K sqrt(dt) per sample, K in deg/s^1.5.
+        let step = 4000.0 / 3600f64.powf(1.5) / fs.sqrt();
+        let mut walk = 0.0;
+        let still: Vec<f64> = noise(n, 5)
+            .iter()
+            .zip(noise(n, 6))
+            .map(|(w, e)| {
+                walk += step * e;
+                sigma * w + walk
+            })
+            .collect();
+        let with = Noise {
+            sigma,
+            model: Some(&model),
+            fs,
+        };
+        let spread = |y: &[f64]| {
+            let m = y.iter().sum::<f64>() / y.len() as f64;
+            (y.iter().map(|v| (v - m).powi(2)).sum::<f64>() / y.len() as f64).sqrt()
+        };
+        let (modelled, _) = filter(&still, &with, usize::MAX).unwrap();
+        let (blind, _) = filter(&still, &white(sigma), usize::MAX).unwrap();
+        assert!(
+            spread(&modelled) < 0.85 * spread(&blind),
+            "{} vs {}",
+            spread(&modelled),
+            spread(&blind)
+        );
+        assert!(approx_drift_variance(&white(sigma), 10, n).is_none());
+        let ramp: Vec<f64> = (0..n).map(|i| 30.0 * i as f64 / n as f64).collect();
+        let x: Vec<f64> = ramp.iter().zip(&still).map(|(r, e)| r + e).collect();
+        let (y, _) = filter(&x, &with, usize::MAX).unwrap();
+        // Least-squares slope per sample against the ramp's, 30 / n.
+        let tm = (n as f64 - 1.0) / 2.0;
+        let ym = y.iter().sum::<f64>() / n as f64;
+        let (sxy, sxx) = y.iter().enumerate().fold((0.0, 0.0), |(a, b), (i, v)| {
+            (a + (i as f64 - tm) * (v - ym), b + (i as f64 - tm).powi(2))
+        });
+        let slope = sxy / sxx * n as f64 / 30.0;
+        assert!(
+            (slope - 1.0).abs() < 0.03,
+            "ramp slope {slope} of the truth's"
+        );
     }
 
     /// The degrees of freedom are Stein's divergence: they agree with a
