@@ -15,7 +15,7 @@
 //! mirror image (M = 2N, the half-sample symmetric periodic extension of
 //! [`super::spectral`]), so the circular transform sees no jump at the ends.
 //! J = floor(log2 N) - 2, between 1 and [`MAX_LEVELS`]: the approximation
-//! a_J holds periods above about N / 2 samples, kept as it is. The transform
+//! a_J holds periods above about N / 2 samples. The transform
 //! is the decimated one averaged over all M circular shifts (Coifman and
 //! Donoho's cycle spinning, every shift at once).
 //!
@@ -64,11 +64,14 @@
 //! it, and with it Stein's estimate took the wavelet on rate steps at twice
 //! the error of interval thresholding.
 //!
-//! Cost: per level and extended sample, 8 taps x 2 filters per pass, and five
-//! passes (the record is analysed twice so that one set of J levels is held at
-//! a time: the pilot's thresholded details, then the scaled ones): about 160
-//! J N multiply-adds. Memory: J M values in an [`ImfStore`] (past `budget`
-//! bytes in a temporary file), plus five arrays of about M.
+//! Cost: four passes (the record's analysis, whose details are held; the
+//! pilot's synthesis; the pilot's analysis, which overwrites each held level
+//! by its scaled values; the estimate's synthesis), each 16 multiply-adds per
+//! extended sample and level: about 128 J N, 0.35-0.44 s for an hour at 100
+//! Hz (J = 16) on a 2-core machine whose EMD of it takes 0.17 s. The two
+//! kernels are compiled for the baseline and for AVX2. Memory: J M values in
+//! an [`ImfStore`] (past `budget` bytes in a temporary file), plus about six
+//! arrays of M.
 
 use crate::emd::store::ImfStore;
 use crate::error::Error;
