@@ -32,8 +32,8 @@
 //! sigma^2 sqrt(2 / n), of the least and no worse than `raw`'s (sigma^2),
 //! and that pass the guard below; the least cross-validated risk among them
 //! wins (b), `raw` if none is eligible. The least that sets the band is
-//! taken over the candidates without hard decisions (gates, `ar_rts`,
-//! `mean`, `raw`): a kept interval, a dropped IMF or the slow IMFs' cut can
+//! taken over the candidates without hard decisions (gates, the `wavelet`,
+//! `ar_rts`, `mean`, `raw`): a kept interval, a dropped IMF or the slow IMFs' cut can
 //! flip wholesale with the noise, the degrees of freedom leave those jumps
 //! out, and in coloured noise (a consumer gyro's bias wander) the IMF-wise
 //! share of passed noise is too low too, so their estimates are optimistic;
