@@ -446,8 +446,8 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
         std::mem::swap(&mut b, &mut lo);
     }
     // The approximation: kept whole, or, with a model, its part about the
-    // record's mean scaled by the global gain 1 - D_A / var(a_J - mean) (0 at
-    // most), D_A the model's drift variance in its band: on a still record
+    // record's mean scaled by the global gain 1 - D_A / var(a_J - mean) (at
+    // least 0), D_A the model's drift variance in its band: on a still record
     // the drift is all it holds.
     let mean = lane_sum(m, |i| approx[i]) / m as f64;
     let spread = lane_sum(m, |i| (approx[i] - mean) * (approx[i] - mean)) / m as f64;
