@@ -280,28 +280,40 @@ fn resp2(f: &[f64; TAPS], w: f64) -> f64 {
 pub(crate) fn approx_drift_variance(noise: &Noise, j_max: usize, n: usize) -> Option<f64> {
     noise.model?;
     let (h, _) = filters();
+    let mut var = 0.0;
+    for_each_excess(
+        noise,
+        2.0 * std::f64::consts::PI / n as f64,
+        |w, dw, excess| {
+            let low: f64 = (0..j_max)
+                .map(|j| resp2(&h, w * (1u64 << j) as f64))
+                .product();
+            var += excess * low * dw / std::f64::consts::PI;
+        },
+    );
+    Some(var)
+}
+
+/// Calls `f(w, dw, excess)` at the points w = pi e^-((i + 1/2) ln2 / 64),
+/// i = 0, 1, .., down to `lowest` (rad/sample), dw their spacing, `excess`
+/// the candidate's density less its white part where that is finite and
+/// positive (a model's drift and lines).
+fn for_each_excess(noise: &Noise, lowest: f64, mut f: impl FnMut(f64, f64, f64)) {
     let pi = std::f64::consts::PI;
     let white = noise.sigma * noise.sigma;
     let step = std::f64::consts::LN_2 / PER_OCTAVE as f64;
-    let lowest = 2.0 * pi / n as f64;
-    let mut var = 0.0;
     for i in 0.. {
         let w = pi * (-(i as f64 + 0.5) * step).exp();
         if w < lowest {
             break;
         }
         let dw = w * step;
-        let (f, width) = (w * noise.fs / (2.0 * pi), dw * noise.fs / (2.0 * pi));
-        let excess = noise.density(f, width) - white;
-        if excess <= 0.0 || !excess.is_finite() {
-            continue;
+        let (fr, width) = (w * noise.fs / (2.0 * pi), dw * noise.fs / (2.0 * pi));
+        let excess = noise.density(fr, width) - white;
+        if excess > 0.0 && excess.is_finite() {
+            f(w, dw, excess);
         }
-        let low: f64 = (0..j_max)
-            .map(|j| resp2(&h, w * (1u64 << j) as f64))
-            .product();
-        var += excess * low * dw / pi;
     }
-    Some(var)
 }
 
 /// Variance of the noise in the details of each level 1..=`j_max` of a
@@ -315,15 +327,9 @@ pub(crate) fn level_variances(noise: &Noise, j_max: usize) -> Vec<f64> {
     }
     let (h, g) = filters();
     let pi = std::f64::consts::PI;
-    let step = std::f64::consts::LN_2 / PER_OCTAVE as f64;
-    for i in 0..PER_OCTAVE * (j_max + 12) {
-        let w = pi * (-(i as f64 + 0.5) * step).exp();
-        let dw = w * step;
-        let (f, width) = (w * noise.fs / (2.0 * pi), dw * noise.fs / (2.0 * pi));
-        let excess = noise.density(f, width) - white;
-        if excess <= 0.0 || !excess.is_finite() {
-            continue;
-        }
+    // Down to 12 octaves below the coarsest level.
+    let lowest = pi * 0.5f64.powi(j_max as i32 + 12);
+    for_each_excess(noise, lowest, |w, dw, excess| {
         // |G_j|^2 = |G(2^(j-1) w)|^2 prod_{i<j-1} |H(2^i w)|^2.
         let mut low = 1.0;
         for (j, v) in var.iter_mut().enumerate() {
@@ -331,7 +337,7 @@ pub(crate) fn level_variances(noise: &Noise, j_max: usize) -> Vec<f64> {
             *v += excess * low * resp2(&g, wj) * dw / pi;
             low *= resp2(&h, wj);
         }
-    }
+    });
     var
 }
 
@@ -449,24 +455,27 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
     // record's mean scaled by the global gain 1 - D_A / var(a_J - mean) (at
     // least 0), D_A the model's drift variance in its band: on a still record
     // the drift is all it holds.
-    let mean = lane_sum(m, |i| approx[i]) / m as f64;
-    let spread = lane_sum(m, |i| (approx[i] - mean) * (approx[i] - mean)) / m as f64;
-    let approx_gain = match approx_drift_variance(noise, j_max, n) {
-        Some(drift) if spread > 0.0 => (1.0 - drift / spread).max(0.0),
-        Some(_) => 0.0,
-        None => 1.0,
-    };
+    let scale = approx_drift_variance(noise, j_max, n).map(|drift| {
+        let mean = lane_sum(m, |i| approx[i]) / m as f64;
+        let spread = lane_sum(m, |i| (approx[i] - mean) * (approx[i] - mean)) / m as f64;
+        let gain = if spread > 0.0 {
+            (1.0 - drift / spread).max(0.0)
+        } else {
+            0.0
+        };
+        (gain, mean)
+    });
     let kept = n as f64 * 0.5f64.powi(j_max as i32);
-    let approx = if approx_gain == 1.0 {
-        df += kept;
-        approx
-    } else {
-        // The mean passes whole (trace 1), the rest at the gain.
-        df += 1.0 + approx_gain * (kept - 1.0);
-        approx
-            .iter()
-            .map(|a| mean + approx_gain * (a - mean))
-            .collect()
+    let approx = match scale {
+        Some((gain, mean)) if gain != 1.0 => {
+            // The mean passes whole (trace 1), the rest at the gain.
+            df += 1.0 + gain * (kept - 1.0);
+            approx.iter().map(|a| mean + gain * (a - mean)).collect()
+        }
+        _ => {
+            df += kept;
+            approx
+        }
     };
     // Pass 4: the estimate.
     let mut y = invert(&approx, &store, &mut wraps, (&mut next, &mut hi), None)?;
@@ -511,14 +520,8 @@ mod tests {
         assert!(g.iter().sum::<f64>().abs() < 1e-12);
         for i in 0..50 {
             let w = std::f64::consts::PI * i as f64 / 49.0;
-            let r = |f: &[f64; TAPS]| {
-                let (re, im) = f.iter().enumerate().fold((0.0, 0.0), |(a, b), (k, c)| {
-                    (a + c * (w * k as f64).cos(), b - c * (w * k as f64).sin())
-                });
-                re * re + im * im
-            };
             // PyWavelets' table is orthonormal to about 1e-12.
-            assert!((r(&h) + r(&g) - 1.0).abs() < 1e-11, "w {w}");
+            assert!((resp2(&h, w) + resp2(&g, w) - 1.0).abs() < 1e-11, "w {w}");
         }
     }
 
