@@ -12,7 +12,8 @@ default) and times, on one axis, each best of ``--repeat`` runs:
              the band's candidates on each half) and without its second core
              (the default runs the record's AR fit and the halves beside the
              record's EMD, and deals the candidates to two threads, so it can
-             take less time than this)
+             take less time than this); each stage and candidate of that run
+             is printed below it (the stages' seconds from the best run)
 
 and then the default on all three axes at once (axes in parallel). Printed:
 seconds and the ratio to one EMD. Target (issue "Speed"): the default at
@@ -48,8 +49,10 @@ def main() -> None:
     t_emd, (imfs, _) = best_of(args.repeat, lambda: iemd.decompose(x0))
     print(f"{'one EMD (1 axis)':40s} {t_emd:7.2f} s   1.00 EMD   ({imfs.shape[0]} IMFs)")
     cfg = _iemd.default_config_json()
-    t_rec, _ = best_of(args.repeat, lambda: _iemd.candidate_outputs(x0, 100.0, cfg))
+    t_rec, staged = best_of(args.repeat, lambda: _iemd.candidate_outputs(x0, 100.0, cfg))
     print(f"{'record: EMD + every candidate, 1 thread':40s} {t_rec:7.2f} s   {t_rec / t_emd:4.2f} EMD")
+    for name, _, t in staged:
+        print(f"{'  ' + name:40s} {t:7.3f} s   {t / t_emd:4.2f} EMD")
     for scheme in args.schemes.split(","):
         t1, r = best_of(args.repeat, lambda: iemd.iemd(x0, fs=100.0, scheme=scheme))
         rmse = float(np.sqrt(np.mean((r.denoised - truth[:, 0]) ** 2)))

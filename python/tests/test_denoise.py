@@ -67,7 +67,10 @@ def test_result_object_holds_the_screening_and_choice() -> None:
     assert chosen in validated and all(c["sure_risk"] <= limit for c in validated)
     assert chosen["cv_risk"] == min(c["cv_risk"] for c in validated)
     # What the choice picked among: the chosen candidate's output is the result.
-    outputs = dict(iemd._iemd.candidate_outputs(x, FS, iemd._iemd.default_config_json()))
+    staged = iemd._iemd.candidate_outputs(x, FS, iemd._iemd.default_config_json())
+    assert [s[0] for s in staged[:2]] == ["decompose+screen", "calibration+levels"]
+    assert all(s[2] >= 0.0 for s in staged)
+    outputs = {name: y for name, y, _ in staged[2:]}
     assert set(outputs) == {c["name"] for c in r.candidates}
     np.testing.assert_array_equal(outputs[r.chosen], r.denoised)
     p = iemd.iemd(x, fs=FS, scheme="paper")

@@ -334,14 +334,15 @@ fn denoise_axes<'py>(
 }
 
 /// Every `iemd` candidate applied to the whole of `x` (benchmarks and
-/// diagnosis): a list of (name, output).
+/// diagnosis): a list of (name, output, seconds), the first two entries the
+/// stages before the candidates (empty outputs).
 #[pyfunction]
 fn candidate_outputs<'py>(
     py: Python<'py>,
     x: PyReadonlyArray1<'py, f64>,
     fs: f64,
     config_json: &str,
-) -> PyResult<Vec<(String, Bound<'py, PyArray1<f64>>)>> {
+) -> PyResult<Vec<(String, Bound<'py, PyArray1<f64>>, f64)>> {
     let cfg = parse_config(config_json)?;
     let v = series(x.as_array()).into_owned();
     let out = py
@@ -349,7 +350,7 @@ fn candidate_outputs<'py>(
         .map_err(Error::from)?;
     Ok(out
         .into_iter()
-        .map(|(n, y)| (n, PyArray1::from_vec(py, y)))
+        .map(|(n, y, t)| (n, PyArray1::from_vec(py, y), t))
         .collect())
 }
 

@@ -272,21 +272,39 @@ pub fn denoise_with(x: &[f64], fs: f64, cfg: &Config, keep_imfs: bool) -> Result
     Ok(d)
 }
 
-/// Every `iemd` candidate applied to the whole record `x` (each by name), for
-/// benchmarks and diagnosis: what the choice picks among. Blind unless
-/// `denoise.noise` holds a model (the first one).
+/// Every `iemd` candidate applied to the whole record `x` (each by name, with
+/// the seconds it took), for benchmarks and diagnosis: what the choice picks
+/// among. Blind unless `denoise.noise` holds a model (the first one). The
+/// first two entries, with empty outputs, are the stages before the
+/// candidates: `"decompose+screen"` and `"calibration+levels"`.
 #[doc(hidden)]
 pub fn candidate_outputs(
     x: &[f64],
     fs: f64,
     cfg: &Config,
-) -> Result<Vec<(String, Vec<f64>)>, Error> {
+) -> Result<Vec<(String, Vec<f64>, f64)>, Error> {
+    use std::time::Instant;
     cfg.validate()?;
     let model = models_of(cfg, 1)?.remove(0);
     let lean = low_memory(x.len(), cfg);
     let plans = Plans::new();
+    let t0 = Instant::now();
     let (d, _) = decompose_and_screen(x, cfg, lean, &plans)?;
+    let t1 = Instant::now();
     let (cal, levels) = record_levels(&d, cfg, model.as_ref(), fs)?;
+    let t2 = Instant::now();
+    let mut out = vec![
+        (
+            "decompose+screen".to_string(),
+            Vec::new(),
+            (t1 - t0).as_secs_f64(),
+        ),
+        (
+            "calibration+levels".to_string(),
+            Vec::new(),
+            (t2 - t1).as_secs_f64(),
+        ),
+    ];
     let inp = choice::Inputs {
         x,
         fs,
@@ -296,10 +314,12 @@ pub fn candidate_outputs(
         model: model.as_ref(),
         ar: None,
     };
-    choice::candidates(model.is_some())
-        .into_iter()
-        .map(|c| Ok((c.name(), choice::apply(c, &inp, cfg, &plans)?.y)))
-        .collect()
+    for c in choice::candidates(model.is_some()) {
+        let t = Instant::now();
+        let y = choice::apply(c, &inp, cfg, &plans)?.y;
+        out.push((c.name(), y, t.elapsed().as_secs_f64()));
+    }
+    Ok(out)
 }
 
 /// Denoises each axis, in parallel across axes (one after another for a long

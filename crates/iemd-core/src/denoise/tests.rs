@@ -581,7 +581,7 @@ fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
             continue;
         }
         let r = choice::apply(cand, &inp, &cfg, &plans).unwrap();
-        let y = &outs.iter().find(|(k, _)| *k == name).unwrap().1;
+        let y = &outs.iter().find(|(k, _, _)| *k == name).unwrap().1;
         assert_eq!(
             &r.y, y,
             "{name}: candidate_outputs applies the same candidate"
