@@ -817,53 +817,62 @@ pub(crate) fn pick(
     // the white level, and the guard. The outputs that may still win are
     // kept: the band's limit only falls as candidates come in, so one
     // outside it never returns (in the low-memory way none is kept and the
-    // winner is applied again). Outside the low-memory way the candidates
-    // are dealt to two threads (alternately, so each gets a like share of
-    // every kind), sharing the call's FFT plans, each with its own running
-    // band (the limit over a subset is never below the limit over all, so no
-    // output the whole band holds is dropped); each candidate is sequential
-    // code, so the risks do not depend on the threads.
-    let stein = |ids: &[usize], plans: &Plans| -> Result<Vec<Stein>, Error> {
-        let mine: Vec<Cand> = ids.iter().map(|&i| cands[i]).collect();
-        let mut out: Vec<Stein> = Vec::with_capacity(ids.len());
-        apply_in_turn(&mine, inp, cfg, plans, !lean, |pos, r| {
-            let blocks = removed_blocks(x, &r.y);
-            let removed = blocks.iter().sum();
-            let risk = sure(removed, r.df, sigma, x.len());
-            let ok = admissible(removed, sigma, drift);
-            out.push(Stein {
-                blocks,
-                risk,
-                ok,
-                kept: None,
-            });
-            if !lean {
-                let risks: Vec<Option<f64>> = out.iter().map(|s| Some(s.risk)).collect();
-                let limit = band_limit(&mine[..=pos], &risks, sigma, x.len());
-                for s in out.iter_mut() {
-                    if s.risk > limit {
-                        s.kept = None;
+    // winner is applied again). Outside the low-memory way two workers share
+    // the call's FFT plans and take jobs from one queue as they fall free: a
+    // job is a gate at all its levels (one transform for all,
+    // [`apply_in_turn`]) or one other candidate, the wavelet (the longest by
+    // far) first, so the two finish close together whatever the machine.
+    // Each worker keeps its own running band (the limit over a subset is
+    // never below the limit over all, so no output the whole band holds is
+    // dropped); each candidate is sequential code, so the risks do not depend
+    // on the threads or on which worker took which job.
+    let jobs = stein_jobs(&cands, !lean);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let worker = |plans: &Plans| -> Result<Vec<(usize, Stein)>, Error> {
+        let (mut ids, mut mine, mut out) = (Vec::new(), Vec::<Cand>::new(), Vec::<Stein>::new());
+        while let Some(job) = jobs.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) {
+            let group: Vec<Cand> = job.iter().map(|&i| cands[i]).collect();
+            let base = mine.len();
+            ids.extend_from_slice(job);
+            mine.extend_from_slice(&group);
+            apply_in_turn(&group, inp, cfg, plans, !lean, |pos, r| {
+                let blocks = removed_blocks(x, &r.y);
+                let removed = blocks.iter().sum();
+                let risk = sure(removed, r.df, sigma, x.len());
+                let ok = admissible(removed, sigma, drift);
+                out.push(Stein {
+                    blocks,
+                    risk,
+                    ok,
+                    kept: None,
+                });
+                if !lean {
+                    let risks: Vec<Option<f64>> = out.iter().map(|s| Some(s.risk)).collect();
+                    let limit = band_limit(&mine[..=base + pos], &risks, sigma, x.len());
+                    for s in out.iter_mut() {
+                        if s.risk > limit {
+                            s.kept = None;
+                        }
+                    }
+                    if ok && risk <= limit {
+                        out.last_mut().expect("pushed above").kept = Some(r);
                     }
                 }
-                if ok && risk <= limit {
-                    out.last_mut().expect("pushed above").kept = Some(r);
-                }
-            }
-            Ok(())
-        })?;
-        Ok(out)
+                Ok(())
+            })?;
+        }
+        Ok(ids.into_iter().zip(out).collect())
     };
-    let all: Vec<usize> = (0..cands.len()).collect();
-    let steins: Vec<Stein> = if lean {
-        stein(&all, plans)?
+    let mut done: Vec<(usize, Stein)> = if lean {
+        worker(plans)?
     } else {
-        let (even, odd): (Vec<usize>, Vec<usize>) = all.iter().partition(|&&i| i % 2 == 0);
-        let (a, b) = crate::parallel::join(|| stein(&even, plans), || stein(&odd, plans));
-        let (mut a, mut b) = (a?.into_iter(), b?.into_iter());
-        all.iter()
-            .map(|&i| if i % 2 == 0 { a.next() } else { b.next() }.expect("one per candidate"))
-            .collect()
+        let (a, b) = crate::parallel::join(|| worker(plans), || worker(plans));
+        let mut a = a?;
+        a.extend(b?);
+        a
     };
+    done.sort_by_key(|(i, _)| *i);
+    let steins: Vec<Stein> = done.into_iter().map(|(_, s)| s).collect();
     let sure_risk: Vec<Option<f64>> = steins.iter().map(|s| Some(s.risk)).collect();
     let sure_blocks: Vec<Shares> = steins.iter().map(|s| s.blocks).collect();
     let ok: Vec<bool> = steins.iter().map(|s| s.ok).collect();
@@ -923,6 +932,29 @@ pub(crate) fn pick(
         })
         .collect();
     Ok((cand, r, list, drift_variance))
+}
+
+/// The Stein pass's jobs over `cands` (indices, each once): with `share`, a
+/// gate's levels together (one transform for all) and every other candidate
+/// alone, the wavelet's job first, the rest in the candidates' order; without
+/// it, one candidate a job in their order.
+pub(crate) fn stein_jobs(cands: &[Cand], share: bool) -> Vec<Vec<usize>> {
+    let mut jobs: Vec<Vec<usize>> = Vec::new();
+    for (i, c) in cands.iter().enumerate() {
+        let gate = matches!(c.kind, Kind::Spectral(_) | Kind::Stft(_));
+        match jobs
+            .iter_mut()
+            .find(|j| share && gate && cands[j[0]].kind == c.kind)
+        {
+            Some(job) => job.push(i),
+            None => jobs.push(vec![i]),
+        }
+    }
+    if share {
+        // A stable sort: the wavelet's job first, the others in their order.
+        jobs.sort_by_key(|j| cands[j[0]].kind != Kind::Wavelet);
+    }
+    jobs
 }
 
 /// A candidate's Stein pass on the record: the removed power's block shares,

@@ -755,3 +755,27 @@ fn a_spur_in_the_noise_model_is_removed_and_one_outside_it_is_kept() {
     assert!(r < 0.3, "with the line the spur is removed: {r}");
     assert!(rmse(&removed.denoised, &truth) < rmse(&kept.denoised, &truth));
 }
+
+#[test]
+fn stein_jobs_take_every_candidate_once_the_wavelet_first() {
+    for with_model in [false, true] {
+        let cands = choice::candidates(with_model);
+        let shared = choice::stein_jobs(&cands, true);
+        assert_eq!(cands[shared[0][0]].kind, choice::Kind::Wavelet);
+        let mut seen: Vec<usize> = shared.iter().flatten().copied().collect();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..cands.len()).collect::<Vec<_>>());
+        for job in &shared {
+            // A job is one kind; only a gate's holds more than one candidate,
+            // one per level.
+            assert!(job.iter().all(|&i| cands[i].kind == cands[job[0]].kind));
+            let gate = matches!(
+                cands[job[0]].kind,
+                choice::Kind::Spectral(_) | choice::Kind::Stft(_)
+            );
+            assert_eq!(job.len(), if gate { 2 } else { 1 }, "{job:?}");
+        }
+        let alone = choice::stein_jobs(&cands, false);
+        assert_eq!(alone, (0..cands.len()).map(|i| vec![i]).collect::<Vec<_>>());
+    }
+}
