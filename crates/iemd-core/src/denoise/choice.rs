@@ -168,6 +168,28 @@ pub(crate) enum Kind {
     Raw,
 }
 
+impl Kind {
+    /// A gate on the whole signal, whose outputs at several levels (or
+    /// half-widths) can come from one forward transform.
+    fn is_gate(self) -> bool {
+        matches!(
+            self,
+            Kind::Spectral(_) | Kind::Stft(_) | Kind::SlowSpectral(_)
+        )
+    }
+
+    /// Whether gates of kinds `self` and `other` share their forward
+    /// transform ([`apply_levels`]).
+    pub(crate) fn shares_transform(self, other: Kind) -> bool {
+        match (self, other) {
+            (Kind::Spectral(_), Kind::Spectral(_)) => true,
+            (Kind::SlowSpectral(_), Kind::SlowSpectral(_)) => true,
+            (Kind::Stft(a), Kind::Stft(b)) => a == b,
+            _ => false,
+        }
+    }
+}
+
 /// A candidate: what it computes and with which white level.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Cand {
@@ -378,20 +400,75 @@ fn whole_signal(inp: &Inputs, y: Vec<f64>, df: f64, class: Class) -> Applied {
     }
 }
 
-/// [`apply`] of one whole-signal gate (`Spectral(h)` or `Stft(l)`) at the
-/// levels of `cands`, all of that kind, at once ([`spectral::gate_levels`],
-/// [`stft::gate_levels`]: one forward transform for all), in their order:
-/// the same outputs as one [`apply`] each.
-fn apply_levels(kind: Kind, cands: &[Cand], inp: &Inputs, plans: &Plans) -> Vec<Applied> {
+/// [`apply`] of gates that share their forward transform ([`Kind::shares_transform`]:
+/// the record's spectrum for every `Spectral(h)`, its short-time frames of
+/// length l for `Stft(l)`, and for `SlowSpectral(h)` the spectrum of the
+/// record less its slow part, one per distinct slow part) at once
+/// ([`spectral::gate_levels`], [`stft::gate_levels`]), in the order of
+/// `cands`: the same outputs as one [`apply`] each, bit for bit.
+fn apply_levels(cands: &[Cand], inp: &Inputs, plans: &Plans) -> Result<Vec<Applied>, Error> {
     let noises: Vec<Noise> = cands.iter().map(|&c| noise_of(c, inp)).collect();
-    let outs = match kind {
-        Kind::Spectral(h) => spectral::gate_levels(inp.x, &noises, h, plans),
-        Kind::Stft(l) => stft::gate_levels(inp.x, &noises, l, plans),
+    let signal = |(y, df)| whole_signal(inp, y, df, Class::Signal);
+    Ok(match cands[0].kind {
+        Kind::Spectral(_) => {
+            let gates: Vec<(usize, Noise)> = cands
+                .iter()
+                .zip(&noises)
+                .map(|(c, &n)| match c.kind {
+                    Kind::Spectral(h) => (h, n),
+                    _ => unreachable!("one transform's gates"),
+                })
+                .collect();
+            spectral::gate_levels(inp.x, &gates, plans)
+                .into_iter()
+                .map(signal)
+                .collect()
+        }
+        Kind::Stft(l) => stft::gate_levels(inp.x, &noises, l, plans)
+            .into_iter()
+            .map(signal)
+            .collect(),
+        Kind::SlowSpectral(_) => {
+            let n = inp.x.len() as f64;
+            let n_imfs = inp.d.n_imfs();
+            // Each candidate's slow part starts at an IMF; those that start
+            // at the same one gate the same rest.
+            let energy = imf_energies(inp.d)?;
+            let froms: Vec<usize> = cands
+                .iter()
+                .map(|c| slow_from(&energy, inp.cal, inp.levels.of(c.source)))
+                .collect();
+            let mut out: Vec<Option<Applied>> = (0..cands.len()).map(|_| None).collect();
+            for (i, &from) in froms.iter().enumerate() {
+                if out[i].is_some() {
+                    continue;
+                }
+                let same: Vec<usize> = (i..cands.len()).filter(|&j| froms[j] == from).collect();
+                let slow_y = slow_sum(inp.d, from)?;
+                let rest: Vec<f64> = inp.x.iter().zip(&slow_y).map(|(a, b)| a - b).collect();
+                let gates: Vec<(usize, Noise)> = same
+                    .iter()
+                    .map(|&j| match cands[j].kind {
+                        Kind::SlowSpectral(h) => (h, noises[j]),
+                        _ => unreachable!("one transform's gates"),
+                    })
+                    .collect();
+                // The slow IMFs pass their noise whole; the gate, its share of the rest.
+                let slow = 1.0 - noise_share(inp.cal, n_imfs, |k| if k < from { 1.0 } else { 0.0 });
+                for (&j, (fast, fast_df)) in
+                    same.iter().zip(spectral::gate_levels(&rest, &gates, plans))
+                {
+                    let mut y = slow_y.clone();
+                    y.iter_mut().zip(&fast).for_each(|(a, b)| *a += b);
+                    out[j] = Some(signal((y, n * slow + fast_df * (1.0 - slow))));
+                }
+            }
+            out.into_iter()
+                .map(|a| a.expect("one output per candidate"))
+                .collect()
+        }
         _ => unreachable!("only the gates share their transforms"),
-    };
-    outs.into_iter()
-        .map(|(y, df)| whole_signal(inp, y, df, Class::Signal))
-        .collect()
+    })
 }
 
 /// Applies `cands` in their order and hands each output to `take` with its
@@ -411,15 +488,14 @@ fn apply_in_turn(
 ) -> Result<(), Error> {
     let mut early: Vec<(usize, Applied)> = Vec::new();
     for (pos, &cand) in cands.iter().enumerate() {
-        let gate = matches!(cand.kind, Kind::Spectral(_) | Kind::Stft(_));
         let r = if let Some(at) = early.iter().position(|(j, _)| *j == pos) {
             early.swap_remove(at).1
-        } else if gate && share {
+        } else if cand.kind.is_gate() && share {
             let same: Vec<usize> = (pos..cands.len())
-                .filter(|&j| cands[j].kind == cand.kind)
+                .filter(|&j| cands[j].kind.shares_transform(cand.kind))
                 .collect();
             let group: Vec<Cand> = same.iter().map(|&j| cands[j]).collect();
-            let mut outs = apply_levels(cand.kind, &group, inp, plans).into_iter();
+            let mut outs = apply_levels(&group, inp, plans)?.into_iter();
             let first = outs.next().expect("one output per level");
             early.extend(same[1..].iter().copied().zip(outs));
             first
@@ -511,21 +587,37 @@ fn slow_part(
     cal: &Calibration,
     sigma: f64,
 ) -> Result<(Vec<f64>, usize), Error> {
+    let from = slow_from(&imf_energies(d)?, cal, sigma);
+    Ok((slow_sum(d, from)?, from))
+}
+
+/// The mean square of each IMF.
+fn imf_energies(d: &StoredDecomposition) -> Result<Vec<f64>, Error> {
     let n = d.residue.len() as f64;
     let mut energy = Vec::with_capacity(d.n_imfs());
     d.imfs
         .for_each(|_, imf| energy.push(imf.iter().map(|v| v * v).sum::<f64>() / n))?;
+    Ok(energy)
+}
+
+/// The first IMF of [`slow_part`] at `sigma`, from the IMFs' [`imf_energies`].
+fn slow_from(energy: &[f64], cal: &Calibration, sigma: f64) -> usize {
     let mut from = energy.len();
     while from > 0 && energy[from - 1] > SLOW_SNR * cal.energy_of(from - 1) * sigma * sigma {
         from -= 1;
     }
+    from
+}
+
+/// The residue plus IMF_from.. (0-based), added in order.
+fn slow_sum(d: &StoredDecomposition, from: usize) -> Result<Vec<f64>, Error> {
     let mut y = d.residue.clone();
     d.imfs.for_each(|k, imf| {
         if k >= from {
             super::schemes::sum_into(&mut y, imf);
         }
     })?;
-    Ok((y, from))
+    Ok(y)
 }
 
 /// One fold of the cross-validation: a half of the record, decomposed, with
@@ -934,17 +1026,16 @@ pub(crate) fn pick(
     Ok((cand, r, list, drift_variance))
 }
 
-/// The Stein pass's jobs over `cands` (indices, each once): with `share`, a
-/// gate's levels together (one transform for all) and every other candidate
+/// The Stein pass's jobs over `cands` (indices, each once): with `share`, the
+/// gates that share a transform together ([`apply_levels`]) and every other candidate
 /// alone, the wavelet's job first, the rest in the candidates' order; without
 /// it, one candidate a job in their order.
 pub(crate) fn stein_jobs(cands: &[Cand], share: bool) -> Vec<Vec<usize>> {
     let mut jobs: Vec<Vec<usize>> = Vec::new();
     for (i, c) in cands.iter().enumerate() {
-        let gate = matches!(c.kind, Kind::Spectral(_) | Kind::Stft(_));
         match jobs
             .iter_mut()
-            .find(|j| share && gate && cands[j[0]].kind == c.kind)
+            .find(|j| share && c.kind.shares_transform(cands[j[0]].kind))
         {
             Some(job) => job.push(i),
             None => jobs.push(vec![i]),

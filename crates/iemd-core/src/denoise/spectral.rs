@@ -154,15 +154,15 @@ pub(crate) fn symmetric_spectrum(x: &[f64], plans: &Plans) -> (Vec<f64>, Vec<Com
 /// samples first, the sum over its n' bins times n / n': module doc,
 /// "Lengths").
 pub fn gate(x: &[f64], noise: &Noise, h: usize, plans: &Plans) -> (Vec<f64>, f64) {
-    gate_levels(x, &[*noise], h, plans)
+    gate_levels(x, &[(h, *noise)], plans)
         .pop()
         .expect("one output per level")
 }
 
-/// [`gate`] at each of several noise levels, with one forward transform and
-/// one smoothed periodogram for all of them: output i is what [`gate`]
-/// gives at `noises[i]`, bit for bit.
-pub fn gate_levels(x: &[f64], noises: &[Noise], h: usize, plans: &Plans) -> Vec<(Vec<f64>, f64)> {
+/// [`gate`] at each of several (half-width, noise level) pairs, with one
+/// forward transform and one running sum of the periodogram for all of them:
+/// output i is what [`gate`] gives at `gates[i]`, bit for bit.
+pub fn gate_levels(x: &[f64], gates: &[(usize, Noise)], plans: &Plans) -> Vec<(Vec<f64>, f64)> {
     let n_out = x.len();
     let (mut buf, spec) = symmetric_spectrum(x, plans);
     // The bins of the extended record (n' >= n samples: module doc).
@@ -177,12 +177,12 @@ pub fn gate_levels(x: &[f64], noises: &[Noise], h: usize, plans: &Plans) -> Vec<
     for (i, c) in spec.iter().enumerate() {
         prefix[i + 1] = prefix[i] + c.norm_sqr() / l as f64;
     }
-    let mut outs = Vec::with_capacity(noises.len());
+    let mut outs = Vec::with_capacity(gates.len());
     let mut spec = Some(spec);
-    for (level, noise) in noises.iter().enumerate() {
+    for (level, &(h, ref noise)) in gates.iter().enumerate() {
         // The last level gates the spectrum itself, the others a copy (the
         // inverse transform uses its input as scratch).
-        let last_level = level + 1 == noises.len();
+        let last_level = level + 1 == gates.len();
         let mut out = if last_level {
             spec.take().expect("taken at the last level only")
         } else {

@@ -240,12 +240,15 @@ mod tests {
                 assert_eq!(bits(got), bits(&gate(&x, noise, l, &plans)), "window {l}");
             }
         }
-        for h in super::super::choice::SPECTRAL_HALF_WIDTHS {
-            let together = super::super::spectral::gate_levels(&x, &noises, h, &plans);
-            for (noise, got) in noises.iter().zip(&together) {
-                let one = super::super::spectral::gate(&x, noise, h, &plans);
-                assert_eq!(bits(got), bits(&one), "half-width {h}");
-            }
+        // Every half-width at every level, from one transform.
+        let gates: Vec<(usize, Noise)> = super::super::choice::SPECTRAL_HALF_WIDTHS
+            .iter()
+            .flat_map(|&h| noises.iter().map(move |&n| (h, n)))
+            .collect();
+        let together = super::super::spectral::gate_levels(&x, &gates, &plans);
+        for ((h, noise), got) in gates.iter().zip(&together) {
+            let one = super::super::spectral::gate(&x, noise, *h, &plans);
+            assert_eq!(bits(got), bits(&one), "half-width {h}");
         }
     }
 

@@ -757,7 +757,7 @@ fn a_spur_in_the_noise_model_is_removed_and_one_outside_it_is_kept() {
 }
 
 #[test]
-fn stein_jobs_take_every_candidate_once_the_wavelet_first() {
+fn stein_jobs_take_every_candidate_once_the_wavelet_first_gates_by_transform() {
     for with_model in [false, true] {
         let cands = choice::candidates(with_model);
         let shared = choice::stein_jobs(&cands, true);
@@ -766,14 +766,17 @@ fn stein_jobs_take_every_candidate_once_the_wavelet_first() {
         seen.sort_unstable();
         assert_eq!(seen, (0..cands.len()).collect::<Vec<_>>());
         for job in &shared {
-            // A job is one kind; only a gate's holds more than one candidate,
-            // one per level.
-            assert!(job.iter().all(|&i| cands[i].kind == cands[job[0]].kind));
-            let gate = matches!(
-                cands[job[0]].kind,
-                choice::Kind::Spectral(_) | choice::Kind::Stft(_)
-            );
-            assert_eq!(job.len(), if gate { 2 } else { 1 }, "{job:?}");
+            // A job is the gates of one transform (every half-width of the
+            // whole-signal gates at both levels, a window's two levels), or
+            // one other candidate.
+            let first = cands[job[0]].kind;
+            assert!(job.iter().all(|&i| cands[i].kind.shares_transform(first)) || job.len() == 1);
+            let size = match first {
+                choice::Kind::Spectral(_) | choice::Kind::SlowSpectral(_) => 4,
+                choice::Kind::Stft(_) => 2,
+                _ => 1,
+            };
+            assert_eq!(job.len(), size, "{job:?}");
         }
         let alone = choice::stein_jobs(&cands, false);
         assert_eq!(alone, (0..cands.len()).map(|i| vec![i]).collect::<Vec<_>>());
