@@ -65,13 +65,16 @@
 //! the error of interval thresholding.
 //!
 //! Cost: four passes (the record's analysis, whose details are held; the
-//! pilot's synthesis; the pilot's analysis, which overwrites each held level
-//! by its scaled values; the estimate's synthesis), each 16 multiply-adds per
-//! extended sample and level: about 128 J N, 0.35-0.44 s for an hour at 100
-//! Hz (J = 16) on a 2-core machine whose EMD of it takes 0.17 s. The two
-//! kernels are compiled for the baseline and for AVX2. Memory: J M values in
-//! an [`ImfStore`] (past `budget` bytes in a temporary file), plus about six
-//! arrays of M.
+//! pilot's synthesis; the pilot's analysis, which scales each held level in
+//! place; the estimate's synthesis), each 16 multiply-adds per extended
+//! sample and level: at most 128 J N. The last pass writes at level j only
+//! the circular window -7 (2^j - 1)..N that the first N samples need (level
+//! j's taps reach 7 2^j samples back), about N values instead of M = 2N at
+//! the fine levels. An hour at 100 Hz (J = 16): 0.26-0.32 s (best of 5, the
+//! `wavelet_time` bench example) on a 2-core machine whose EMD of it takes
+//! 0.12-0.17 s. The two kernels are compiled for the baseline and
+//! for AVX2. Memory: J M values in an [`ImfStore`] (past `budget` bytes in a
+//! temporary file), plus about six arrays of M.
 
 use crate::emd::store::ImfStore;
 use crate::error::Error;
@@ -215,7 +218,10 @@ fn analyse(
 
 /// One synthesis level at step `s`, the adjoint of [`analyse`]:
 /// `out[n] = sum_k h_k lo[n - k s] + g_k hi[n - k s]`, modulo the length;
-/// the first 7 s samples through circular copies.
+/// the first 7 s samples through circular copies. With `keep` = Some((n,
+/// margin)) only the circular window -margin..n is written (what the
+/// estimate's first n samples need of this level: module doc, "Cost"), the
+/// rest of `out` left as it was; the same values there, bit for bit.
 fn synthesise(
     lo: &[f64],
     hi: &[f64],
@@ -223,12 +229,23 @@ fn synthesise(
     (h, g): (&[f64; TAPS], &[f64; TAPS]),
     wraps: &mut (Vec<f64>, Vec<f64>),
     out: &mut [f64],
+    keep: Option<(usize, usize)>,
 ) {
     let m = lo.len();
     let e = (TAPS - 1) * s;
     let head = e.min(m);
-    if head < m {
-        synthesise_run(lo, hi, s, h, g, &mut out[head..m]);
+    // The window, when it is a part of the circle the in-place runs can
+    // reach: from -margin (reading from -margin - e) to n, past the head.
+    let (upto, tail) = match keep {
+        Some((n, margin)) if n >= head && n + margin + e <= m => (n, margin),
+        _ => (m, 0),
+    };
+    if head < upto {
+        synthesise_run(lo, hi, s, h, g, &mut out[head..upto]);
+    }
+    if tail > 0 {
+        let from = m - tail - e;
+        synthesise_run(&lo[from..], &hi[from..], s, h, g, &mut out[m - tail..]);
     }
     circular(lo, -(e as i64), head + e, &mut wraps.0);
     circular(hi, -(e as i64), head + e, &mut wraps.1);
@@ -377,13 +394,16 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
     }
     let approx = a;
     // Synthesis from the coarsest level down, from the held details or, with
-    // `map`, from map(j, held) written into `hi`.
+    // `map`, from map(j, held) written into `hi`; with `first`, only what the
+    // first `first` samples of the result need (level j's output on the
+    // circular window -7 (2^j - 1)..first: its taps reach 7 2^j back).
     type Map<'a> = Option<&'a dyn Fn(usize, &[f64], &mut [f64])>;
     let invert = |approx: &[f64],
                   store: &ImfStore,
                   wraps: &mut (Vec<f64>, Vec<f64>),
                   (out, mapped): (&mut Vec<f64>, &mut Vec<f64>),
-                  map: Map| {
+                  map: Map,
+                  first: Option<usize>| {
         let mut cur = approx.to_vec();
         for j in (0..j_max).rev() {
             let held = store.get(j)?;
@@ -394,7 +414,8 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
                 }
                 None => &held,
             };
-            synthesise(&cur, d, 1 << j, hg, wraps, out);
+            let keep = first.map(|n| (n, (TAPS - 1) * ((1 << j) - 1)));
+            synthesise(&cur, d, 1 << j, hg, wraps, out, keep);
             std::mem::swap(&mut cur, out);
         }
         Ok::<_, Error>(cur)
@@ -412,6 +433,7 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
         &mut wraps,
         (&mut next, &mut hi),
         Some(&soft),
+        None,
     )?;
     // Pass 3: the pilot analysed; each level's details replaced by their
     // Wiener-scaled values.
@@ -420,35 +442,33 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
         (vec![0u32; m], vec![0.0; m], vec![0.0; m], Vec::new());
     for (j, (&v, &t)) in var.iter().zip(&thresholds).enumerate() {
         analyse(&b, 1 << j, hg, &mut wrap, &mut lo, &mut next);
-        let held = store.get(j)?;
-        passed
-            .iter_mut()
-            .zip(held.iter())
-            .for_each(|(p, d)| *p = u32::from(d.abs() > t));
-        box_mean(&passed, 2 << j, &mut prefix, &mut share);
-        // The gains (1 where the level holds no noise) and their slopes.
-        let trace = if v > 0.0 {
-            hi.iter_mut()
+        // The held details, scaled where they are held.
+        let trace = store.modify(j, |held| {
+            passed
+                .iter_mut()
                 .zip(held.iter())
+                .for_each(|(p, d)| *p = u32::from(d.abs() > t));
+            box_mean(&passed, 2 << j, &mut prefix, &mut share);
+            if v <= 0.0 {
+                // No noise at this level: every gain is 1.
+                return m as f64;
+            }
+            // The gains and their slopes.
+            held.iter_mut()
                 .zip(next.iter_mut().zip(gains.iter_mut()))
-                .for_each(|((o, d), (q, p))| {
+                .for_each(|(d, (q, p))| {
                     // Products grouped so that no partial result exceeds
                     // the squares' scale (records of 1e150 stay finite).
                     let r = 1.0 / (*q * *q + v);
                     let (qr, vr) = (*q * r, v * r);
                     *p = qr * *q;
                     // The divergence term's factor, d g'(q), into `next`.
-                    *q = 2.0 * d * qr * vr;
-                    *o = d * *p;
+                    *q = 2.0 * *d * qr * vr;
+                    *d *= *p;
                 });
             lane_sum(m, |i| gains[i]) + lane_sum(m, |i| next[i] * share[i])
-        } else {
-            hi.copy_from_slice(&held);
-            m as f64
-        };
-        drop(held);
+        })?;
         df += trace * 0.5f64.powi(j as i32 + 1) / 2.0;
-        store.replace(j, &hi)?;
         std::mem::swap(&mut b, &mut lo);
     }
     // The approximation: kept whole, or, with a model, its part about the
@@ -478,7 +498,14 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
         }
     };
     // Pass 4: the estimate.
-    let mut y = invert(&approx, &store, &mut wraps, (&mut next, &mut hi), None)?;
+    let mut y = invert(
+        &approx,
+        &store,
+        &mut wraps,
+        (&mut next, &mut hi),
+        None,
+        Some(n),
+    )?;
     y.truncate(n);
     Ok((y, df))
 }
@@ -535,13 +562,48 @@ mod tests {
         let (mut wrap, mut wraps) = (Vec::new(), (Vec::new(), Vec::new()));
         for s in [1, 2, 8, 64] {
             analyse(&a, s, (&h, &g), &mut wrap, &mut lo, &mut hi);
-            synthesise(&lo, &hi, s, (&h, &g), &mut wraps, &mut out);
+            synthesise(&lo, &hi, s, (&h, &g), &mut wraps, &mut out, None);
             let err = a
                 .iter()
                 .zip(&out)
                 .map(|(p, q)| (p - q).abs())
                 .fold(0.0, f64::max);
             assert!(err < 1e-10, "step {s}: {err}");
+        }
+    }
+
+    /// A windowed synthesis writes the whole one's values on its window, bit
+    /// for bit, and leaves the rest as it was.
+    #[test]
+    fn a_windowed_synthesis_is_the_whole_on_its_window() {
+        let (h, g) = filters();
+        let m = 101;
+        let lo: Vec<f64> = (0..m).map(|i| ((i * 7919) % 103) as f64 - 51.0).collect();
+        let hi: Vec<f64> = (0..m).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut wraps = (Vec::new(), Vec::new());
+        for s in [1, 2, 4, 8] {
+            let mut whole = vec![0.0; m];
+            synthesise(&lo, &hi, s, (&h, &g), &mut wraps, &mut whole, None);
+            for (n, margin) in [(40, 0), (40, 7 * (s - 1)), (60, 20), (m, 5)] {
+                let mut part = vec![f64::NAN; m];
+                synthesise(
+                    &lo,
+                    &hi,
+                    s,
+                    (&h, &g),
+                    &mut wraps,
+                    &mut part,
+                    Some((n, margin)),
+                );
+                for i in 0..m {
+                    let inside = i < n || i >= m - margin;
+                    if inside {
+                        assert_eq!(part[i].to_bits(), whole[i].to_bits(), "s {s} n {n} at {i}");
+                    } else if n >= 7 * s && n + margin + 7 * s <= m {
+                        assert!(part[i].is_nan(), "s {s} n {n}: {i} written");
+                    }
+                }
+            }
         }
     }
 

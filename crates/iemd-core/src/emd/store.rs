@@ -102,14 +102,19 @@ impl ImfStore {
         Ok(())
     }
 
-    /// Overwrites IMF `i` (0-based) with `imf`, in memory or in the file.
-    pub fn replace(&mut self, i: usize, imf: &[f64]) -> Result<(), Error> {
-        assert!(i < self.len() && imf.len() == self.n, "IMF index or length");
+    /// Calls `f` on IMF `i` (0-based) and keeps what it leaves there: in
+    /// place in memory, or read from the file, changed and written back.
+    pub fn modify<R>(&mut self, i: usize, f: impl FnOnce(&mut [f64]) -> R) -> Result<R, Error> {
+        assert!(i < self.len(), "IMF index {i} of {}", self.len());
         if i < self.memory.len() {
-            self.memory[i].copy_from_slice(imf);
-            return Ok(());
+            return Ok(f(&mut self.memory[i]));
         }
-        self.write_at(i - self.memory.len(), imf)
+        let k = i - self.memory.len();
+        let mut v = vec![0.0; self.n];
+        self.read_into(k, &mut v)?;
+        let r = f(&mut v);
+        self.write_at(k, &v)?;
+        Ok(r)
     }
 
     /// Writes `imf` as the file's IMF `k`.
@@ -251,10 +256,10 @@ mod tests {
         assert_eq!(s.into_vecs().unwrap(), imfs);
     }
 
-    /// A replaced IMF reads back as its replacement, in memory and on disk;
-    /// its neighbours are untouched.
+    /// A modified IMF reads back as modified, in memory and on disk; its
+    /// neighbours are untouched.
     #[test]
-    fn replaced_imfs_read_back_as_replaced() {
+    fn modified_imfs_read_back_as_modified() {
         let n = CHUNK + 3;
         let mut s = ImfStore::new(n, 8 * n);
         let imfs: Vec<Vec<f64>> = (0..3).map(|k| series(n, k)).collect();
@@ -262,8 +267,14 @@ mod tests {
             s.push(imf).unwrap();
         }
         let new: Vec<Vec<f64>> = (0..3).map(|k| series(n, k + 2)).collect();
-        s.replace(0, &new[0]).unwrap();
-        s.replace(1, &new[1]).unwrap();
+        // IMF 0 is in memory, IMF 1 on disk.
+        s.modify(0, |v| v.copy_from_slice(&new[0])).unwrap();
+        let first = s.modify(1, |v| {
+            let first = v[0];
+            v.copy_from_slice(&new[1]);
+            first
+        });
+        assert_eq!(first.unwrap(), imfs[1][0]);
         assert_eq!(&*s.get(0).unwrap(), &new[0][..]);
         assert_eq!(&*s.get(1).unwrap(), &new[1][..]);
         assert_eq!(&*s.get(2).unwrap(), &imfs[2][..]);
