@@ -15,7 +15,15 @@
 //! mirror image (M = 2N, the half-sample symmetric periodic extension of
 //! [`super::spectral`]), so the circular transform sees no jump at the ends.
 //! J = floor(log2 N) - 2, between 1 and [`MAX_LEVELS`]: the approximation
-//! a_J holds periods above about N / 2 samples. The transform
+//! a_J holds periods above about N / 2 samples. Without a noise model J is
+//! at most [`BLIND_MAX_LEVELS`] = 12: the white noise's share at level j is
+//! 2^-j, so the approximation then passes at most 2^-12 of its variance
+//! whole, and the coarser levels' gains are near 1 wherever the record has
+//! any motion or wander at their scales; with a model their drift is the
+//! noise and every level is kept. Measured on `benches/quality.py` (blind):
+//! 12 levels against 16 changed no case ratio at three decimals and took a
+//! quarter of the cost off an hour's record; 10 levels cost the ramps
+//! 0.988 -> 0.995 (3dm-10a). The transform
 //! is the decimated one averaged over all M circular shifts (Coifman and
 //! Donoho's cycle spinning, every shift at once).
 //!
@@ -70,9 +78,9 @@
 //! sample and level: at most 128 J N. The last pass writes at level j only
 //! the circular window -7 (2^j - 1)..N that the first N samples need (level
 //! j's taps reach 7 2^j samples back), about N values instead of M = 2N at
-//! the fine levels. An hour at 100 Hz (J = 16): 0.26-0.32 s (best of 5, the
-//! `wavelet_time` bench example) on a 2-core machine whose EMD of it takes
-//! 0.12-0.17 s. The two kernels are compiled for the baseline and
+//! the fine levels. An hour at 100 Hz, best of 5 (the `wavelet_time` bench
+//! example): 0.21-0.22 s blind (J = 12), 0.27-0.35 s with a model (J = 16),
+//! on a 2-core machine whose EMD of it takes 0.12-0.17 s. The two kernels are compiled for the baseline and
 //! for AVX2. Memory: J M values in an [`ImfStore`] (past `budget` bytes in a
 //! temporary file), plus about six arrays of M.
 
@@ -98,6 +106,9 @@ const TAPS: usize = 8;
 
 /// Most levels of the transform.
 pub const MAX_LEVELS: usize = 16;
+
+/// Most levels without a noise model (module doc).
+pub const BLIND_MAX_LEVELS: usize = 12;
 
 /// The analysis filters h (low) and g (high), scaled so |H|^2 + |G|^2 = 1.
 fn filters() -> ([f64; TAPS], [f64; TAPS]) {
@@ -369,7 +380,10 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
     }
     let (h, g) = filters();
     let hg = (&h, &g);
-    let j_max = levels(n);
+    let j_max = match noise.model {
+        Some(_) => levels(n),
+        None => levels(n).min(BLIND_MAX_LEVELS),
+    };
     let var = level_variances(noise, j_max);
     let m = 2 * n;
     let mut wrap = Vec::new();
