@@ -267,7 +267,7 @@ pub fn denoise_with(x: &[f64], fs: f64, cfg: &Config, keep_imfs: bool) -> Result
             what: "denoising",
         });
     }
-    let mut d = denoise_checked(&x, fs, cfg, model.as_ref(), None, keep_imfs)?;
+    let mut d = denoise_checked(&x, fs, cfg, model.as_ref(), None, keep_imfs, None)?;
     d.report.gaps_filled = gaps;
     Ok(d)
 }
@@ -355,9 +355,21 @@ pub fn denoise_axes_with(
         .enumerate()
         .map(|(i, (x, _))| (i, x.as_ref()))
         .collect();
-    let out = crate::parallel::map_if(!low_memory(axes[0].len(), cfg), &items, |&(i, x)| {
+    // The axes have one length: outside the low-memory way they share one set
+    // of FFT plans (a plan's twiddles are computed once, not once an axis).
+    let lean = low_memory(axes[0].len(), cfg);
+    let shared = (!lean).then(Plans::new);
+    let out = crate::parallel::map_if(!lean, &items, |&(i, x)| {
         let axis = (axes.len() > 1).then_some(i);
-        denoise_checked(x, fs, cfg, models[i].as_ref(), axis, keep_imfs)
+        denoise_checked(
+            x,
+            fs,
+            cfg,
+            models[i].as_ref(),
+            axis,
+            keep_imfs,
+            shared.as_ref(),
+        )
     });
     let mut out = out.into_iter().collect::<Result<Vec<_>, _>>()?;
     for (d, (_, gaps)) in out.iter_mut().zip(filled) {
@@ -454,10 +466,19 @@ fn denoise_checked(
     model: Option<&NoiseModel>,
     axis: Option<usize>,
     keep_imfs: bool,
+    shared: Option<&Plans>,
 ) -> Result<Denoised, Error> {
     let dc = &cfg.denoise;
     let lean = low_memory(x.len(), cfg);
-    let plans = Plans::new();
+    // The call's FFT plans, or the ones the caller shares between calls.
+    let own;
+    let plans = match shared {
+        Some(p) => p,
+        None => {
+            own = Plans::new();
+            &own
+        }
+    };
     // The decomposition and screening of the record, and beside them what does
     // not need them (the whole-signal AR fit: scheme `ar`, and the `ar_rts`
     // candidate of `iemd`; the cross-validation's halves).
@@ -468,7 +489,7 @@ fn denoise_checked(
         // (a plan of the record's length holds twiddles of about its size).
         || {
             let own = lean.then(Plans::new);
-            decompose_and_screen(x, cfg, lean, own.as_ref().unwrap_or(&plans))
+            decompose_and_screen(x, cfg, lean, own.as_ref().unwrap_or(plans))
         },
         || match dc.scheme {
             Scheme::Ar => Ok(Side::Ar(schemes::ar_scheme(x, dc))),
@@ -535,7 +556,7 @@ fn denoise_checked(
             };
             let (cand, r) = match halves {
                 Some(h) => {
-                    let (cand, r, list, drift) = choice::pick(&h, &inp, cfg, lean, &plans)?;
+                    let (cand, r, list, drift) = choice::pick(&h, &inp, cfg, lean, plans)?;
                     report.drift_variance = drift;
                     report.chosen = Some(cand.name());
                     report.candidates = list;
@@ -547,7 +568,7 @@ fn denoise_checked(
                         kind: choice::Kind::Emd,
                         source: Source::Imf1Median,
                     };
-                    (cand, choice::apply(cand, &inp, cfg, &plans)?)
+                    (cand, choice::apply(cand, &inp, cfg, plans)?)
                 }
             };
             report.classes = r.classes;
