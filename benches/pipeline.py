@@ -11,9 +11,10 @@ default) and times, on one axis, each best of ``--repeat`` runs:
              the record without its cross-validation (two half-length EMDs and
              the band's candidates on each half) and without its second core
              (the default runs the record's AR fit and the halves beside the
-             record's EMD, and deals the candidates to two threads, so it can
-             take less time than this); each stage and candidate of that run
-             is printed below it (the stages' seconds from the best run)
+             record's EMD, and two workers take the candidates from one
+             queue, so it can take less time than this); each stage and
+             candidate of that run is printed below it (the seconds of the
+             best run)
 
 and then the default on all three axes at once (axes in parallel). Printed:
 seconds and the ratio to one EMD. Target (issue "Speed"): the default at
