@@ -7,7 +7,7 @@
 //! target/release/examples/pipeline_stages 3600 1`.
 
 use iemd_core::kalman::fit_ar_plus_noise;
-use iemd_core::{Config, Profile, Scheme, Simulation, decompose, denoise, preset, simulate};
+use iemd_core::{Config, Scheme, decompose, denoise};
 use std::time::Instant;
 
 /// CPU time of the process (user + system), s, from /proc (Linux; 0 elsewhere):
@@ -39,20 +39,7 @@ fn main() {
     let seconds: f64 = std::env::args()
         .nth(1)
         .map_or(3600.0, |s| s.parse().expect("SECONDS"));
-    let p = preset("3dm-10a").unwrap();
-    let sim = Simulation {
-        profile: Profile::Swing {
-            amplitude_deg_per_s: 10.0,
-            frequency_hz: 0.4,
-        },
-        gyro: p.gyro,
-        accel: p.accel,
-        fs: 100.0,
-        duration_s: seconds,
-        axes: 1,
-        seed: 1,
-    };
-    let x = simulate(&sim).unwrap().gyro.remove(0);
+    let x = iemd_benches::swing_gyros_seeded(100.0, seconds, 1, 1).remove(0);
     let even: Vec<f64> = x.iter().step_by(2).copied().collect();
     let cfg = Config::default();
     if let Some(runs) = std::env::args().nth(2) {

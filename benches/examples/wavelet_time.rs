@@ -8,27 +8,13 @@
 use iemd_core::denoise::level::Noise;
 use iemd_core::denoise::wavelet;
 use iemd_core::noise_model::NoiseModel;
-use iemd_core::{Profile, Simulation, preset, simulate};
 use std::time::Instant;
 
 fn main() {
     let seconds: f64 = std::env::args()
         .nth(1)
         .map_or(3600.0, |s| s.parse().expect("SECONDS"));
-    let p = preset("3dm-10a").unwrap();
-    let sim = Simulation {
-        profile: Profile::Swing {
-            amplitude_deg_per_s: 10.0,
-            frequency_hz: 0.4,
-        },
-        gyro: p.gyro,
-        accel: p.accel,
-        fs: 100.0,
-        duration_s: seconds,
-        axes: 1,
-        seed: 1,
-    };
-    let x = simulate(&sim).unwrap().gyro.remove(0);
+    let x = iemd_benches::swing_gyros_seeded(100.0, seconds, 1, 1).remove(0);
     let model = NoiseModel {
         n_deg_per_sqrt_h: 1.8,
         b_deg_per_h: 108.0,

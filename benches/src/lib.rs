@@ -30,9 +30,15 @@ pub fn gyro_like(n: usize, seed: u64) -> Vec<f64> {
 /// gyros of the `3dm-10a` preset (seed 3) at `fs` Hz over `seconds`, one
 /// vector per axis.
 pub fn swing_gyros(fs: f64, seconds: f64, axes: usize) -> Vec<Vec<f64>> {
+    swing_gyros_seeded(fs, seconds, axes, 3)
+}
+
+/// [`swing_gyros`] with the noise's `seed` (the swinging table of 10 deg/s
+/// at 0.4 Hz, `3dm-10a` noise).
+pub fn swing_gyros_seeded(fs: f64, seconds: f64, axes: usize, seed: u64) -> Vec<Vec<f64>> {
     use iemd_core::simulate::{Profile, Simulation, simulate};
     let profile = Profile::named("swing").expect("a built-in profile");
-    let sim = Simulation::from_preset(profile, "3dm-10a", fs, seconds, axes, 3)
+    let sim = Simulation::from_preset(profile, "3dm-10a", fs, seconds, axes, seed)
         .expect("valid simulation settings");
     simulate(&sim).expect("the simulation runs").gyro
 }
