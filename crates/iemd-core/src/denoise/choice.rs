@@ -911,9 +911,9 @@ pub(crate) fn pick(
     // outside it never returns (in the low-memory way none is kept and the
     // winner is applied again). Outside the low-memory way two workers share
     // the call's FFT plans and take jobs from one queue as they fall free: a
-    // job is a gate at all its levels (one transform for all,
-    // [`apply_in_turn`]) or one other candidate, the wavelet (the longest by
-    // far) first, so the two finish close together whatever the machine.
+    // job is the gates of one forward transform ([`stein_jobs`]) or one other
+    // candidate, the wavelet (the longest by far) first, so the two finish
+    // close together whatever the machine.
     // Each worker keeps its own running band (the limit over a subset is
     // never below the limit over all, so no output the whole band holds is
     // dropped); each candidate is sequential code, so the risks do not depend
@@ -1026,10 +1026,12 @@ pub(crate) fn pick(
     Ok((cand, r, list, drift_variance))
 }
 
-/// The Stein pass's jobs over `cands` (indices, each once): with `share`, the
-/// gates that share a transform together ([`apply_levels`]) and every other candidate
-/// alone, the wavelet's job first, the rest in the candidates' order; without
-/// it, one candidate a job in their order.
+/// The Stein pass's jobs over `cands` (indices, each once): with `share`,
+/// the gates of one forward transform together ([`Kind::shares_transform`]:
+/// every half-width and level of the whole-signal gate, a window's two
+/// levels, the slow-part gates; [`apply_levels`]) and every other candidate
+/// alone, the wavelet's job first, the rest in the candidates' order;
+/// without it, one candidate a job in their order.
 pub(crate) fn stein_jobs(cands: &[Cand], share: bool) -> Vec<Vec<usize>> {
     let mut jobs: Vec<Vec<usize>> = Vec::new();
     for (i, c) in cands.iter().enumerate() {
