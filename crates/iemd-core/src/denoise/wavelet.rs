@@ -766,6 +766,22 @@ mod tests {
     /// finite-difference divergence, b . (f(x + eps b) - f(x)) / eps averaged
     /// over random sign vectors b, on steps and on a slow sine in noise (1%
     /// apart when written).
+    /// Blind, the transform stops at [`BLIND_MAX_LEVELS`]: on white noise of
+    /// 2^16 samples (14 levels by length) the approximation's N 2^-12 passes
+    /// whole, and the details' gains add little to it.
+    #[test]
+    fn blind_the_approximation_is_that_of_twelve_levels() {
+        let n = 1 << 16;
+        assert_eq!(levels(n), 14);
+        let x = noise(n, 5);
+        let (_, df) = filter(&x, &white(1.0), usize::MAX).unwrap();
+        let kept = n as f64 * 0.5f64.powi(BLIND_MAX_LEVELS as i32);
+        assert!(
+            df >= kept && df < 4.0 * kept,
+            "df {df}, approximation {kept}"
+        );
+    }
+
     #[test]
     fn the_degrees_of_freedom_are_the_divergence() {
         let n = 8192;
