@@ -78,11 +78,16 @@
 //! sample and level: at most 128 J N. The last pass writes at level j only
 //! the circular window -7 (2^j - 1)..N that the first N samples need (level
 //! j's taps reach 7 2^j samples back), about N values instead of M = 2N at
-//! the fine levels. An hour at 100 Hz, best of 5 (the `wavelet_time` bench
-//! example): 0.21-0.22 s blind (J = 12), 0.27-0.35 s with a model (J = 16),
-//! on a 2-core machine whose EMD of it takes 0.12-0.17 s. The two kernels are compiled for the baseline and
-//! for AVX2. Memory: J M values in an [`ImfStore`] (past `budget` bytes in a
-//! temporary file), plus about six arrays of M.
+//! the fine levels. The pilot's analysis scales each level and sums its
+//! share of the degrees of freedom in one sweep. An hour at 100 Hz, best of
+//! 5 (the `wavelet_time` bench example): 0.15-0.16 s blind (J = 12),
+//! 0.22-0.31 s with a model (J = 16), on a 2-core machine whose EMD of it
+//! takes 0.12-0.17 s. The two kernels are compiled for the baseline and for
+//! AVX2. Memory: J M values in an [`ImfStore`] (past `budget` bytes in a
+//! temporary file), and at most five arrays of M at a time (the
+//! approximation, the pilot or the estimate, a level's two outputs, a held
+//! level read back from the file) plus M bits; each is dropped when its pass
+//! is done (at 1e7 samples an array is 160 MB).
 
 use crate::emd::store::ImfStore;
 use crate::error::Error;
@@ -263,31 +268,6 @@ fn synthesise(
     synthesise_run(&wraps.0, &wraps.1, s, h, g, &mut out[..head]);
 }
 
-/// Circular moving mean of the 0/1 values `v` over windows of `w` samples,
-/// n - w/2 .. n + w/2 - 1 (the whole mean when `w` covers `v`), into `out`;
-/// `prefix` is scratch (integer running counts: exact, and one cycle an add).
-fn box_mean(v: &[u32], w: usize, prefix: &mut Vec<u32>, out: &mut [f64]) {
-    let m = v.len();
-    if w >= m {
-        let mean = v.iter().map(|&c| c as f64).sum::<f64>() / m as f64;
-        out.iter_mut().for_each(|o| *o = mean);
-        return;
-    }
-    // prefix[i] = count over the circular indices -w/2 .. i - w/2 - 1.
-    prefix.clear();
-    prefix.push(0);
-    let mut acc = 0u32;
-    let start = m - w / 2;
-    prefix.extend(v[start..].iter().chain(v).chain(&v[..w - w / 2]).map(|&c| {
-        acc += c;
-        acc
-    }));
-    let inv = 1.0 / w as f64;
-    out.iter_mut()
-        .zip(prefix.iter().zip(&prefix[w..]))
-        .for_each(|(o, (a, b))| *o = (b - a) as f64 * inv);
-}
-
 /// Points per octave of the log-spaced frequency sums.
 const PER_OCTAVE: usize = 64;
 
@@ -388,7 +368,7 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
     let m = 2 * n;
     let mut wrap = Vec::new();
     let mut wraps = (Vec::new(), Vec::new());
-    let (mut lo, mut hi, mut next) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+    let (mut lo, mut hi) = (vec![0.0; m], vec![0.0; m]);
 
     // Pass 1: the record's details, held, and the pilot's thresholds.
     let mut store = ImfStore::new(m, budget);
@@ -412,13 +392,13 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
     // first `first` samples of the result need (level j's output on the
     // circular window -7 (2^j - 1)..first: its taps reach 7 2^j back).
     type Map<'a> = Option<&'a dyn Fn(usize, &[f64], &mut [f64])>;
-    let invert = |approx: &[f64],
+    let invert = |approx: Vec<f64>,
                   store: &ImfStore,
                   wraps: &mut (Vec<f64>, Vec<f64>),
                   (out, mapped): (&mut Vec<f64>, &mut Vec<f64>),
                   map: Map,
                   first: Option<usize>| {
-        let mut cur = approx.to_vec();
+        let mut cur = approx;
         for j in (0..j_max).rev() {
             let held = store.get(j)?;
             let d: &[f64] = match map {
@@ -441,50 +421,79 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
             .zip(held)
             .for_each(|(o, d)| *o = d.signum() * (d.abs() - t).max(0.0));
     };
+    // Only what a pass needs is held: in the low-memory way each array is
+    // the record's size twice over (about six of them at the peak).
+    drop(lo);
+    let mut next = vec![0.0; m];
     let mut b = invert(
-        &approx,
+        approx.clone(),
         &store,
         &mut wraps,
         (&mut next, &mut hi),
         Some(&soft),
         None,
     )?;
+    drop(hi);
+    let mut lo = vec![0.0; m];
     // Pass 3: the pilot analysed; each level's details replaced by their
-    // Wiener-scaled values.
+    // Wiener-scaled values, in one sweep that also sums the trace: the gains,
+    // and the divergence term's factors d g'(q) times the share of passed
+    // coefficients within 2^j samples (the circular window of 2^(j+1)
+    // samples, -2^j..2^j - 1, counted as it slides; the whole mean where it
+    // covers the circle), each sum in four interleaved lanes ([`lane_sum`]'s
+    // order).
     let mut df = 0.0;
-    let (mut passed, mut gains, mut share, mut prefix) =
-        (vec![0u32; m], vec![0.0; m], vec![0.0; m], Vec::new());
+    let mut passed = vec![0u64; m.div_ceil(64)];
     for (j, (&v, &t)) in var.iter().zip(&thresholds).enumerate() {
         analyse(&b, 1 << j, hg, &mut wrap, &mut lo, &mut next);
+        let w = 2usize << j;
         // The held details, scaled where they are held.
         let trace = store.modify(j, |held| {
-            passed
-                .iter_mut()
-                .zip(held.iter())
-                .for_each(|(p, d)| *p = u32::from(d.abs() > t));
-            box_mean(&passed, 2 << j, &mut prefix, &mut share);
+            passed.iter_mut().for_each(|f| *f = 0);
+            let mut total = 0usize;
+            for (i, d) in held.iter().enumerate() {
+                if d.abs() > t {
+                    passed[i >> 6] |= 1 << (i & 63);
+                    total += 1;
+                }
+            }
             if v <= 0.0 {
                 // No noise at this level: every gain is 1.
                 return m as f64;
             }
-            // The gains and their slopes.
-            held.iter_mut()
-                .zip(next.iter_mut().zip(gains.iter_mut()))
-                .for_each(|(d, (q, p))| {
-                    // Products grouped so that no partial result exceeds
-                    // the squares' scale (records of 1e150 stay finite).
-                    let r = 1.0 / (*q * *q + v);
-                    let (qr, vr) = (*q * r, v * r);
-                    *p = qr * *q;
-                    // The divergence term's factor, d g'(q), into `next`.
-                    *q = 2.0 * *d * qr * vr;
-                    *d *= *p;
-                });
-            lane_sum(m, |i| gains[i]) + lane_sum(m, |i| next[i] * share[i])
+            let flag = |i: usize| ((passed[i >> 6] >> (i & 63)) & 1) as u32;
+            let whole = (w >= m).then(|| total as f64 / m as f64);
+            let (inv, half) = (1.0 / w as f64, w / 2);
+            // The window of sample 0, and the samples that enter and leave it
+            // as it moves on by one.
+            let (mut count, mut enter, mut leave) = (0u32, (w - half) % m, m.saturating_sub(half));
+            if whole.is_none() {
+                count = (0..w).map(|k| flag((k + m - half) % m)).sum();
+            }
+            let (mut gains, mut slopes) = ([0.0; 4], [0.0; 4]);
+            for (i, (d, &q)) in held.iter_mut().zip(next.iter()).enumerate() {
+                let share = whole.unwrap_or(count as f64 * inv);
+                // Products grouped so that no partial result exceeds the
+                // squares' scale (records of 1e150 stay finite).
+                let r = 1.0 / (q * q + v);
+                let (qr, vr) = (q * r, v * r);
+                let p = qr * q;
+                gains[i % 4] += p;
+                slopes[i % 4] += 2.0 * *d * qr * vr * share;
+                *d *= p;
+                if whole.is_none() {
+                    count = count + flag(enter) - flag(leave);
+                    enter = if enter + 1 == m { 0 } else { enter + 1 };
+                    leave = if leave + 1 == m { 0 } else { leave + 1 };
+                }
+            }
+            ((gains[0] + gains[1]) + (gains[2] + gains[3]))
+                + ((slopes[0] + slopes[1]) + (slopes[2] + slopes[3]))
         })?;
         df += trace * 0.5f64.powi(j as i32 + 1) / 2.0;
         std::mem::swap(&mut b, &mut lo);
     }
+    drop((b, lo, passed));
     // The approximation: kept whole, or, with a model, its part about the
     // record's mean scaled by the global gain 1 - D_A / var(a_J - mean) (at
     // least 0), D_A the model's drift variance in its band: on a still record
@@ -504,7 +513,9 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
         Some((gain, mean)) if gain != 1.0 => {
             // The mean passes whole (trace 1), the rest at the gain.
             df += 1.0 + gain * (kept - 1.0);
-            approx.iter().map(|a| mean + gain * (a - mean)).collect()
+            let scaled = approx.iter().map(|a| mean + gain * (a - mean)).collect();
+            drop(approx);
+            scaled
         }
         _ => {
             df += kept;
@@ -513,10 +524,10 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
     };
     // Pass 4: the estimate.
     let mut y = invert(
-        &approx,
+        approx,
         &store,
         &mut wraps,
-        (&mut next, &mut hi),
+        (&mut next, &mut Vec::new()),
         None,
         Some(n),
     )?;
