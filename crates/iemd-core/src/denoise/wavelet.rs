@@ -79,10 +79,15 @@
 //! the circular window -7 (2^j - 1)..N that the first N samples need (level
 //! j's taps reach 7 2^j samples back), about N values instead of M = 2N at
 //! the fine levels. The pilot's analysis scales each level and sums its
-//! share of the degrees of freedom in one sweep. An hour at 100 Hz, best of
-//! 5 (the `wavelet_time` bench example): 0.15-0.16 s blind (J = 12),
-//! 0.22-0.31 s with a model (J = 16), on a 2-core machine whose EMD of it
-//! takes 0.12-0.17 s. The two kernels are compiled for the baseline and for
+//! share of the degrees of freedom in one sweep, which holds no array of the
+//! extension's size beyond the level itself (a bit per coefficient for the
+//! passed share): about a third more instructions than four separate passes
+//! over four such arrays (callgrind, a default denoise of an hour: 1.09e9
+//! against 0.84e9 for the filter) for the same bits, and no measurable change
+//! in wall time. An hour at 100 Hz, best of 5 (the `wavelet_time` bench
+//! example): 0.15-0.29 s blind (J = 12), 0.22-0.42 s with a model (J = 16),
+//! on a 2-core machine whose speed moved that much from run to run (its EMD
+//! of the hour: 0.11-0.17 s). The two kernels are compiled for the baseline and for
 //! AVX2. Memory: J M values in an [`ImfStore`] (past `budget` bytes in a
 //! temporary file), and at most five arrays of M at a time (the
 //! approximation, the pilot or the estimate, a level's two outputs, a held
