@@ -333,6 +333,9 @@ fn denoise_axes<'py>(
         .collect())
 }
 
+/// (name, output, seconds) of each stage and candidate ([`candidate_outputs`]).
+type Staged<'py> = Vec<(String, Bound<'py, PyArray1<f64>>, f64)>;
+
 /// Every `iemd` candidate applied to the whole of `x` (benchmarks and
 /// diagnosis): a list of (name, output, seconds), the first two entries the
 /// stages before the candidates (empty outputs).
@@ -342,7 +345,7 @@ fn candidate_outputs<'py>(
     x: PyReadonlyArray1<'py, f64>,
     fs: f64,
     config_json: &str,
-) -> PyResult<Vec<(String, Bound<'py, PyArray1<f64>>, f64)>> {
+) -> PyResult<Staged<'py>> {
     let cfg = parse_config(config_json)?;
     let v = series(x.as_array()).into_owned();
     let out = py
