@@ -426,8 +426,8 @@ pub fn filter(x: &[f64], noise: &Noise, budget: usize) -> Result<(Vec<f64>, f64)
             .zip(held)
             .for_each(|(o, d)| *o = d.signum() * (d.abs() - t).max(0.0));
     };
-    // Only what a pass needs is held: in the low-memory way each array is
-    // the record's size twice over (about six of them at the peak).
+    // Only what a pass needs is held (at most five arrays of M at a time):
+    // in the low-memory way each is twice the record's size.
     drop(lo);
     let mut next = vec![0.0; m];
     let mut b = invert(
@@ -778,10 +778,6 @@ mod tests {
         );
     }
 
-    /// The degrees of freedom are Stein's divergence: they agree with a
-    /// finite-difference divergence, b . (f(x + eps b) - f(x)) / eps averaged
-    /// over random sign vectors b, on steps and on a slow sine in noise (1%
-    /// apart when written).
     /// Blind, the transform stops at [`BLIND_MAX_LEVELS`]: on white noise of
     /// 2^16 samples (14 levels by length) the approximation's N 2^-12 passes
     /// whole, and the details' gains add little to it.
@@ -798,6 +794,10 @@ mod tests {
         );
     }
 
+    /// The degrees of freedom are Stein's divergence: they agree with a
+    /// finite-difference divergence, b . (f(x + eps b) - f(x)) / eps averaged
+    /// over random sign vectors b, on steps and on a slow sine in noise (1%
+    /// apart when written).
     #[test]
     fn the_degrees_of_freedom_are_the_divergence() {
         let n = 8192;
