@@ -406,7 +406,11 @@ fn whole_signal(inp: &Inputs, y: Vec<f64>, df: f64, class: Class) -> Applied {
 /// record less its slow part, one per distinct slow part) at once
 /// ([`spectral::gate_levels`], [`stft::gate_levels`]), in the order of
 /// `cands`: the same outputs as one [`apply`] each, bit for bit.
-fn apply_levels(cands: &[Cand], inp: &Inputs, plans: &Plans) -> Result<Vec<Applied>, Error> {
+pub(crate) fn apply_levels(
+    cands: &[Cand],
+    inp: &Inputs,
+    plans: &Plans,
+) -> Result<Vec<Applied>, Error> {
     let noises: Vec<Noise> = cands.iter().map(|&c| noise_of(c, inp)).collect();
     let signal = |(y, df)| whole_signal(inp, y, df, Class::Signal);
     Ok(match cands[0].kind {

@@ -782,3 +782,54 @@ fn stein_jobs_take_every_candidate_once_the_wavelet_first_gates_by_transform() {
         assert_eq!(alone, (0..cands.len()).map(|i| vec![i]).collect::<Vec<_>>());
     }
 }
+
+#[test]
+fn gates_of_one_transform_give_each_its_own_output() {
+    // The whole-signal gates and the slow-part gates of both levels, each
+    // group from one transform, against each candidate applied alone: the
+    // same outputs and degrees of freedom, bit for bit. A slow swing with a
+    // strong last IMF, so that the slow part is not empty.
+    let fs = 100.0;
+    let n = 12000;
+    let x: Vec<f64> = noise(n, 8, 0.4)
+        .into_iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let t = i as f64 / fs;
+            e + 20.0 * (2.0 * PI * 0.02 * t).sin() + 2.0 * (2.0 * PI * 1.3 * t).sin()
+        })
+        .collect();
+    let cfg = Config::default();
+    let d = decompose_stored(&x, &cfg.emd, usize::MAX).unwrap();
+    let (cal, levels) = record_levels(&d, &cfg, None, fs).unwrap();
+    let inp = choice::Inputs {
+        x: &x,
+        fs,
+        d: &d,
+        cal: &cal,
+        levels: &levels,
+        model: None,
+        ar: None,
+    };
+    let plans = crate::fft::Plans::new();
+    let cands = choice::candidates(false);
+    for job in choice::stein_jobs(&cands, true) {
+        let group: Vec<choice::Cand> = job.iter().map(|&i| cands[i]).collect();
+        if group.len() < 2 {
+            continue;
+        }
+        let together = choice::apply_levels(&group, &inp, &plans).unwrap();
+        for (c, got) in group.iter().zip(&together) {
+            let one = choice::apply(*c, &inp, &cfg, &plans).unwrap();
+            assert_eq!(got.df.to_bits(), one.df.to_bits(), "{}", c.name());
+            assert!(
+                got.y
+                    .iter()
+                    .zip(&one.y)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{}",
+                c.name()
+            );
+        }
+    }
+}
