@@ -172,10 +172,7 @@ impl Kind {
     /// A gate on the whole signal, whose outputs at several levels (or
     /// half-widths) can come from one forward transform.
     fn is_gate(self) -> bool {
-        matches!(
-            self,
-            Kind::Spectral(_) | Kind::Stft(_) | Kind::SlowSpectral(_)
-        )
+        self.shares_transform(self)
     }
 
     /// Whether gates of kinds `self` and `other` share their forward

@@ -13,6 +13,27 @@ fn rmse(a: &[f64], b: &[f64]) -> f64 {
     (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64).sqrt()
 }
 
+/// `f` of the blind candidates' inputs for `x` at `fs`: its decomposition,
+/// calibration and white levels, as the choice reads them.
+fn with_blind_inputs<R>(
+    x: &[f64],
+    fs: f64,
+    cfg: &Config,
+    f: impl FnOnce(&choice::Inputs) -> R,
+) -> R {
+    let d = decompose_stored(x, &cfg.emd, usize::MAX).unwrap();
+    let (cal, levels) = record_levels(&d, cfg, None, fs).unwrap();
+    f(&choice::Inputs {
+        x,
+        fs,
+        d: &d,
+        cal: &cal,
+        levels: &levels,
+        model: None,
+        ar: None,
+    })
+}
+
 fn with_scheme(s: Scheme) -> Config {
     let mut c = Config::default();
     c.denoise.scheme = s;
@@ -555,47 +576,38 @@ fn stein_risks_track_the_true_error_of_the_smooth_candidates() {
         .collect();
     let cfg = Config::default();
     let outs = candidate_outputs(&x, fs, &cfg).unwrap();
-    let d = decompose_stored(&x, &cfg.emd, usize::MAX).unwrap();
-    let (cal, levels) = record_levels(&d, &cfg, None, fs).unwrap();
-    let inp = choice::Inputs {
-        x: &x,
-        fs,
-        d: &d,
-        cal: &cal,
-        levels: &levels,
-        model: None,
-        ar: None,
-    };
-    let plans = crate::fft::Plans::new();
-    let se = sd * sd * (2.0 / n as f64).sqrt();
-    let mut checked = 0;
-    for cand in choice::candidates(false) {
-        let name = cand.name();
-        if !(name.starts_with("spectral")
-            || name.starts_with("stft")
-            || name.starts_with("wavelet")
-            || name == "ar_rts"
-            || name == "raw"
-            || name == "mean")
-        {
-            continue;
+    with_blind_inputs(&x, fs, &cfg, |inp| {
+        let plans = crate::fft::Plans::new();
+        let se = sd * sd * (2.0 / n as f64).sqrt();
+        let mut checked = 0;
+        for cand in choice::candidates(false) {
+            let name = cand.name();
+            if !(name.starts_with("spectral")
+                || name.starts_with("stft")
+                || name.starts_with("wavelet")
+                || name == "ar_rts"
+                || name == "raw"
+                || name == "mean")
+            {
+                continue;
+            }
+            let r = choice::apply(cand, inp, &cfg, &plans).unwrap();
+            let y = &outs.iter().find(|(k, _, _)| *k == name).unwrap().1;
+            assert_eq!(
+                &r.y, y,
+                "{name}: candidate_outputs applies the same candidate"
+            );
+            let est = choice::sure(choice::removed_blocks(&x, &r.y).iter().sum(), r.df, sd, n);
+            let truth_mse = rmse(&r.y, &truth).powi(2);
+            assert!(
+                (est - truth_mse).abs() <= 4.0 * se + 0.15 * truth_mse,
+                "{name}: Stein {est} vs true {truth_mse} (df {})",
+                r.df
+            );
+            checked += 1;
         }
-        let r = choice::apply(cand, &inp, &cfg, &plans).unwrap();
-        let y = &outs.iter().find(|(k, _, _)| *k == name).unwrap().1;
-        assert_eq!(
-            &r.y, y,
-            "{name}: candidate_outputs applies the same candidate"
-        );
-        let est = choice::sure(choice::removed_blocks(&x, &r.y).iter().sum(), r.df, sd, n);
-        let truth_mse = rmse(&r.y, &truth).powi(2);
-        assert!(
-            (est - truth_mse).abs() <= 4.0 * se + 0.15 * truth_mse,
-            "{name}: Stein {est} vs true {truth_mse} (df {})",
-            r.df
-        );
-        checked += 1;
-    }
-    assert_eq!(checked, 2 * 2 + 2 * 3 + 1 + 3);
+        assert_eq!(checked, 2 * 2 + 2 * 3 + 1 + 3);
+    });
 }
 
 #[test]
@@ -800,36 +812,27 @@ fn gates_of_one_transform_give_each_its_own_output() {
         })
         .collect();
     let cfg = Config::default();
-    let d = decompose_stored(&x, &cfg.emd, usize::MAX).unwrap();
-    let (cal, levels) = record_levels(&d, &cfg, None, fs).unwrap();
-    let inp = choice::Inputs {
-        x: &x,
-        fs,
-        d: &d,
-        cal: &cal,
-        levels: &levels,
-        model: None,
-        ar: None,
-    };
-    let plans = crate::fft::Plans::new();
-    let cands = choice::candidates(false);
-    for job in choice::stein_jobs(&cands, true) {
-        let group: Vec<choice::Cand> = job.iter().map(|&i| cands[i]).collect();
-        if group.len() < 2 {
-            continue;
+    with_blind_inputs(&x, fs, &cfg, |inp| {
+        let plans = crate::fft::Plans::new();
+        let cands = choice::candidates(false);
+        for job in choice::stein_jobs(&cands, true) {
+            let group: Vec<choice::Cand> = job.iter().map(|&i| cands[i]).collect();
+            if group.len() < 2 {
+                continue;
+            }
+            let together = choice::apply_levels(&group, inp, &plans).unwrap();
+            for (c, got) in group.iter().zip(&together) {
+                let one = choice::apply(*c, inp, &cfg, &plans).unwrap();
+                assert_eq!(got.df.to_bits(), one.df.to_bits(), "{}", c.name());
+                assert!(
+                    got.y
+                        .iter()
+                        .zip(&one.y)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "{}",
+                    c.name()
+                );
+            }
         }
-        let together = choice::apply_levels(&group, &inp, &plans).unwrap();
-        for (c, got) in group.iter().zip(&together) {
-            let one = choice::apply(*c, &inp, &cfg, &plans).unwrap();
-            assert_eq!(got.df.to_bits(), one.df.to_bits(), "{}", c.name());
-            assert!(
-                got.y
-                    .iter()
-                    .zip(&one.y)
-                    .all(|(a, b)| a.to_bits() == b.to_bits()),
-                "{}",
-                c.name()
-            );
-        }
-    }
+    });
 }
