@@ -622,10 +622,13 @@ class Stream:
     Each axis is an AR(p) signal plus white noise; the output for sample t is
     the fixed-lag Kalman smoother's estimate from the samples up to t + lag
     (at lag 0 the causal Kalman filter), taken beside faster variants of the
-    same model (gains 0.5, 0.9, 0.99, 0.999 on the observation) and weighted by the
-    evidence of their recent innovations, so that motion the model has not
-    seen (a turn after a still start, a step) is followed rather than
-    smoothed into a ramp (``ladder=False``: the fitted model alone). A model
+    same model (gains 0.5, 0.9, 0.99, 0.999 on the observation) and slower ones
+    (process noise / 16 and / 256), weighted by the evidence of their recent
+    innovations, so that motion the model has not seen (a turn after a still
+    start, a step) is followed rather than smoothed into a ramp, and the holds
+    between steps are smoothed as a still record is; where the output's
+    difference from the input is more than the models explain, it is shrunk
+    towards the input (``ladder=False``: the fitted model alone). A model
     is fitted to the average periodogram of the blocks of ``fit_samples``
     samples so far and to long-memory autocovariances (time constant
     ``memory``; before the first block, to the recent ``window``) once

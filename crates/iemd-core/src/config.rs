@@ -212,10 +212,13 @@ pub struct StreamConfig {
     pub fit_samples: usize,
     /// Inline or on a thread. Default inline.
     pub refit: RefitMode,
-    /// Run faster variants of each model beside it, weighted by the
-    /// evidence of their innovations, so that motion the model has not seen
-    /// (a turn after a still start, a step) is followed ([`crate::stream`]).
-    /// false: the fitted model's fixed-lag smoother alone. Default true.
+    /// Run faster and slower variants of each model beside it, weighted by
+    /// the evidence of their innovations, so that motion the model has not
+    /// seen (a turn after a still start, a step) is followed and the
+    /// stretches smoother than the fit's window (the holds between steps)
+    /// are smoothed more, and guard the output against coming out far worse
+    /// than the input ([`crate::stream`]). false: the fitted model's
+    /// fixed-lag smoother alone. Default true.
     pub ladder: bool,
 }
 

@@ -126,6 +126,10 @@ impl SteadyState {
     }
 
     /// The steady-state innovation variance S = P_00 + R.
+    pub fn r(&self) -> f64 {
+        self.r
+    }
+
     pub fn innovation_variance(&self) -> f64 {
         self.s
     }

@@ -21,7 +21,7 @@
 //! the last L + 1 predictions and innovations contiguous (each value written
 //! twice), with no division and no allocation.
 //!
-//! # Following the motion: a ladder of faster models
+//! # Following the motion: a ladder of slower and faster models
 //! A model fitted on the past knows only the motion it has seen: one fitted on
 //! a still stretch smooths the first turn, step or burst that follows into a
 //! slow ramp (measured before this ladder: 10-35x the raw error on walks,
@@ -29,20 +29,55 @@
 //! variants of itself: the same AR part, the process noise q raised (by factors
 //! of 2) until the filter's gain on the observation reaches 0.5, 0.9, 0.99 and
 //! 0.999 (the last two are nearly the input: on a hand-turned rotation of 300
-//! deg/s, 0.99 still left 2-4 deg/s of lag, 0.999 0.4-0.6). Each filter i keeps
+//! deg/s, 0.99 still left 2-4 deg/s of lag, 0.999 0.4-0.6). A fit's q is also
+//! too large wherever the signal is smoother than the window's average: the
+//! window holds the record's steps and turns, and a short window's fit of a
+//! line is broad (on a swing the fit's q was 20-50x the whole record's). So
+//! two slower variants run too, q / 16 and q / 256 ([`SLOW_RUNGS`]): a
+//! constant stretch between steps, a hold of a ramp, the still parts of a
+//! record with bursts are then smoothed as a still record is. Measured with
+//! `benches/stream_quality.py`, against the ladder without them (the guard
+//! below in both): rate steps at lag 1 s 0.51x the error, bursts 0.78x, the
+//! 1 h static record 0.90x, swings 0.87x, drives 0.90x; at lag 0 ramps and
+//! sweeps 4-8% worse, where the slower variant's lag costs more than its
+//! smoothing gives. Each filter i keeps
 //! the evidence of its recent innovations, Lambda_i = sum_s lambda^(t-s)
 //! l_i(s), l the Gaussian log-likelihood of the innovation and lambda = 1 - 1/M
 //! (M = 0.5 s, at least 16 samples), and has the share w_i ~ exp(Lambda_i +
-//! pi_i), with a prior pi of ln 100 in favour of the fitted model (measured:
-//! ln 1e4 followed turns later). When the fitted
+//! pi_i), with a prior pi of ln 100 in favour of the fitted model against each
+//! faster one (measured: ln 1e4 followed turns later) and none against the
+//! slower ones (ln 10 against them: steps as well, lag 1 s 3% worse overall).
+//! When the fitted
 //! model's share falls below 1e-3, it and every filter slower than the
 //! likeliest restart from that one's state (same AR part, so the states are
-//! interchangeable) with its evidence. The output for tau is the filters'
+//! interchangeable) with its evidence; a slower variant whose own share falls
+//! below 1e-3 restarts so alone. The output for tau is the filters'
 //! fixed-lag estimates weighted by each one's least share over [tau, t]: a
 //! filter's smoothing sum is only as good as its model over every
 //! innovation it adds up, so one that lost the evidence (or restarted)
 //! anywhere after tau drops out (a monotone queue keeps that minimum in
-//! O(1) per sample). Cost: up to 5 filters per sample.
+//! O(1) per sample). Cost: up to 7 filters per sample.
+//!
+//! # The guard: never far worse than the input
+//! Where no filter's model holds (a hand-turned rotation of 500 deg/s in a
+//! 7 s record), the mixture can lag the motion and come out worse than the
+//! raw input (measured: 55 of the benchmark's record-lags, up to 1.47x raw).
+//! Stein's unbiased risk estimate tells it without the truth. With white
+//! noise of variance R and d = x^ - y the output's difference from the
+//! input, the output y + w d has the risk w^2 E d^2 - 2 w R (1 - h) + R (h
+//! its weight on y_tau), least at w = R (1 - h) / E d^2, and R (1 - h) is
+//! E d^2 where the model holds ([`expected_d2`]). So the stream keeps
+//! exponentially weighted means over M_g = 16 samples of d^2 and of its
+//! expectation under the filters' mixture (each filter's weighted by its
+//! share in the output), and where the first exceeds 2x the second (a
+//! margin for the chance excess of 16 samples' mean: with no margin the
+//! still record came out 1.7x worse) it gives y + w d with w = 2 x the
+//! expectation / the mean of d^2. Where the models hold, the output is
+//! theirs. Measured: record-lags worse than raw 55 -> 14 blind, 56 -> 10
+//! with a noise model (every one a hand-turned turn, by at most a few per
+//! cent), the other cases within 0.1% (longer memories, 32, left more
+//! worse; shorter ones, 8, cost the well-modelled records 1-7%). With
+//! `ladder` off neither the variants nor the guard run.
 //!
 //! Why this estimator: it is the one candidate of the offline choice whose
 //! exact fixed-lag form costs O(1) in the record's length per sample and that
@@ -292,6 +327,9 @@ struct Filter {
     mean: f64,
     ss: SteadyState,
     weights: Vec<f64>,
+    /// The weights a sample L back uses, and [`expected_d2`] for them.
+    lag_terms: usize,
+    d2_lag: f64,
     /// -ln S / 2: the constant part of each innovation's log-likelihood.
     half_log_s: f64,
     inv_s: f64,
@@ -311,8 +349,12 @@ impl Filter {
         let weights = ss.lag_weights(lag);
         let p = ss.order();
         let s = ss.innovation_variance();
+        let lag_terms = weights.len().min(lag + 1);
+        let d2_lag = expected_d2(&ss, &weights[..lag_terms]);
         Filter {
             mean,
+            lag_terms,
+            d2_lag,
             half_log_s: -0.5 * s.ln(),
             inv_s: 1.0 / s,
             ss,
@@ -334,6 +376,18 @@ impl Filter {
         self.half_log_s - 0.5 * e * e * self.inv_s
     }
 
+    /// [`expected_d2`] of the estimate of the sample `back` steps before
+    /// the newest (O(1) at back = L, where the stream reads it per sample).
+    #[inline]
+    fn expected_d2(&self, back: usize) -> f64 {
+        let m = self.weights.len().min(back + 1);
+        if m == self.lag_terms {
+            self.d2_lag
+        } else {
+            expected_d2(&self.ss, &self.weights[..m])
+        }
+    }
+
     /// The estimate of the sample `back` steps before the newest, from every
     /// innovation up to the newest (back <= L, back < samples stepped).
     #[inline]
@@ -343,6 +397,21 @@ impl Filter {
         let m = self.weights.len().min(back + 1);
         self.mean + x0 + dot(&self.weights[..m], &e[..m])
     }
+}
+
+/// The mean square of a fixed-lag estimate's difference from the input,
+/// E (x_{tau|tau+m-1} - y_tau)^2 = R - P_s, where a model holds. P_s is the
+/// estimate's error variance, P_00 less S sum_{k<m} c_k^2 (`weights` are
+/// c_0..c_{m-1}; each innovation e_{tau+k}, of variance S, explains
+/// (c_k S)^2 / S of P_00); and E (x^ - x) v = P_s for the minimum-variance
+/// linear estimate, so E (x^ - x - v)^2 = P_s - 2 P_s + R. It is also
+/// R (1 - h), h the estimate's weight on y_tau itself: the guard of
+/// [`Axis::guarded`] rests on both readings.
+fn expected_d2(ss: &SteadyState, weights: &[f64]) -> f64 {
+    let s = ss.innovation_variance();
+    let r = ss.r();
+    let c2: f64 = weights.iter().map(|c| c * c).sum();
+    r - (s - r) + s * c2
 }
 
 /// sum_k a_k b_k in four partial sums (k mod 4), added in a fixed order: a
@@ -370,6 +439,11 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// Gains on the observation of the fitted model's faster variants (the same
 /// AR part, the process noise raised until the gain is reached).
 const LADDER: [f64; 4] = [0.5, 0.9, 0.99, 0.999];
+/// The slower variants' process noise, as a share of the fitted model's.
+const SLOW_RUNGS: &[f64] = &[1.0 / 256.0, 1.0 / 16.0];
+/// Memory (samples) and margin of the guard ([`Axis::guarded`]).
+const GUARD_MEMORY: f64 = 16.0;
+const GUARD_MARGIN: f64 = 2.0;
 /// Prior log-odds of the fitted model against each faster variant.
 const PRIOR_LOG_ODDS: f64 = 4.6; // ln 100
 /// A fit's white level may exceed the least one fitted before by this
@@ -386,7 +460,10 @@ pub const WARM_TOLERANCE: f64 = 1e-6;
 #[derive(Debug)]
 struct Estimator {
     fit: NoiseFit,
-    /// The fitted filter first, then the faster ones.
+    /// Index of the fitted model's filter (slower variants before it).
+    fitted: usize,
+    /// The slower variants (slowest first), the fitted filter, the faster
+    /// ones.
     filters: Vec<Filter>,
     /// Exponentially forgotten log-likelihood of each filter, and its prior.
     ll: Vec<f64>,
@@ -456,6 +533,13 @@ impl Estimator {
     fn new(fit: NoiseFit, lag: usize, memory: usize, ladder: bool) -> Self {
         let slow = Filter::new(&fit.model, fit.mean, lag);
         let mut filters = vec![];
+        // The slower variants first, slowest first (module doc).
+        for &f in SLOW_RUNGS.iter().filter(|_| ladder) {
+            let mut m = fit.model.clone();
+            m.ar.sigma2 *= f;
+            filters.push(Filter::new(&m, fit.mean, lag));
+        }
+        let fitted = filters.len();
         let mut model = fit.model.clone();
         let mut gain = slow.ss.gain();
         filters.push(slow);
@@ -482,9 +566,13 @@ impl Estimator {
         }
         let k = filters.len();
         let mut prior = vec![-PRIOR_LOG_ODDS; k];
-        prior[0] = 0.0;
+        // The slower variants start level with the fitted model.
+        for p in &mut prior[..=fitted] {
+            *p = 0.0;
+        }
         Estimator {
             fit,
+            fitted,
             filters,
             ll: vec![0.0; k],
             prior,
@@ -534,6 +622,29 @@ impl Estimator {
         }
     }
 
+    /// Restarts from the shares in `w` (normalised; the likeliest `best`).
+    #[inline]
+    fn decide(&mut self, best: usize) {
+        let f = self.fitted;
+        if self.w[f] < RESTART_SHARE && best > f {
+            self.restart(best);
+            for i in 0..best {
+                self.w[best] += self.w[i];
+                self.w[i] = 0.0;
+            }
+        } else if f > 0 {
+            let (slower, rest) = self.filters.split_at_mut(best);
+            for (i, filter) in slower.iter_mut().enumerate().take(f) {
+                if self.w[i] < RESTART_SHARE {
+                    filter.xp.set(rest[0].xp.state());
+                    self.ll[i] = self.ll[best];
+                    self.w[best] += self.w[i];
+                    self.w[i] = 0.0;
+                }
+            }
+        }
+    }
+
     /// The fitted model has lost the signal (a step, a burst, motion after a
     /// still warm-up): it and every filter slower than the likeliest `best`
     /// restart from that one's state, their evidence level with it.
@@ -549,13 +660,7 @@ impl Estimator {
     fn step(&mut self, y: f64) {
         let best = self.evidence(y);
         self.normalise(best);
-        if self.w[0] < RESTART_SHARE && best > 0 {
-            self.restart(best);
-            for i in 0..best {
-                self.w[best] += self.w[i];
-                self.w[i] = 0.0;
-            }
-        }
+        self.decide(best);
         for ((r, m), &v) in self.shares.iter_mut().zip(&mut self.least).zip(&self.w) {
             r.push(v);
             m.push(v);
@@ -575,6 +680,19 @@ impl Estimator {
     /// most of a refit's cost at 1 kHz; the shares' `exp` calls were about a
     /// third of a step.)
     fn step_unread(&mut self, y: f64) {
+        if self.fitted > 0 {
+            let best = self.evidence(y);
+            let above = self.restart_bounds.1;
+            let top = self.w[best];
+            if self.w[..best.min(self.fitted + 1)]
+                .iter()
+                .any(|&v| v - top <= above)
+            {
+                self.normalise(best);
+                self.decide(best);
+            }
+            return;
+        }
         let best = self.evidence(y);
         if best == 0 {
             return;
@@ -601,7 +719,9 @@ impl Estimator {
     /// it (m = 14 for 1e-6), whichever is longer, plus the L + 1 samples the
     /// shares are kept over.
     fn settling(&self, cap: usize, lag: usize, memory: usize) -> usize {
-        let decay = self.filters[0].ss.lag_weight_count(cap, WARM_TOLERANCE);
+        let decay = self.filters[self.fitted]
+            .ss
+            .lag_weight_count(cap, WARM_TOLERANCE);
         let memories = (-WARM_TOLERANCE.ln()).ceil() as usize;
         (decay.max(memories * memory) + lag + 1).min(cap)
     }
@@ -612,8 +732,8 @@ impl Estimator {
     /// its model over all the innovations it adds up: one that lost the
     /// evidence (or restarted: share 0) anywhere after the sample drops out.
     #[inline]
-    fn estimate(&self, back: usize) -> f64 {
-        let (mut sum, mut total) = (0.0, 0.0);
+    fn estimate(&self, back: usize) -> (f64, f64) {
+        let (mut sum, mut d2, mut total) = (0.0, 0.0, 0.0);
         for (i, f) in self.filters.iter().enumerate() {
             let w = if back + 1 == self.shares[i].cap {
                 self.least[i].min()
@@ -625,14 +745,16 @@ impl Estimator {
             };
             if w > 1e-12 {
                 sum += w * f.estimate(back);
+                d2 += w * f.expected_d2(back);
                 total += w;
             }
         }
         if total > 0.0 {
-            sum / total
+            (sum / total, d2 / total)
         } else {
             let last = self.filters.len() - 1;
-            self.filters[last].estimate(back)
+            let f = &self.filters[last];
+            (f.estimate(back), f.expected_d2(back))
         }
     }
 }
@@ -765,6 +887,10 @@ struct Axis {
     /// The least white level fitted so far (module doc).
     r_floor: Option<f64>,
     refits: u64,
+    /// The guard's exponentially weighted means of (output - input)^2 and
+    /// of its expectation under the models.
+    guard_d2: f64,
+    guard_expected: f64,
 }
 
 /// Sizes in samples, from [`StreamConfig`] and the rate.
@@ -871,6 +997,8 @@ impl Stream {
                 white,
                 r_floor: None,
                 refits: 0,
+                guard_d2: 0.0,
+                guard_expected: 0.0,
             })
             .collect::<Vec<_>>();
         let n = axes.len();
@@ -989,10 +1117,10 @@ impl Stream {
         let n = self.axes.len();
         let rows = (self.sizes.lag as u64).min(self.seen) as usize;
         let mut out = vec![0.0; rows * n];
-        for (a, axis) in self.axes.iter().enumerate() {
+        for (a, axis) in self.axes.iter_mut().enumerate() {
             for r in 0..rows {
                 let back = rows - 1 - r;
-                out[r * n + a] = axis.output(back, self.sizes.blend);
+                out[r * n + a] = axis.guarded(back, self.sizes);
             }
         }
         out
@@ -1024,7 +1152,7 @@ impl Stream {
                 axis.adopt(job.result(), sizes);
             }
             if t >= sizes.lag as u64 {
-                self.out[a] = axis.output(sizes.lag, sizes.blend);
+                self.out[a] = axis.guarded(sizes.lag, sizes);
                 if let Some((_, done)) = axis.fading.as_mut() {
                     *done += 1;
                     if *done >= sizes.blend {
@@ -1123,15 +1251,37 @@ impl Axis {
         self.refits += 1;
     }
 
-    /// The output for the sample `back` before the newest.
-    fn output(&self, back: usize, blend: usize) -> f64 {
-        let raw = || self.window.last(back + 1)[0];
+    /// The output for the sample `back` before the newest, its correction
+    /// to the input shrunk where it is larger than the models explain
+    /// (module doc, "The guard"). With `ladder` off, the models' output.
+    fn guarded(&mut self, back: usize, sizes: Sizes) -> f64 {
+        let (out, d2) = self.output(back, sizes.blend);
+        if !sizes.ladder {
+            return out;
+        }
+        let y = self.window.last(back + 1)[0];
+        let d = out - y;
+        let keep = 1.0 - 1.0 / GUARD_MEMORY;
+        self.guard_d2 = keep * self.guard_d2 + (1.0 - keep) * d * d;
+        self.guard_expected = keep * self.guard_expected + (1.0 - keep) * d2;
+        let bound = GUARD_MARGIN * self.guard_expected;
+        if self.guard_d2 > bound {
+            y + bound / self.guard_d2 * d
+        } else {
+            out
+        }
+    }
+
+    /// The output for the sample `back` before the newest, and the
+    /// expected square of its difference from the input under the models.
+    fn output(&self, back: usize, blend: usize) -> (f64, f64) {
+        let raw = || (self.window.last(back + 1)[0], 0.0);
         let new = self.current.as_ref().map_or_else(raw, |e| e.estimate(back));
         match &self.fading {
             Some((old, done)) => {
                 let old = old.as_ref().map_or_else(raw, |e| e.estimate(back));
                 let w = (*done + 1) as f64 / (blend + 1) as f64;
-                old + w * (new - old)
+                (old.0 + w * (new.0 - old.0), old.1 + w * (new.1 - old.1))
             }
             None => new,
         }

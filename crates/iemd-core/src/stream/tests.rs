@@ -459,7 +459,7 @@ fn steps_without_shares_restart_and_estimate_as_full_steps() {
         for (t, &v) in y.iter().enumerate() {
             full.step(v);
             // A restart leaves the fitted filter's share at exactly 0.
-            if full.w[0] == 0.0 {
+            if full.w[full.fitted] == 0.0 {
                 restarts += 1;
             }
             if t < unread {
@@ -475,9 +475,10 @@ fn steps_without_shares_restart_and_estimate_as_full_steps() {
         );
         assert_eq!(full.ll, quiet.ll, "lag {lag}");
         for back in 0..=lag {
+            let (a, b) = (full.estimate(back), quiet.estimate(back));
             assert_eq!(
-                full.estimate(back).to_bits(),
-                quiet.estimate(back).to_bits(),
+                (a.0.to_bits(), a.1.to_bits()),
+                (b.0.to_bits(), b.1.to_bits()),
                 "lag {lag}, back {back}"
             );
         }
@@ -598,4 +599,103 @@ fn a_warm_up_forgets_its_start_to_the_tolerance_in_half_the_span_of_1e_12() {
         (a - b).abs() <= 10.0 * WARM_TOLERANCE * scale,
         "{a} against {b} (scale {scale})"
     );
+}
+
+/// Where the model holds, the mean square of an estimate's difference from
+/// the input is [`expected_d2`]'s R - P_s (the guard's reference): AR(2)
+/// plus white noise simulated from the model itself, 200,000 samples, at
+/// three lags; at lag 0 it is R^2 / S exactly.
+#[test]
+fn the_difference_from_the_input_has_the_mean_square_the_model_predicts() {
+    use crate::simulate::Gaussian;
+    let fit = ar2_fit(0.01, 0.25);
+    let (mut a, mut v) = (Gaussian::new(5, 0, 0), Gaussian::new(5, 0, 1));
+    let (mut x1, mut x2) = (0.0, 0.0);
+    let y: Vec<f64> = (0..200_000)
+        .map(|_| {
+            let x = 1.6 * x1 - 0.7 * x2 + 0.1 * a.next();
+            (x2, x1) = (x1, x);
+            x + 0.5 * v.next()
+        })
+        .collect();
+    for lag in [0usize, 3, 40] {
+        let mut f = Filter::new(&fit.model, 0.0, lag);
+        let (mut sum, mut n) = (0.0, 0);
+        for (t, &v) in y.iter().enumerate() {
+            f.step(v);
+            if t >= 1000 + lag {
+                let d = f.estimate(lag) - y[t - lag];
+                sum += d * d;
+                n += 1;
+            }
+        }
+        let got = sum / n as f64;
+        let want = f.expected_d2(lag);
+        assert!(want < fit.model.r, "lag {lag}: {want}");
+        assert!(
+            (got / want - 1.0).abs() < 0.02,
+            "lag {lag}: mean square {got}, model {want}"
+        );
+        if lag == 0 {
+            let s = f.ss.innovation_variance();
+            let exact = fit.model.r * fit.model.r / s;
+            assert!((want - exact).abs() < 1e-12 * exact, "{want} vs {exact}");
+        }
+    }
+}
+
+/// Rate steps held 20 s after a still start: between the steps the slower
+/// variants take over, so the holds come out smoothed as a still record is
+/// (the fit's q is that of a record with steps in it).
+#[test]
+fn the_holds_between_steps_are_smoothed() {
+    let rates = [20.0, -15.0, 5.0, 30.0, -25.0, 10.0, 0.0, -5.0, 15.0];
+    let (y, truth) = still_then(
+        |t| rates[((t / 20.0) as usize).min(rates.len() - 1)],
+        200.0,
+        43,
+    );
+    for lag in [0.0, 1.0] {
+        let mut s = Stream::new(1, 100.0, &cfg(lag, 60.0, 20.0, 2.0)).unwrap();
+        let out = per_sample(&mut s, &y);
+        // Each hold but its first 2 s (the steps at 20, 40, .. s).
+        let holds: Vec<usize> = (4000..y.len()).filter(|&k| k % 2000 >= 200).collect();
+        let pick = |v: &[f64]| holds.iter().map(|&k| v[k]).collect::<Vec<_>>();
+        let raw = rmse(&pick(&y), &pick(&truth));
+        let got = rmse(&pick(&out), &pick(&truth));
+        // Measured: 0.48x and 0.43x raw; 0.89x and 0.81x without the
+        // slower variants.
+        assert!(got < 0.6 * raw, "lag {lag}: holds {got} vs raw {raw}");
+    }
+}
+
+/// A 500 deg/s turn of a few seconds after a still start, with a hand's
+/// jerks in it: no filter's model holds there, and the guard keeps the
+/// output from coming out worse than the input.
+#[test]
+fn a_turn_no_model_follows_is_not_worse_than_the_input() {
+    let (y, truth) = still_then(
+        |t| {
+            if t < 3.0 {
+                let s = (std::f64::consts::PI * t / 3.0).sin();
+                500.0 * s * s + 40.0 * s * (2.0 * std::f64::consts::PI * 2.7 * t).sin()
+            } else {
+                0.0
+            }
+        },
+        25.0,
+        47,
+    );
+    // The record from 18 s: 2 s still, the turn, 2 s still.
+    let (y, truth) = (&y[1800..], &truth[1800..]);
+    for lag in [0.0, 0.1, 0.25, 1.0] {
+        let mut c = Config::default();
+        c.stream.lag = lag;
+        let mut s = Stream::new(1, 100.0, &c).unwrap();
+        let out = per_sample(&mut s, y);
+        let (got, raw) = (rmse(&out, truth), rmse(y, truth));
+        // Measured: 0.976x raw at lag 0 (1.015x without the guard), 0.97x
+        // at the others.
+        assert!(got < raw, "lag {lag}: {got} vs raw {raw}");
+    }
 }
