@@ -35,18 +35,20 @@
 //! line is broad (on a swing the fit's q was 20-50x the whole record's). So
 //! two slower variants run too, q / 16 and q / 256 ([`SLOW_RUNGS`]): a
 //! constant stretch between steps, a hold of a ramp, the still parts of a
-//! record with bursts are then smoothed as a still record is. Measured with
-//! `benches/stream_quality.py`, against the ladder without them (the guard
-//! below in both): rate steps at lag 1 s 0.51x the error, bursts 0.78x, the
-//! 1 h static record 0.90x, swings 0.87x, drives 0.90x; at lag 0 ramps and
-//! sweeps 4-8% worse, where the slower variant's lag costs more than its
-//! smoothing gives. Each filter i keeps
+//! record with bursts are then smoothed as a still record is. Measured on
+//! the records of `benches/stream_quality.py` (3dm-10a, 3 seeds, without
+//! the guard below), against the ladder without them: rate steps at lag 1 s
+//! 0.51x the error, bursts 0.78x, the 1 h static record 0.90x, swings
+//! 0.87x, drives 0.90x; over the whole benchmark (the guard in both) at lag
+//! 0 ramps, sweeps and two tones 4-8% worse, where the slower variant's lag
+//! costs more than its smoothing gives. Each filter i keeps
 //! the evidence of its recent innovations, Lambda_i = sum_s lambda^(t-s)
 //! l_i(s), l the Gaussian log-likelihood of the innovation and lambda = 1 - 1/M
 //! (M = 0.5 s, at least 16 samples), and has the share w_i ~ exp(Lambda_i +
 //! pi_i), with a prior pi of ln 100 in favour of the fitted model against each
 //! faster one (measured: ln 1e4 followed turns later) and none against the
-//! slower ones (ln 10 against them: steps as well, lag 1 s 3% worse overall).
+//! slower ones (ln 10 against them: lag 1 s 2% worse over the benchmark,
+//! lag 0 the same).
 //! When the fitted
 //! model's share falls below 1e-3, it and every filter slower than the
 //! likeliest restart from that one's state (same AR part, so the states are
@@ -70,13 +72,16 @@
 //! exponentially weighted means over M_g = 16 samples of d^2 and of its
 //! expectation under the filters' mixture (each filter's weighted by its
 //! share in the output), and where the first exceeds 2x the second (a
-//! margin for the chance excess of 16 samples' mean: with no margin the
-//! still record came out 1.7x worse) it gives y + w d with w = 2 x the
-//! expectation / the mean of d^2. Where the models hold, the output is
-//! theirs. Measured: record-lags worse than raw 55 -> 14 blind, 56 -> 10
-//! with a noise model (every one a hand-turned turn, by at most a few per
-//! cent), the other cases within 0.1% (longer memories, 32, left more
-//! worse; shorter ones, 8, cost the well-modelled records 1-7%). With
+//! margin for the chance excess of a short mean) it gives y + w d with w =
+//! 2 x the expectation / the mean of d^2. Where the models hold, the output
+//! is theirs. Measured on the benchmark before the slower variants:
+//! record-lags worse than raw 55 -> 14 blind, 56 -> 10 with a noise model
+//! (every one a hand-turned turn), no other case worse by more than 0.1%.
+//! Margin 1 over 8 samples left none worse on the turns but gave the 1 h
+//! still record 1.7x its error (the chance excess shrinks a good
+//! estimate); margin 3 over 8 samples left 15 and 7; margin 2 over 8
+//! samples cost swings, drives and ramps 0.5-1.7%. With the slower
+//! variants: 6 and 1 left, all at lag 0 on the turns, by 0.5-4.3%. With
 //! `ladder` off neither the variants nor the guard run.
 //!
 //! Why this estimator: it is the one candidate of the offline choice whose
