@@ -33,7 +33,7 @@
 //! too large wherever the signal is smoother than the window's average: the
 //! window holds the record's steps and turns, and a short window's fit of a
 //! line is broad (on a swing the fit's q was 20-50x the whole record's). So
-//! two slower variants run too, q / 16 and q / 256 ([`SLOW_RUNGS`]): a
+//! two slower variants run too, q / 16 and q / 256 (`SLOW_RUNGS`): a
 //! constant stretch between steps, a hold of a ramp, the still parts of a
 //! record with bursts are then smoothed as a still record is. Measured on
 //! the records of `benches/stream_quality.py` (3dm-10a, 3 seeds, without
@@ -68,7 +68,7 @@
 //! noise of variance R and d = x^ - y the output's difference from the
 //! input, the output y + w d has the risk w^2 E d^2 - 2 w R (1 - h) + R (h
 //! its weight on y_tau), least at w = R (1 - h) / E d^2, and R (1 - h) is
-//! E d^2 where the model holds ([`expected_d2`]). So the stream keeps
+//! E d^2 where the model holds (`expected_d2`). So the stream keeps
 //! exponentially weighted means over M_g = 16 samples of d^2 and of its
 //! expectation under the filters' mixture (each filter's weighted by its
 //! share in the output), and where the first exceeds 2x the second (a
