@@ -81,8 +81,25 @@
 //! still record 1.7x its error (the chance excess shrinks a good
 //! estimate); margin 3 over 8 samples left 15 and 7; margin 2 over 8
 //! samples cost swings, drives and ramps 0.5-1.7%. With the slower
-//! variants: 6 and 1 left, all at lag 0 on the turns, by 0.5-4.3%. With
-//! `ladder` off neither the variants nor the guard run.
+//! variants: 6 and 1 left, all at lag 0 on the turns, by 0.5-4.3%.
+//!
+//! A lag the mean square misses: a causal filter follows a ramp, a slow
+//! sweep or the hold after a turn with a steady offset well under the
+//! noise, so d is small but of one sign. Where a model holds, d's spectrum
+//! is at most R at every frequency (|1 - H|^2 (S_x + R) for the smoother H
+//! = S_x / (S_x + R)), so an exponentially weighted mean of d over M_b =
+//! 128 samples has a standard error of at most sqrt(R / (2 M_b - 1)). The
+//! guard keeps that mean (of the difference after the shrinking above) and
+//! takes from the output what of it exceeds 3 standard errors (a soft
+//! threshold: the output's local mean is that of the input, to within
+//! chance). Measured on the whole benchmark: at lag 0 the error 0.979x
+//! blind and 0.975x with a noise model (geometric mean over the cases;
+//! slow sweeps 0.83x, drives, ramps and steps 0.94-0.95x, no case worse by
+//! more than 0.9%), at 0.25 s and beyond no case worse by more than 0.5%;
+//! record-lags worse than raw 6 -> 4 blind. Margin 2 cost the still
+//! records 2.7% at lag 0; over 64 samples the simulated slow sweeps came
+//! out 0.90x instead of 0.84x. With `ladder` off neither the variants nor
+//! the guard run.
 //!
 //! Why this estimator: it is the one candidate of the offline choice whose
 //! exact fixed-lag form costs O(1) in the record's length per sample and that
@@ -449,6 +466,9 @@ const SLOW_RUNGS: &[f64] = &[1.0 / 256.0, 1.0 / 16.0];
 /// Memory (samples) and margin of the guard ([`Axis::guarded`]).
 const GUARD_MEMORY: f64 = 16.0;
 const GUARD_MARGIN: f64 = 2.0;
+/// Memory (samples) and margin (standard errors) of the guard's local mean.
+const BIAS_MEMORY: f64 = 128.0;
+const BIAS_MARGIN: f64 = 3.0;
 /// Prior log-odds of the fitted model against each faster variant.
 const PRIOR_LOG_ODDS: f64 = 4.6; // ln 100
 /// A fit's white level may exceed the least one fitted before by this
@@ -896,6 +916,8 @@ struct Axis {
     /// of its expectation under the models.
     guard_d2: f64,
     guard_expected: f64,
+    /// The guard's exponentially weighted mean of (output - input).
+    bias: f64,
 }
 
 /// Sizes in samples, from [`StreamConfig`] and the rate.
@@ -1004,6 +1026,7 @@ impl Stream {
                 refits: 0,
                 guard_d2: 0.0,
                 guard_expected: 0.0,
+                bias: 0.0,
             })
             .collect::<Vec<_>>();
         let n = axes.len();
@@ -1270,11 +1293,20 @@ impl Axis {
         self.guard_d2 = keep * self.guard_d2 + (1.0 - keep) * d * d;
         self.guard_expected = keep * self.guard_expected + (1.0 - keep) * d2;
         let bound = GUARD_MARGIN * self.guard_expected;
-        if self.guard_d2 > bound {
+        let mut o = if self.guard_d2 > bound {
             y + bound / self.guard_d2 * d
         } else {
             out
+        };
+        // The local mean of the difference (module doc, "The guard").
+        let keep = 1.0 - 1.0 / BIAS_MEMORY;
+        self.bias = keep * self.bias + (1.0 - keep) * (o - y);
+        let r = self.current.as_ref().map_or(0.0, |e| e.fit.model.r);
+        let excess = self.bias.abs() - BIAS_MARGIN * (r / (2.0 * BIAS_MEMORY - 1.0)).sqrt();
+        if excess > 0.0 {
+            o -= excess.copysign(self.bias);
         }
+        o
     }
 
     /// The output for the sample `back` before the newest, and the

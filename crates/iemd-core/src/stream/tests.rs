@@ -699,3 +699,21 @@ fn a_turn_no_model_follows_is_not_worse_than_the_input() {
         assert!(got < raw, "lag {lag}: {got} vs raw {raw}");
     }
 }
+
+/// A ramp from a still start, at lag 0: the causal filter lags the ramp by a
+/// steady offset, which the guard's local mean takes out.
+#[test]
+fn a_causal_output_does_not_lag_a_ramp() {
+    let (y, truth) = still_then(|t| (0.5 * t).min(30.0), 140.0, 53);
+    let mut s = Stream::new(1, 100.0, &Config::default()).unwrap();
+    let out = per_sample(&mut s, &y);
+    // The ramp from 30 s to 80 s.
+    let ramp = 3000..8000;
+    let got = rmse(&out[ramp.clone()], &truth[ramp.clone()]);
+    let raw = rmse(&y[ramp.clone()], &truth[ramp.clone()]);
+    let lagged: f64 = ramp.clone().map(|k| out[k] - truth[k]).sum::<f64>() / ramp.len() as f64;
+    // Measured: RMSE 0.169 (0.55x raw), mean error -0.093; without the
+    // local mean 0.193 and -0.132.
+    assert!(got < 0.18 && got < raw, "ramp: {got} vs raw {raw}");
+    assert!(lagged.abs() < 0.11, "ramp: mean error {lagged}");
+}
