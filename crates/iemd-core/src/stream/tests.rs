@@ -694,7 +694,7 @@ fn a_turn_no_model_follows_is_not_worse_than_the_input() {
         let mut s = Stream::new(1, 100.0, &c).unwrap();
         let out = per_sample(&mut s, y);
         let (got, raw) = (rmse(&out, truth), rmse(y, truth));
-        // Measured: 0.976x raw at lag 0 (1.015x without the guard), 0.97x
+        // Measured: 0.975x raw at lag 0 (1.015x without the guard), 0.97x
         // at the others.
         assert!(got < raw, "lag {lag}: {got} vs raw {raw}");
     }
