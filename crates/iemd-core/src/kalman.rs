@@ -830,6 +830,41 @@ impl Whittle {
         self.weight = total;
     }
 
+    /// The periodogram with its first `keep` bins as they are and the rest
+    /// pooled over groups of `m` neighbouring bins: each group's mean, at the
+    /// group's middle frequency, standing for its m bins (the bins past the
+    /// last whole group are left out). Two spectra whose likelihoods add up:
+    /// (the first `keep` bins, the pooled rest). The lowest bins stay whole
+    /// because a slow wander's spectrum falls steeply there, so a group's
+    /// mean at its middle frequency would misstate it. O(n).
+    pub fn pooled(&self, keep: usize, m: usize) -> (Whittle, Whittle) {
+        let m = m.max(1);
+        let keep = keep.min(self.bins.len());
+        let n = self.len as f64;
+        let high = self.bins[keep..]
+            .chunks_exact(m)
+            .enumerate()
+            .map(|(g, c)| {
+                let k = (keep + g * m) as f64 + (m as f64 - 1.0) / 2.0 + 1.0;
+                let w = 2.0 * std::f64::consts::PI * k / n;
+                let i = c.iter().map(|b| b.2).sum::<f64>() / m as f64;
+                (w.cos(), w.sin(), i)
+            })
+            .collect();
+        (
+            Whittle {
+                bins: self.bins[..keep].to_vec(),
+                len: self.len,
+                weight: self.weight,
+            },
+            Whittle {
+                bins: high,
+                len: self.len,
+                weight: self.weight * m as f64,
+            },
+        )
+    }
+
     /// The number of blocks the average stands for.
     pub fn weight(&self) -> f64 {
         self.weight
@@ -997,10 +1032,11 @@ fn fit_with_autocovariance(
         mu,
         pmin,
         pmax,
-        &whittle,
+        |ar: &ArModel, r: f64| whittle.loglik(ar, r),
         yfit.len() as f64,
         exact,
         true,
+        false,
     )
 }
 
@@ -1011,8 +1047,11 @@ fn fit_with_autocovariance(
 /// likelihood in place of the exact one in the golden-section refinement;
 /// the AR parts come from `gamma` (lags 0..=pmax). With `white` = Some(R),
 /// R is that; a fitted R above `r_cap` is lowered
-/// to it (the AR part refitted there). Cost O(n p) per evaluation, n the
-/// block length, whatever the number of blocks.
+/// to it (the AR part refitted there). The coarse profile of every order
+/// runs on the periodogram pooled to at least 512 bins above its lowest 128
+/// ([`Whittle::pooled`]); each order's likelihood at its coarse optimum,
+/// which ranks the orders, and the refinement use every bin. Cost O(n p)
+/// per full evaluation, n the block length, whatever the number of blocks.
 pub fn fit_spectrum(
     whittle: &Whittle,
     gamma: &[f64],
@@ -1033,15 +1072,20 @@ pub fn fit_spectrum(
     let fine = |p: usize, r: f64| {
         nc_yule_walker(gamma, r, p).map_or(f64::NEG_INFINITY, |ar| whittle.loglik(&ar, r))
     };
+    // The coarse scan on the periodogram pooled to at least POOLED_BINS
+    // bins; the orders ranked, and the two best refined, on the full one.
+    let pool = (whittle.bins.len().saturating_sub(WHOLE_BINS) / POOLED_BINS).max(1);
+    let (low, high) = whittle.pooled(WHOLE_BINS, pool);
     let mut fit = profile_orders(
         gamma,
         mu,
         pmin,
         pmax,
-        whittle,
+        |ar: &ArModel, r: f64| low.loglik(ar, r) + high.loglik(ar, r),
         whittle.samples(),
         fine,
         false,
+        pool > 1,
     )?;
     // Where the likelihood cannot tell the white noise from a white AR part
     // (a still record: R -> 0 and "signal" = noise, or R -> R_max and a
@@ -1069,6 +1113,22 @@ pub fn fit_spectrum(
     }
 }
 
+/// The least number of pooled bins of [`fit_spectrum`]'s order scan. The
+/// scan's 13 grid points per order were most of a stream's cost at 100 Hz;
+/// on a periodogram of 8192-sample blocks (4095 bins), the lowest 128 whole
+/// and the rest pooled by 7, the stream's instructions at 100 Hz fell from
+/// 1.39e9 to 0.85e9 (Whittle's from 0.90e9 to 0.35e9; `stream_profile 100
+/// 0` under callgrind), 4.64e9 to 4.06e9 at 1 kHz. Pooling every bin by 8
+/// left the stream 11% worse on the real-noise sweeps at lag 1 s (the
+/// sensor's wander, steep in the lowest bins, misstated by a group's mean);
+/// with the lowest bins whole, `benches/stream_quality.py` (blind) moved no
+/// case's RMSE up at any lag, and the real-noise rotation 0.6% down. With a
+/// noise model the scan is not run (R is given).
+const POOLED_BINS: usize = 512;
+/// The lowest bins [`fit_spectrum`]'s order scan takes whole
+/// ([`Whittle::pooled`]).
+const WHOLE_BINS: usize = 128;
+
 /// Log-likelihood (nats) a smoother model of [`fit_spectrum`] may give up.
 const SMOOTH_TOLERANCE: f64 = 1.0;
 
@@ -1086,10 +1146,11 @@ fn profile_orders(
     mu: f64,
     pmin: usize,
     pmax: usize,
-    whittle: &Whittle,
+    coarse_ll: impl Fn(&ArModel, f64) -> f64,
     nfit: f64,
     fine: impl Fn(usize, f64) -> f64,
     fine_is_exact: bool,
+    rank_by_fine: bool,
 ) -> Option<NoiseFit> {
     let bic_of = |ll: f64, p: usize| -2.0 * ll + (p as f64 + 2.0) * nfit.ln();
     let grid = alpha_grid(fine_is_exact);
@@ -1104,7 +1165,7 @@ fn profile_orders(
             .enumerate()
             .filter_map(|(i, &a)| {
                 let ar = nc_yule_walker(gamma, a * rmax, p)?;
-                let ll = whittle.loglik(&ar, a * rmax);
+                let ll = coarse_ll(&ar, a * rmax);
                 ll.is_finite().then_some((ll, i, rmax))
             })
             .max_by(|a, b| a.0.total_cmp(&b.0))
@@ -1174,7 +1235,7 @@ fn profile_orders(
         .zip(&scans)
         .map(|(&p, sc)| {
             sc.map_or(f64::NAN, |(ll, ic, rmax)| {
-                if fine_is_exact {
+                if fine_is_exact || rank_by_fine {
                     fine(p, grid[ic] * rmax)
                 } else {
                     ll
@@ -1747,6 +1808,43 @@ mod tests {
             assert!(
                 (de - dw).abs() <= 0.02 * de.abs() + 5.0,
                 "model {i}: exact difference {de}, Whittle {dw}"
+            );
+        }
+    }
+
+    /// The pooled periodogram of the stream's order scan
+    /// ([`Whittle::pooled`]) orders models as the full one does: the
+    /// differences of their log-likelihoods agree to 2% plus 5 nats on 16384
+    /// samples pooled by 8 above the lowest 128 bins, for models near and
+    /// far from the truth; pooled by 1 it is the same spectrum.
+    #[test]
+    fn pooled_whittle_ranks_like_the_full_one() {
+        let (_, y) = noisy_ar2(16384, 11);
+        let mu = mean(&y);
+        let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
+        let gamma = autocovariance(&yc, 6);
+        let full = Whittle::new(&yc);
+        let (low, high) = full.pooled(128, 1);
+        assert_eq!([low.bins, high.bins].concat(), full.bins);
+        let (low, high) = full.pooled(128, 8);
+        assert_eq!(high.bins.len(), (full.bins.len() - 128) / 8);
+        let models: Vec<(ArModel, f64)> = [(2, 0.3), (2, 0.5), (2, 0.9), (1, 0.5), (6, 0.7)]
+            .iter()
+            .map(|&(p, alpha)| {
+                let r = alpha * noise_bound(&gamma[..=p]);
+                (nc_yule_walker(&gamma, r, p).unwrap(), r)
+            })
+            .collect();
+        let f: Vec<f64> = models.iter().map(|(ar, r)| full.loglik(ar, *r)).collect();
+        let p: Vec<f64> = models
+            .iter()
+            .map(|(ar, r)| low.loglik(ar, *r) + high.loglik(ar, *r))
+            .collect();
+        for i in 1..models.len() {
+            let (df, dp) = (f[i] - f[0], p[i] - p[0]);
+            assert!(
+                (df - dp).abs() <= 0.02 * df.abs() + 5.0,
+                "model {i}: full difference {df}, pooled {dp}"
             );
         }
     }

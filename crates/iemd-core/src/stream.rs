@@ -166,9 +166,11 @@
 //! model's output like any change of model.
 //!
 //! # Refit cost and where it runs
-//! A fit costs a Whittle evaluation (O(B p)) per order and grid point, and a
-//! golden-section refinement of the two best orders (the same cost per
-//! step); taking over costs O(p) per sample of the span it is warmed over
+//! A fit costs a Whittle evaluation per order and grid point on the
+//! periodogram pooled to about B / 6 bins (the lowest 128 whole:
+//! [`crate::kalman::fit_spectrum`]), one on every bin (O(B p)) per order at
+//! its coarse optimum, and a golden-section refinement of the two best
+//! orders (O(B p) per step); taking over costs O(p) per sample of the span it is warmed over
 //! (each filter's step and evidence; the shares, an `exp` per filter, only
 //! over the last L + 1 samples and where a restart's decision needs them:
 //! `Estimator::step_unread`, the same bits; at 1 kHz that took
