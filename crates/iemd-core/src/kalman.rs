@@ -125,11 +125,12 @@ impl SteadyState {
         self.p
     }
 
-    /// The steady-state innovation variance S = P_00 + R.
+    /// The measurement noise variance R.
     pub fn r(&self) -> f64 {
         self.r
     }
 
+    /// The steady-state innovation variance S = P_00 + R.
     pub fn innovation_variance(&self) -> f64 {
         self.s
     }
@@ -1081,7 +1082,13 @@ pub fn fit_spectrum(
         mu,
         pmin,
         pmax,
-        |ar: &ArModel, r: f64| low.loglik(ar, r) + high.loglik(ar, r),
+        |ar: &ArModel, r: f64| {
+            if pool > 1 {
+                low.loglik(ar, r) + high.loglik(ar, r)
+            } else {
+                whittle.loglik(ar, r)
+            }
+        },
         whittle.samples(),
         fine,
         false,
