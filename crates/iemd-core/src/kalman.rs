@@ -1798,23 +1798,34 @@ mod tests {
         let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
         let gamma = autocovariance(&yc, 4);
         let w = Whittle::new(&yc);
-        let models: Vec<(ArModel, f64)> = [(2, 0.3), (2, 0.5), (2, 0.9), (1, 0.5), (4, 0.7)]
-            .iter()
-            .map(|&(p, alpha)| {
-                let r = alpha * noise_bound(&gamma[..=p]);
-                (nc_yule_walker(&gamma, r, p).unwrap(), r)
-            })
-            .collect();
+        let models = models_at(&gamma, &[(2, 0.3), (2, 0.5), (2, 0.9), (1, 0.5), (4, 0.7)]);
         let exact: Vec<f64> = models
             .iter()
             .map(|(ar, r)| loglik_at(&yc, &gamma, *r, ar.order()).unwrap().0)
             .collect();
         let whit: Vec<f64> = models.iter().map(|(ar, r)| w.loglik(ar, *r)).collect();
-        for i in 1..models.len() {
-            let (de, dw) = (exact[i] - exact[0], whit[i] - whit[0]);
+        assert_same_differences(&exact, &whit, "exact", "Whittle");
+    }
+
+    /// The AR part by noise-compensated Yule-Walker and R for each (order,
+    /// alpha = R / R_max).
+    fn models_at(gamma: &[f64], spec: &[(usize, f64)]) -> Vec<(ArModel, f64)> {
+        spec.iter()
+            .map(|&(p, alpha)| {
+                let r = alpha * noise_bound(&gamma[..=p]);
+                (nc_yule_walker(gamma, r, p).unwrap(), r)
+            })
+            .collect()
+    }
+
+    /// The differences of two likelihoods between models (each against the
+    /// first) agree to 2% plus 5 nats.
+    fn assert_same_differences(a: &[f64], b: &[f64], name_a: &str, name_b: &str) {
+        for i in 1..a.len() {
+            let (da, db) = (a[i] - a[0], b[i] - b[0]);
             assert!(
-                (de - dw).abs() <= 0.02 * de.abs() + 5.0,
-                "model {i}: exact difference {de}, Whittle {dw}"
+                (da - db).abs() <= 0.02 * da.abs() + 5.0,
+                "model {i}: {name_a} difference {da}, {name_b} {db}"
             );
         }
     }
@@ -1835,25 +1846,13 @@ mod tests {
         assert_eq!([low.bins, high.bins].concat(), full.bins);
         let (low, high) = full.pooled(128, 8);
         assert_eq!(high.bins.len(), (full.bins.len() - 128) / 8);
-        let models: Vec<(ArModel, f64)> = [(2, 0.3), (2, 0.5), (2, 0.9), (1, 0.5), (6, 0.7)]
-            .iter()
-            .map(|&(p, alpha)| {
-                let r = alpha * noise_bound(&gamma[..=p]);
-                (nc_yule_walker(&gamma, r, p).unwrap(), r)
-            })
-            .collect();
+        let models = models_at(&gamma, &[(2, 0.3), (2, 0.5), (2, 0.9), (1, 0.5), (6, 0.7)]);
         let f: Vec<f64> = models.iter().map(|(ar, r)| full.loglik(ar, *r)).collect();
         let p: Vec<f64> = models
             .iter()
             .map(|(ar, r)| low.loglik(ar, *r) + high.loglik(ar, *r))
             .collect();
-        for i in 1..models.len() {
-            let (df, dp) = (f[i] - f[0], p[i] - p[0]);
-            assert!(
-                (df - dp).abs() <= 0.02 * df.abs() + 5.0,
-                "model {i}: full difference {df}, pooled {dp}"
-            );
-        }
+        assert_same_differences(&f, &p, "full", "pooled");
     }
 }
 

@@ -496,10 +496,9 @@ struct Estimator {
     ll: Vec<f64>,
     prior: Vec<f64>,
     forget: f64,
-    /// Bounds on d of [`Estimator::step_unread`]: below the first a restart,
-    /// above the second none (ln RESTART_SHARE and ln(k RESTART_SHARE), each
-    /// with its margin).
-    restart_bounds: (f64, f64),
+    /// The bound on d of [`Estimator::step_unread`] above which no share
+    /// restarts a filter: ln(k RESTART_SHARE) and its margin.
+    no_restart_above: f64,
     /// Each filter's share at each of the last L + 1 samples, and the least
     /// of them.
     shares: Vec<Recent>,
@@ -604,10 +603,7 @@ impl Estimator {
             ll: vec![0.0; k],
             prior,
             forget: 1.0 - 1.0 / memory as f64,
-            restart_bounds: (
-                RESTART_SHARE.ln() - 1e-6,
-                (k as f64 * RESTART_SHARE).ln() + 1e-6,
-            ),
+            no_restart_above: (k as f64 * RESTART_SHARE).ln() + 1e-6,
             shares: (0..k).map(|_| Recent::new(lag + 1)).collect(),
             least: (0..k).map(|_| MinWindow::new(lag + 1)).collect(),
             w: vec![0.0; k],
@@ -649,37 +645,27 @@ impl Estimator {
         }
     }
 
-    /// Restarts from the shares in `w` (normalised; the likeliest `best`).
+    /// Restarts from the shares in `w` (normalised; the likeliest `best`),
+    /// each restarted filter taking `best`'s state and evidence and giving
+    /// its share to it. When the fitted model has lost the signal (a step, a
+    /// burst, motion after a still warm-up), it and every filter slower than
+    /// `best` restart; otherwise a slower variant slower than `best` whose
+    /// own share fell below [`RESTART_SHARE`] restarts alone.
     #[inline]
     fn decide(&mut self, best: usize) {
         let f = self.fitted;
-        if self.w[f] < RESTART_SHARE && best > f {
-            self.restart(best);
-            for i in 0..best {
+        let lost = self.w[f] < RESTART_SHARE && best > f;
+        if !lost && f == 0 {
+            return;
+        }
+        let (slower, rest) = self.filters.split_at_mut(best);
+        for (i, filter) in slower.iter_mut().enumerate() {
+            if lost || (i < f && self.w[i] < RESTART_SHARE) {
+                filter.xp.set(rest[0].xp.state());
+                self.ll[i] = self.ll[best];
                 self.w[best] += self.w[i];
                 self.w[i] = 0.0;
             }
-        } else if f > 0 {
-            let (slower, rest) = self.filters.split_at_mut(best);
-            for (i, filter) in slower.iter_mut().enumerate().take(f) {
-                if self.w[i] < RESTART_SHARE {
-                    filter.xp.set(rest[0].xp.state());
-                    self.ll[i] = self.ll[best];
-                    self.w[best] += self.w[i];
-                    self.w[i] = 0.0;
-                }
-            }
-        }
-    }
-
-    /// The fitted model has lost the signal (a step, a burst, motion after a
-    /// still warm-up): it and every filter slower than the likeliest `best`
-    /// restart from that one's state, their evidence level with it.
-    fn restart(&mut self, best: usize) {
-        let (slower, rest) = self.filters.split_at_mut(best);
-        for (i, f) in slower.iter_mut().enumerate() {
-            f.xp.set(rest[0].xp.state());
-            self.ll[i] = self.ll[best];
         }
     }
 
@@ -696,55 +682,38 @@ impl Estimator {
 
     /// [`step`](Self::step) for a sample whose shares are never read (a
     /// warm-up's samples before its last L + 1, [`Axis::adopt`]): the same
-    /// filters, evidence and restarts, the shares computed only where the
-    /// restart's decision needs them. With d = Lambda_0 + pi_0 less the
-    /// likeliest's and k filters, w_0 = e^d / total, 1 <= total <= k (the
-    /// likeliest's term is e^0 = 1, each other one at most 1): w_0 is below
-    /// [`RESTART_SHARE`] when e^d is, and not below it when e^d >= k
-    /// RESTART_SHARE; a margin of 1e-6 in d, far above the rounding of `exp`
-    /// and of the sum, keeps every decision that of `step`, and between the
-    /// two bounds the shares are computed as there. (Warming a new model is
-    /// most of a refit's cost at 1 kHz; the shares' `exp` calls were about a
-    /// third of a step.)
+    /// filters, evidence and restarts, the shares computed only where a
+    /// restart's decision needs them. With d_i = Lambda_i + pi_i less the
+    /// likeliest's and k filters, w_i = e^d_i / total, 1 <= total <= k (the
+    /// likeliest's term is e^0 = 1, each other one at most 1): w_i is not
+    /// below [`RESTART_SHARE`] when e^d_i >= k RESTART_SHARE. So where that
+    /// holds, with a margin of 1e-6 in d far above the rounding of `exp`
+    /// and of the sum, for every filter whose share can restart one (the
+    /// fitted one and the slower variants, those slower than the likeliest),
+    /// nothing restarts, as in `step`; elsewhere the shares are computed
+    /// and decided as there. (Warming a new model is most of a refit's cost
+    /// at 1 kHz; the shares' `exp` calls were about a third of a step.)
     fn step_unread(&mut self, y: f64) {
-        if self.fitted > 0 {
-            let best = self.evidence(y);
-            let above = self.restart_bounds.1;
-            let top = self.w[best];
-            if self.w[..best.min(self.fitted + 1)]
-                .iter()
-                .any(|&v| v - top <= above)
-            {
-                self.normalise(best);
-                self.decide(best);
-            }
-            return;
-        }
         let best = self.evidence(y);
-        if best == 0 {
-            return;
-        }
-        let d = self.w[0] - self.w[best];
-        let (below, above) = self.restart_bounds;
-        let restart = if d < below {
-            true
-        } else if d > above {
-            false
-        } else {
+        let top = self.w[best];
+        if self.w[..best.min(self.fitted + 1)]
+            .iter()
+            .any(|&v| v - top <= self.no_restart_above)
+        {
             self.normalise(best);
-            self.w[0] < RESTART_SHARE
-        };
-        if restart {
-            self.restart(best);
+            self.decide(best);
         }
     }
 
     /// Samples (at most `cap`) after which a start from state 0 and no
-    /// evidence is forgotten to [`WARM_TOLERANCE`]: the slowest filter's
-    /// closed-loop decay (the span of its lag weights, cut there; the fitted
-    /// model is the slowest), or the evidence memories that take e^-m below
-    /// it (m = 14 for 1e-6), whichever is longer, plus the L + 1 samples the
-    /// shares are kept over.
+    /// evidence is forgotten to [`WARM_TOLERANCE`]: the fitted filter's
+    /// closed-loop decay (the span of its lag weights, cut there; the faster
+    /// ones decay sooner, and a slower variant whose start is not yet
+    /// forgotten loses the evidence and restarts from the likeliest, so it
+    /// is not waited for: its span took `stream_profile 1000 0.25` from
+    /// 1.0-1.1e6 to 0.54-0.84e6 samples/s), or the evidence memories that take e^-m below it (m = 14 for
+    /// 1e-6), whichever is longer, plus the L + 1 samples the shares are kept
+    /// over.
     fn settling(&self, cap: usize, lag: usize, memory: usize) -> usize {
         let decay = self.filters[self.fitted]
             .ss
