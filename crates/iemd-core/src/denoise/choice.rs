@@ -61,17 +61,51 @@
 //! of c's and its Stein risk is below c's by more than [`SURE_SWITCH_SE`] =
 //! 2 (the least such Stein risk wins). The paired errors cancel the noise
 //! the two outputs share, so they are far smaller than the band's
-//! sigma^2 sqrt(2 / n). Records whose test blocks would hold fewer than
-//! [`MIN_BLOCK`] = 64 samples keep the plain choice: there the block sums
-//! are too few and too short for their scatter to be trusted (on the
-//! 501-sample Fusion stills, two standard errors on the cross-validation let
-//! an interval threshold of optimistic Stein risk replace the exact `mean`).
+//! sigma^2 sqrt(2 / n).
 //! Measured over `benches/quality.py`, blind: rate steps 0.54 -> 0.44 times
 //! the best peer (interval thresholding, whose Stein risk is lower by 4-5
 //! standard errors, over a short-time gate the cross-validation could not
 //! reject), real-noise swings 1.12 -> 0.97 (`ar_rts` over `stft_1024`, 5.6
 //! standard errors on one seed), bursts (consumer) 0.970 -> 0.969; every
 //! other case within 0.0005 of its ratio, with the noise model too.
+//!
+//! Short records (fewer than 2 x 32 x [`MIN_BLOCK`] = 4,096 samples, whose
+//! test blocks would hold fewer than 64 samples, too short against the
+//! correlation of two outputs' difference): the blocks are taken in G =
+//! n / 128 runs of consecutive blocks (at least [`MIN_GROUPS`] = 4, else the
+//! plain choice), and on so few runs the scatter of Stein's difference
+//! along the record is mostly where the motion is (a turn in one run), not
+//! noise: it gets instead the noise's standard error with the two outputs
+//! held fixed, 2 sigma sqrt(sum (y_i - y_c)^2) / n (`difference_se`). Only
+//! the candidates that set the band may take over there: the hard
+//! decisions' Stein risks are optimistic (on the 501-sample Fusion stills an
+//! interval threshold had replaced the exact `mean` so). Measured, blind:
+//! the imucal stills 0.494 -> 0.474 of the best peer, the imucal turns
+//! 0.889 -> 0.885 (3dm-10a) and 0.951 -> 0.948 (consumer), with the model
+//! 0.885 -> 0.878 and 0.947 -> 0.943; no other case moved.
+//!
+//! When the halves do not hold the motion: c's cross-validated risk is
+//! about sigma^2 + its error on the halves + the half-sample
+//! interpolation's error on the motion itself, which for motion faster than
+//! fs/4 resolves (a hand-turned rotation, a walk's heel strikes) can exceed
+//! the noise many times over (a 7 s imucal turn: 1.36 to 25 against sigma^2
+//! = 0.09). The candidates' order there is the order in which the halves'
+//! versions of the motion interpolate, not that of their errors (on one such
+//! turn the cross-validation preferred interval thresholding by 4 paired
+//! standard errors at 1.27 times the `wavelet`'s true error). So when the
+//! least cross-validated risk in the band exceeds sigma^2 plus that
+//! candidate's own Stein risk by more than [`CV_EXCESS`] = 0.5 sigma^2, the
+//! least Stein risk among the band's candidates that set it is taken as c
+//! (the tie rule then runs from it). Measured over `benches/quality.py`
+//! against the rule without it (and without the short records' tie rule):
+//! the imucal turns 0.915 -> 0.889 blind and 0.915 -> 0.885 with the model
+//! (3dm-10a), 0.971 -> 0.951 blind (consumer; 0.946 -> 0.947 with the
+//! model), the walks 0.862 -> 0.851, 0.913 -> 0.900 and 0.850 -> 0.839
+//! blind; no other case moved in the third decimal. The margin: at
+//! 0.25 the same but for one case in the third decimal; at 1 the turns kept
+//! half the gain; at 0 (Stein's risk always ranks) the Fusion stills went
+//! from 0.000 to 1.42 times the best peer and the real-noise drive from
+//! 0.916 to 1.078.
 //!
 //! The one exception, which only a user's noise model can trigger: without
 //! a model the record's slow wander (bias instability, rate random walk) is
@@ -744,6 +778,24 @@ pub const CV_BLOCKS: usize = 32;
 /// nearly independent; shorter records keep the plain cross-validated choice.
 pub const MIN_BLOCK: usize = 64;
 
+/// Fewest runs of blocks (`paired_se`) for the tie rule: a record of
+/// fewer than 2 MIN_GROUPS [`MIN_BLOCK`] samples keeps the plain choice.
+pub const MIN_GROUPS: usize = 4;
+
+/// How far, in sigma^2, the least cross-validated risk in the band may exceed
+/// sigma^2 plus that candidate's Stein risk before the halves are taken as
+/// not holding the motion and Stein's risks rank instead (module doc).
+pub const CV_EXCESS: f64 = 0.5;
+
+/// Standard error of the difference of two Stein risks from the noise alone,
+/// outputs `a` and `b` held fixed: the removed powers differ by
+/// mean((b - a)(2 x - a - b)), whose noise part 2 mean(e (b - a)) has the
+/// standard error 2 sigma sqrt(sum (a - b)^2) / n.
+pub(crate) fn difference_se(a: &[f64], b: &[f64], sigma: f64) -> f64 {
+    let d2: f64 = a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum();
+    2.0 * sigma * d2.sqrt() / a.len() as f64
+}
+
 /// Within this many paired standard errors of the least cross-validated risk,
 /// the cross-validation is taken as unable to tell two candidates apart.
 pub const CV_TIE_SE: f64 = 1.0;
@@ -765,6 +817,9 @@ pub(crate) struct Risks<'a> {
     pub ok: &'a [bool],
     pub cv: &'a [f64],
     pub blocks: Option<(&'a [Shares], &'a [Shares])>,
+    /// The outputs kept (the band's), for the noise's standard error of two
+    /// Stein risks' difference on records too short for the blocks.
+    pub outputs: Option<&'a [Option<&'a [f64]>]>,
 }
 
 /// A candidate's cross-validated risk and its share from each block.
@@ -773,16 +828,22 @@ pub(crate) struct CvRisk {
     pub blocks: Shares,
 }
 
-/// Standard error of the difference of two cross-validated risks from their
-/// per-block shares: the blocks' differences d_k, each summing at least
-/// [`MIN_BLOCK`] samples where the tie rule uses them, are nearly
-/// independent, so Var(sum d_k) = B Var(d) with the sample variance over the
-/// B blocks.
-pub(crate) fn paired_se(a: &Shares, b: &Shares) -> f64 {
-    let d: Shares = std::array::from_fn(|k| a[k] - b[k]);
-    let mean = d.iter().sum::<f64>() / CV_BLOCKS as f64;
-    let var = d.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (CV_BLOCKS - 1) as f64;
-    (CV_BLOCKS as f64 * var).sqrt()
+/// Standard error of the difference of two risks from their per-block
+/// shares, the blocks taken in `groups` runs of consecutive blocks (block k
+/// in run k groups / [`CV_BLOCKS`], each run's shares summed; all
+/// [`CV_BLOCKS`] blocks apart where the record is long enough): the runs'
+/// differences d_g, each summing at least [`MIN_BLOCK`] samples where the
+/// tie rule uses them, are nearly independent, so Var(sum d_g) = G Var(d)
+/// with the sample variance over the G runs.
+pub(crate) fn paired_se(a: &Shares, b: &Shares, groups: usize) -> f64 {
+    let mut d = [0.0; CV_BLOCKS];
+    for k in 0..CV_BLOCKS {
+        d[k * groups / CV_BLOCKS] += a[k] - b[k];
+    }
+    let d = &d[..groups];
+    let mean = d.iter().sum::<f64>() / groups as f64;
+    let var = d.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (groups - 1) as f64;
+    (groups as f64 * var).sqrt()
 }
 
 /// The band's upper limit: [`SURE_BAND`] sigma^2 sqrt(2 / n) above the least
@@ -824,6 +885,7 @@ pub(crate) fn decide(
         ok,
         cv,
         blocks,
+        outputs,
     } = *risks;
     let limit = band_limit(cands, sure_risk, sigma, n);
     let usable = |i: usize| ok[i] && sure_risk[i].is_some() && cv[i].is_finite();
@@ -835,16 +897,36 @@ pub(crate) fn decide(
     let in_band = |i: usize| sure_risk[i].is_some_and(|s| s <= limit);
     let c = argmin_cv(&in_band)?;
     let sure_of = |i: usize| sure_risk[i].unwrap_or(f64::INFINITY);
+    let var = sigma * sigma;
+    // The halves do not hold the motion: c's cross-validated risk exceeds
+    // the noise and its own Stein risk by more than CV_EXCESS sigma^2, most
+    // of it the interpolation's error on the motion. The band's unbiased
+    // Stein risks rank instead (module doc).
+    let c = if cv[c] - var - sure_of(c) > CV_EXCESS * var {
+        (0..cv.len())
+            .filter(|&i| usable(i) && in_band(i) && cands[i].sets_the_band())
+            .min_by(|&a, &b| sure_of(a).total_cmp(&sure_of(b)))
+            .unwrap_or(c)
+    } else {
+        c
+    };
     // The tie rule: within the cross-validation's noise of c, a candidate
     // whose Stein risk is significantly lower than c's is taken instead (the
-    // least such Stein risk).
+    // least such Stein risk). On a record too short for CV_BLOCKS blocks of
+    // MIN_BLOCK samples, the blocks are taken in `groups` runs, Stein's
+    // difference gets the noise's standard error and only the candidates
+    // that set the band may take over.
+    let groups = (n / (2 * MIN_BLOCK)).min(CV_BLOCKS);
+    let short = groups < CV_BLOCKS;
+    let sure_se = |i: usize, sb: &[Shares]| match outputs.map(|o| (o[i], o[c])) {
+        Some((Some(a), Some(b))) if short => difference_se(a, b, sigma),
+        _ => paired_se(&sb[i], &sb[c], groups),
+    };
     let b = match blocks {
-        Some((cvb, sb)) if n >= 2 * CV_BLOCKS * MIN_BLOCK => (0..cv.len())
-            .filter(|&i| usable(i) && in_band(i))
-            .filter(|&i| cv[i] - cv[c] <= CV_TIE_SE * paired_se(&cvb[i], &cvb[c]))
-            .filter(|&i| {
-                i == c || sure_of(i) < sure_of(c) - SURE_SWITCH_SE * paired_se(&sb[i], &sb[c])
-            })
+        Some((cvb, sb)) if groups >= MIN_GROUPS => (0..cv.len())
+            .filter(|&i| usable(i) && in_band(i) && (!short || cands[i].sets_the_band()))
+            .filter(|&i| cv[i] - cv[c] <= CV_TIE_SE * paired_se(&cvb[i], &cvb[c], groups))
+            .filter(|&i| i == c || sure_of(i) < sure_of(c) - SURE_SWITCH_SE * sure_se(i, sb))
             .min_by(|&a, &b| sure_of(a).total_cmp(&sure_of(b)))
             .unwrap_or(c),
         _ => c,
@@ -994,6 +1076,10 @@ pub(crate) fn pick(
         risks[i] = r.risk;
         blocks[i] = r.blocks;
     }
+    let outs: Vec<Option<&[f64]>> = kept
+        .iter()
+        .map(|k| k.as_ref().map(|a| a.y.as_slice()))
+        .collect();
     let winner = decide(
         &cands,
         &Risks {
@@ -1001,6 +1087,7 @@ pub(crate) fn pick(
             ok: &ok,
             cv: &risks,
             blocks: Some((&blocks, &sure_blocks)),
+            outputs: Some(&outs),
         },
         sigma,
         x.len(),

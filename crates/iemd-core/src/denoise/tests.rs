@@ -370,6 +370,7 @@ fn the_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
                 ok,
                 cv,
                 blocks: None,
+                outputs: None,
             },
             1.0,
             200,
@@ -378,7 +379,7 @@ fn the_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
         )
     };
     // sigma = 1, n = 200: the band is 4 sqrt(2 / 200) = 0.4 wide.
-    let cv = [5.0, 3.0, 4.0, 1.0];
+    let cv = [1.5, 1.3, 1.4, 1.1];
     let sure = [Some(0.2), Some(0.5), Some(0.61), Some(1.0)];
     let ok = [true; 4];
     // 0 and 1 are within 0.4 of the least (0.2); 1 has the lesser CV risk.
@@ -391,7 +392,7 @@ fn the_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
     // Never a candidate whose Stein risk exceeds raw's (sigma^2), even in the band.
     assert_eq!(rule(&[Some(0.9), Some(1.1), None, None], &ok, &cv), Some(0));
     // A NaN cross-validated risk never wins.
-    assert_eq!(rule(&sure, &ok, &[5.0, f64::NAN, 4.0, 1.0]), Some(0));
+    assert_eq!(rule(&sure, &ok, &[1.5, f64::NAN, 1.4, 1.1]), Some(0));
 }
 
 #[test]
@@ -415,6 +416,7 @@ fn with_a_model_drift_rejection_wins_only_within_twice_d_on_both_risks() {
                 ok: &ok,
                 cv: &cv,
                 blocks: None,
+                outputs: None,
             },
             1.0,
             200,
@@ -454,6 +456,7 @@ fn with_lines_a_gate_gives_way_to_its_counterpart_within_twice_their_variance() 
                 ok: &ok,
                 cv,
                 blocks: None,
+                outputs: None,
             },
             1.0,
             200,
@@ -477,6 +480,7 @@ fn with_lines_a_gate_gives_way_to_its_counterpart_within_twice_their_variance() 
             ok: &ok,
             cv: &cv_ar,
             blocks: None,
+            outputs: None,
         },
         1.0,
         200,
@@ -488,7 +492,7 @@ fn with_lines_a_gate_gives_way_to_its_counterpart_within_twice_their_variance() 
 
 #[test]
 fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
-    use choice::{CV_BLOCKS, Cand, Kind, MIN_BLOCK, Risks, decide};
+    use choice::{CV_BLOCKS, Cand, Kind, MIN_BLOCK, MIN_GROUPS, Risks, decide};
     let c = |kind, source| Cand { kind, source };
     let cands = [
         c(Kind::Stft(1024), Source::StillWindows),
@@ -521,6 +525,7 @@ fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
             ok: &ok,
             cv: &cv,
             blocks: with_blocks.then_some((&cvb[..], &sb[..])),
+            outputs: None,
         };
         decide(&cands, &risks, 1.0, n, None, 0.0)
     };
@@ -532,10 +537,97 @@ fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
     assert_eq!(rule(tie, near, n, true), Some(0));
     // The cross-validation tells them apart: its choice stays.
     assert_eq!(rule(apart, far, n, true), Some(0));
-    // Too short a record for the blocks: the plain rule.
-    assert_eq!(rule(tie, far, n - 1, true), Some(0));
+    // Too short a record for MIN_GROUPS runs of blocks: the plain rule.
+    assert_eq!(
+        rule(tie, far, 2 * MIN_GROUPS * MIN_BLOCK - 1, true),
+        Some(0)
+    );
     // Without block shares: the plain rule.
     assert_eq!(rule(tie, far, n, false), Some(0));
+}
+
+#[test]
+fn where_the_halves_miss_the_motion_the_band_ranks_by_stein_risk() {
+    use choice::{CV_EXCESS, Cand, Kind, Risks, decide};
+    let c = |kind, source| Cand { kind, source };
+    let cands = [
+        c(Kind::IntervalThreshold, Source::StillWindows),
+        c(Kind::Wavelet, Source::StillWindows),
+        c(Kind::Stft(64), Source::StillWindows),
+        c(Kind::Raw, Source::Imf1Median),
+    ];
+    let sure = [Some(0.05), Some(0.10), Some(0.12), Some(1.0)];
+    let ok = [true; 4];
+    // sigma = 2 (sigma^2 = 4), n = 200: too short for the tie rule.
+    let rule = |cv0: f64| {
+        let cv = [cv0, cv0 + 0.2, cv0 + 0.1, f64::NAN];
+        let risks = Risks {
+            sure: &sure,
+            ok: &ok,
+            cv: &cv,
+            blocks: None,
+            outputs: None,
+        };
+        decide(&cands, &risks, 2.0, 200, None, 0.0)
+    };
+    let at = |excess: f64| 4.0 + 0.05 + excess * 4.0;
+    // The least cross-validated risk (interval thresholding) within
+    // CV_EXCESS sigma^2 of sigma^2 plus its Stein risk: it stays.
+    assert_eq!(rule(at(CV_EXCESS - 0.01)), Some(0));
+    // Beyond it: the least Stein risk among the candidates that set the band
+    // (the wavelet; interval thresholding's lower one does not count).
+    assert_eq!(rule(at(CV_EXCESS + 0.01)), Some(1));
+}
+
+#[test]
+fn on_a_short_record_a_tie_goes_by_the_noises_error_to_a_band_setter() {
+    use choice::{CV_BLOCKS, Cand, Kind, Risks, decide, difference_se};
+    let c = |kind, source| Cand { kind, source };
+    let cands = [
+        c(Kind::Stft(1024), Source::StillWindows),
+        c(Kind::ArRts, Source::Imf1Median),
+        c(Kind::IntervalThreshold, Source::StillWindows),
+        c(Kind::Raw, Source::Imf1Median),
+    ];
+    // 1,024 samples: 8 runs of 4 blocks. Outputs 0 and 1 differ by 0.1
+    // everywhere: the noise's standard error of their Stein risks'
+    // difference is 2 sigma 0.1 sqrt(n) / n.
+    let n = 1024;
+    let y0 = vec![0.0; n];
+    let y1 = vec![0.1; n];
+    let y2 = vec![0.2; n];
+    let se = difference_se(&y1, &y0, 1.0);
+    assert!((se - 2.0 * 0.1 / (n as f64).sqrt()).abs() < 1e-15);
+    let flat =
+        |total: f64| -> [f64; CV_BLOCKS] { std::array::from_fn(|_| total / CV_BLOCKS as f64) };
+    // The block shares of the Stein risks scatter a lot (a turn in one run):
+    // by them no difference would be significant.
+    let bumpy = |total: f64| -> [f64; CV_BLOCKS] {
+        std::array::from_fn(|k| if k < 4 { total / 4.0 } else { 0.0 })
+    };
+    let ok = [true; 4];
+    let outputs = [Some(&y0[..]), Some(&y1[..]), Some(&y2[..]), None];
+    let rule = |sure1: f64, sure2: f64, with_outputs: bool| {
+        let cv = [1.0, 1.0, 1.0, f64::NAN];
+        let cvb = [flat(1.0), flat(1.0), flat(1.0), flat(2.0)];
+        let sure = [Some(0.05), Some(sure1), Some(sure2), Some(1.0)];
+        let sb = [bumpy(0.05), bumpy(0.02), bumpy(0.01), bumpy(1.0)];
+        let risks = Risks {
+            sure: &sure,
+            ok: &ok,
+            cv: &cv,
+            blocks: Some((&cvb[..], &sb[..])),
+            outputs: with_outputs.then_some(&outputs[..]),
+        };
+        decide(&cands, &risks, 1.0, n, None, 0.0)
+    };
+    // Lower by more than 2 noise errors: taken; by less: not.
+    assert_eq!(rule(0.05 - 2.1 * se, 0.9, true), Some(1));
+    assert_eq!(rule(0.05 - 1.9 * se, 0.9, true), Some(0));
+    // By the blocks' scatter alone the same difference is not significant.
+    assert_eq!(rule(0.05 - 2.1 * se, 0.9, false), Some(0));
+    // A hard decision's lower Stein risk does not take over a short record.
+    assert_eq!(rule(0.9, 0.0, true), Some(0));
 }
 
 #[test]
@@ -547,10 +639,10 @@ fn paired_standard_error_is_that_of_the_block_differences() {
     let m = d.iter().sum::<f64>() / d.len() as f64;
     let var = d.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (d.len() - 1) as f64;
     let expect = (d.len() as f64 * var).sqrt();
-    assert!((paired_se(&a, &b) - expect).abs() < 1e-12 * expect);
+    assert!((paired_se(&a, &b, CV_BLOCKS) - expect).abs() < 1e-12 * expect);
     // Shared noise cancels: a constant offset between the two has no scatter.
     let shifted: [f64; CV_BLOCKS] = std::array::from_fn(|k| a[k] + 0.3);
-    assert!(paired_se(&a, &shifted) < 1e-12);
+    assert!(paired_se(&a, &shifted, CV_BLOCKS) < 1e-12);
 }
 
 #[test]
