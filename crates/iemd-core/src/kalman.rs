@@ -27,7 +27,7 @@
 //!   searched on a grid dense in log(1 - alpha) and refined by golden section;
 //!   the order p by the state-space BIC -2 ll + (p + 2) ln N.
 
-use crate::model::{ArModel, autocovariance, levinson_durbin, mean};
+use crate::model::{ArModel, autocovariance, levinson_in_place, mean};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -721,11 +721,14 @@ pub struct NoiseFit {
 /// by bisection on the Levinson-Durbin prediction errors (all positive exactly
 /// when the matrix is positive definite). O(p^2) per step, 60 steps.
 fn noise_bound(gamma: &[f64]) -> f64 {
-    let pd = |r: f64| {
-        let mut g = gamma.to_vec();
-        g[0] -= r;
-        let (models, _) = levinson_durbin(&g);
-        g[0] > 0.0 && models.len() == gamma.len() - 1 && models.iter().all(|m| m.sigma2 > 0.0)
+    let p = gamma.len() - 1;
+    let (mut g, mut buf) = (gamma.to_vec(), vec![0.0; 2 * p]);
+    // Every order's prediction error positive: the recursion ran all p
+    // orders (it stops at the first error <= 0) and the last error is > 0.
+    let mut pd = |r: f64| {
+        g[0] = gamma[0] - r;
+        let (orders, err) = levinson_in_place(&g, &mut buf, |_, _, _| {});
+        g[0] > 0.0 && orders == p && err > 0.0
     };
     let (mut lo, mut hi) = (0.0, gamma[0]);
     if !pd(0.0) {
@@ -747,8 +750,19 @@ fn noise_bound(gamma: &[f64]) -> f64 {
 fn nc_yule_walker(gamma: &[f64], r: f64, p: usize) -> Option<ArModel> {
     let mut g = gamma[..=p].to_vec();
     g[0] -= r;
-    let (models, _) = levinson_durbin(&g);
-    let m = models.get(p - 1)?.clone();
+    let (mut buf, mut phi) = (vec![0.0; 2 * p], vec![0.0; p]);
+    let (orders, err) = levinson_in_place(&g, &mut buf, |c, _, _| {
+        if c.len() == p {
+            phi.copy_from_slice(c);
+        }
+    });
+    if orders < p {
+        return None;
+    }
+    let m = ArModel {
+        phi,
+        sigma2: err.max(0.0),
+    };
     (m.sigma2 > 0.0 && m.phi.iter().all(|v| v.is_finite()) && m.is_stable()).then_some(m)
 }
 

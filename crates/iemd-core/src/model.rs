@@ -102,28 +102,47 @@ pub fn levinson_durbin(gamma: &[f64]) -> (Vec<ArModel>, Vec<f64>) {
     let pmax = gamma.len().saturating_sub(1);
     let mut models = Vec::with_capacity(pmax);
     let mut pacf = Vec::with_capacity(pmax);
-    let mut phi: Vec<f64> = Vec::new();
+    let mut buf = vec![0.0; 2 * pmax];
+    levinson_in_place(gamma, &mut buf, |phi, err, k| {
+        pacf.push(k);
+        models.push(ArModel {
+            phi: phi.to_vec(),
+            sigma2: err.max(0.0),
+        });
+    });
+    (models, pacf)
+}
+
+/// The recursion of [`levinson_durbin`] without allocating: `buf` (at least
+/// 2 P values) holds the coefficients, and after each order p that runs,
+/// `each(phi_1..phi_p, prediction error, reflection coefficient)` is
+/// called. Returns the number of orders run and the last prediction error
+/// (gamma_0 if none ran). O(P^2). The bisections of the noise bound call it
+/// 60 times per order and grid point; with a model allocated per order, the
+/// allocator had taken a tenth of a stream's refits.
+pub(crate) fn levinson_in_place(
+    gamma: &[f64],
+    buf: &mut [f64],
+    mut each: impl FnMut(&[f64], f64, f64),
+) -> (usize, f64) {
+    let pmax = gamma.len().saturating_sub(1);
+    let (mut phi, mut next) = buf[..2 * pmax].split_at_mut(pmax);
     let mut err = gamma.first().copied().unwrap_or(0.0);
     for p in 1..=pmax {
         if !(err > 0.0) {
-            break;
+            return (p - 1, err);
         }
         let acc: f64 = (0..p - 1).map(|i| phi[i] * gamma[p - 1 - i]).sum();
         let k = (gamma[p] - acc) / err;
-        let mut next = vec![0.0; p];
         for i in 0..p - 1 {
             next[i] = phi[i] - k * phi[p - 2 - i];
         }
         next[p - 1] = k;
-        phi = next;
+        std::mem::swap(&mut phi, &mut next);
         err *= 1.0 - k * k;
-        pacf.push(k);
-        models.push(ArModel {
-            phi: phi.clone(),
-            sigma2: err.max(0.0),
-        });
+        each(&phi[..p], err, k);
     }
-    (models, pacf)
+    (pmax, err)
 }
 
 /// Yule-Walker models of orders 1..=pmax for `x` (mean removed).
