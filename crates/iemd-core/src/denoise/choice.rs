@@ -14,14 +14,14 @@
 //! record's decomposition, the candidates run on them after the record's
 //! Stein pass.
 //!
-//! Rule ([`decide`]): the cross-validation needs no noise level, but it
+//! Rule (`decide`): the cross-validation needs no noise level, but it
 //! cannot see the finest scale, and where the motion changes faster than
 //! the halves resolve (a hand-turned rotation, a walk) its risks differ by
 //! less than their own scatter. So every candidate is also applied to the
-//! record and given Stein's unbiased risk estimate ([`sure`]) at the white
+//! record and given Stein's unbiased risk estimate (`sure`) at the white
 //! level sigma (the model's, else the stillest windows'): mean((x - y)^2) -
 //! sigma^2 + 2 sigma^2 df / n, df the trace of the candidate's map with its
-//! decisions held fixed ([`Applied::df`]; exact for `raw` and `mean`, the
+//! decisions held fixed (`Applied::df`; exact for `raw` and `mean`, the
 //! gains' sum for the gates, the passed noise share for the IMF-wise ones,
 //! the smoother's mean response for `ar_rts`; for the `wavelet`, whose gains
 //! follow a pilot estimate of the same samples, that dependence too: held
@@ -1239,7 +1239,7 @@ fn fold_errors(
 /// Band-limited values of `v` at positions i + shift, i = 0..len, from the FFT of
 /// its half-sample-symmetric extension (v, reversed v), which has no jump at the
 /// ends (v first extended by its mirror image about its last sample to a length
-/// of a fast transform: [`spectral::symmetric_spectrum`]). The Nyquist bin,
+/// of a fast transform: `spectral::symmetric_spectrum`). The Nyquist bin,
 /// whose phase a half-sample shift leaves undefined, is dropped. O(M log M).
 pub fn fractional_shift(v: &[f64], shift: f64, len: usize, plans: &Plans) -> Vec<f64> {
     shift_by(v, &shift_phases(v.len(), shift), len, plans)

@@ -8,10 +8,10 @@
 //! by 1/sqrt(2), so that |H|^2 + |G|^2 = 1 (a Parseval frame; g_k =
 //! (-1)^k h_{7-k}). With a_0 = e and, at level j = 1..J, step s = 2^(j-1):
 //!
-//!   a_j[n] = sum_k h_k a_{j-1}[n + k s],   d_j[n] = sum_k g_k a_{j-1}[n + k s],
+//!   `a_j[n] = sum_k h_k a_{j-1}[n + k s]`,   `d_j[n] = sum_k g_k a_{j-1}[n + k s]`,
 //!
-//! indices modulo M; the adjoint, a_{j-1}[n] = sum_k h_k a_j[n - k s] +
-//! g_k d_j[n - k s], inverts it exactly. e is the record followed by its
+//! indices modulo M; the adjoint, `a_{j-1}[n] = sum_k h_k a_j[n - k s] +
+//! g_k d_j[n - k s]`, inverts it exactly. e is the record followed by its
 //! mirror image (M = 2N, the half-sample symmetric periodic extension of
 //! [`super::spectral`]), so the circular transform sees no jump at the ends.
 //! J = floor(log2 N) - 2, between 1 and [`MAX_LEVELS`]: the approximation
