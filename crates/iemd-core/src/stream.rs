@@ -182,6 +182,27 @@
 //! has not finished). Both give the same bits: the model and the sample at
 //! which it takes over depend on the data alone.
 //!
+//! At 100 Hz a fit every 30 s is most of the stream's cost past the
+//! filters (a block of B = 8192 samples is 82 s there, so most fits see the
+//! periodogram of the fit before, with newer autocovariances). Three ways to
+//! spend less were measured against this schedule (`stream_profile 100 0`
+//! under callgrind, and `benches/stream_quality.py`, 3 seeds, both runs),
+//! and left out:
+//! - fitting only where the average periodogram has a block the last fit
+//!   did not have (at 100 Hz one fit per block): 785M -> 492M instructions,
+//!   5.2-5.5e5 -> 7.6-8.8e5 samples/s on one machine, but the 3dm-10a
+//!   sweeps 3-11% worse at every lag and the geometric mean over the cases
+//!   0.3-0.9% worse;
+//! - between blocks, refitting only the order in use (its R and AR part
+//!   from the newer autocovariances): 660M, but the slow sweeps 8-42% worse,
+//!   the geometric mean 1.7-3.1% (the order and the AR part go together);
+//! - the exact fits' longer grid of alpha (17 points, [`crate::kalman`]) in
+//!   the scan: the blind geometric mean 0.4-0.5% better at lags of 0.1 s and
+//!   more, the same at lag 0, real-noise swings 2.6% worse at lag 0, at a
+//!   third more of the scan's cost.
+//! Compiling for the machine's own processor (`-C target-cpu=native`, AVX2)
+//! did not change the stream's time.
+//!
 //! # Conventions
 //! Samples are rows of `axes` values (one per axis); blocks are rows one after
 //! another. Memory per axis: the window (2 x `window` values), one block's
