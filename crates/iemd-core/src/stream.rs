@@ -203,7 +203,7 @@
 //!
 //! With a noise model whose white level exceeds R_max of an order, R is
 //! lowered to 1 - 10^-4.1 of R_max. On a swing the whole record's exact
-//! fit sits at 1 - 2.6e-6 (AR(10), q ~ 1e-6 R: a causal filter then 0.054
+//! fit sits at 1 - 2.6e-6 (AR(10), q = 1.2e-6 (deg/s)^2: its causal filter 0.054
 //! deg/s against the stream's 0.10), but lowering R only to 1 - 10^-6.1 of
 //! R_max made the stream worse on that swing (lag 0 17%) and on the whole
 //! model run (geometric mean 2.6-3.3%, ramps 22-35%): a window's
