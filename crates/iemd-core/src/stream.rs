@@ -208,6 +208,11 @@
 //! R_max made the stream worse on that swing (lag 0 17%) and on the whole
 //! model run (geometric mean 2.6-3.3%, ramps 22-35%): a window's
 //! autocovariances do not carry a line's sharpness as the whole record's do.
+//! Fitting the last 16,384 samples of the window by the exact likelihood
+//! instead ([`crate::kalman::fit_ar_plus_noise`], blind, the R cap kept)
+//! was 10x slower and worse on nearly every case, the swing too (lag 0
+//! 29%, still records 4-6x): without the smoothness rule the still fits
+//! flip to R -> 0.
 //! Compiling for the machine's own processor (`-C target-cpu=native`, AVX2)
 //! did not change the stream's time.
 //!
