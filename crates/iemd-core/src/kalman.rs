@@ -1363,6 +1363,36 @@ mod tests {
             .collect()
     }
 
+    /// The noise bound is the smallest eigenvalue of the autocovariances'
+    /// Toeplitz matrix, and noise-compensated Yule-Walker at R is the order-p
+    /// model of the Levinson-Durbin recursion on gamma_0 - R, gamma_1.. (the
+    /// allocation-free recursion both use, against nalgebra's eigenvalues and
+    /// the allocating recursion); past the bound there is no model.
+    #[test]
+    fn the_noise_bound_is_the_least_eigenvalue_and_yule_walker_matches_levinson() {
+        let y = wavy(5000, 0.3, 97);
+        let mu = mean(&y);
+        let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
+        let gamma = autocovariance(&yc, 10);
+        for p in [1, 2, 5, 10] {
+            let t = DMatrix::from_fn(p + 1, p + 1, |i, j| gamma[i.abs_diff(j)]);
+            let least = t.symmetric_eigen().eigenvalues.min();
+            let bound = noise_bound(&gamma[..=p]);
+            assert!(
+                (bound - least).abs() <= 1e-9 * gamma[0],
+                "p {p}: bound {bound}, least eigenvalue {least}"
+            );
+            let r = 0.5 * bound;
+            let ar = nc_yule_walker(&gamma, r, p).expect("a model below the bound");
+            let mut g = gamma[..=p].to_vec();
+            g[0] -= r;
+            let (models, _) = crate::model::levinson_durbin(&g);
+            assert_eq!(ar.phi, models[p - 1].phi, "p {p}");
+            assert_eq!(ar.sigma2, models[p - 1].sigma2, "p {p}");
+            assert!(nc_yule_walker(&gamma, 1.01 * bound, p).is_none(), "p {p}");
+        }
+    }
+
     /// The chunked evaluation (one `ln` per chunk of bins, the cosine series
     /// of the bins side by side) is the plain per-bin sum, to rounding, for a
     /// smooth and a sharply peaked model, with a bin count that leaves a
