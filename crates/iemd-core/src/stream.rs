@@ -213,6 +213,7 @@
 //! was 10x slower and worse on nearly every case, the swing too (lag 0
 //! 29%, still records 4-6x): without the smoothness rule the still fits
 //! flip to R -> 0.
+//!
 //! Compiling for the machine's own processor (`-C target-cpu=native`, AVX2)
 //! did not change the stream's time.
 //!
