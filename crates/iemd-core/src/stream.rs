@@ -213,11 +213,11 @@
 //! was 10x slower and worse on nearly every case, the swing too (lag 0
 //! 29%, still records 4-6x): without the smoothness rule the still fits
 //! flip to R -> 0. With that rule (the largest R on the exact fits' grid
-//! within 1 nat, by the exact likelihood) it was mixed, and as slow: two
-//! tones and sweeps 8-27% better at every lag (lag 0 beat the causal peers
-//! on 13 cases instead of 9), swings, ramps, steps and the real still
-//! records 4-34% worse at lag 0, the geometric mean 3.3% worse at lag 0
-//! and within 0.2% at 1-2 s.
+//! within 1 nat, by the exact likelihood) it was mixed, and as slow: the
+//! sweeps 3-25% and the real-noise two tones 5-27% better at every lag
+//! (lag 0 beat the causal peers on 13 cases instead of 9); swings, drives,
+//! ramps, steps and the real still records 2-34% worse at lag 0; the
+//! geometric mean 3.3% worse at lag 0 and within 0.2% at 1-2 s.
 //!
 //! Compiling for the machine's own processor (`-C target-cpu=native`, AVX2)
 //! did not change the stream's time.
