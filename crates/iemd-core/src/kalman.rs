@@ -1090,23 +1090,20 @@ pub fn fit_spectrum(
     // The coarse scan on the periodogram pooled to at least POOLED_BINS
     // bins; the orders ranked, and the two best refined, on the full one.
     let pool = (whittle.bins.len().saturating_sub(WHOLE_BINS) / POOLED_BINS).max(1);
-    let (low, high) = whittle.pooled(WHOLE_BINS, pool);
+    let pooled = (pool > 1).then(|| whittle.pooled(WHOLE_BINS, pool));
     let mut fit = profile_orders(
         gamma,
         mu,
         pmin,
         pmax,
-        |ar: &ArModel, r: f64| {
-            if pool > 1 {
-                low.loglik(ar, r) + high.loglik(ar, r)
-            } else {
-                whittle.loglik(ar, r)
-            }
+        |ar: &ArModel, r: f64| match &pooled {
+            Some((low, high)) => low.loglik(ar, r) + high.loglik(ar, r),
+            None => whittle.loglik(ar, r),
         },
         whittle.samples(),
         fine,
         false,
-        pool > 1,
+        pooled.is_some(),
     )?;
     // Where the likelihood cannot tell the white noise from a white AR part
     // (a still record: R -> 0 and "signal" = noise, or R -> R_max and a
