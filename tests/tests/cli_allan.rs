@@ -271,6 +271,28 @@ fn allan_bad_input_is_exit_code_2() {
     assert!(stderr(&o).contains("unknown preset"));
     let o = iemd(&["simulate", "--profile", "vehicle", "--axes", "1", "-o", "-"]);
     assert_eq!(o.status.code(), Some(2));
+    // A constant column (a truth column of a static simulation, say) is long
+    // enough: the message names the column and what is wrong with it.
+    let flat = dir.path().join("flat.csv");
+    let mut text = String::from("time,truth_x,gyro_x\n");
+    for i in 0..2000 {
+        text.push_str(&format!(
+            "{},0,{}\n",
+            i as f64 / 100.0,
+            (i % 7) as f64 * 0.01
+        ));
+    }
+    fs::write(&flat, text).unwrap();
+    let o = iemd(&["allan", flat.to_str().unwrap(), "--columns", "truth_x"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("column truth_x") && e.contains("is the series constant?"),
+        "{e}"
+    );
+    assert!(!e.contains("too short"), "{e}");
+    let o = iemd(&["allan", flat.to_str().unwrap(), "--columns", "gyro_x", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 #[test]

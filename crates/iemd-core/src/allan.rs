@@ -522,11 +522,18 @@ pub fn fit_coefficients(av: &AllanDeviation) -> Result<NoiseCoefficients, Error>
         .filter(|((_, a), _)| **a > 0.0)
         .map(|((&t, &a), &e)| (t, a * a, e))
         .collect();
-    if pts.len() < 2 {
+    if av.tau.len() < 2 {
+        // Octave taus need m = 1, 2 <= (n - 1) / 2.
         return Err(Error::TooShort {
-            len: pts.len(),
-            min: 2,
-            what: "the noise-coefficient fit (taus with a positive Allan deviation)",
+            len: av.n_samples,
+            min: 5,
+            what: "the noise-coefficient fit (two averaging times)",
+        });
+    }
+    if pts.len() < 2 {
+        return Err(Error::FlatAllan {
+            zero: av.tau.len() - pts.len(),
+            taus: av.tau.len(),
         });
     }
     let mut active = [true; 5];

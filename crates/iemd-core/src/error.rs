@@ -17,6 +17,13 @@ pub enum Error {
         min: usize,
         what: &'static str,
     },
+    /// The Allan deviation is zero at all but fewer than two averaging times
+    /// (a constant series, or one that steps so rarely that its clusters'
+    /// means agree), so there is nothing to fit the noise coefficients to.
+    #[error(
+        "the Allan deviation is zero at {zero} of {taus} averaging times (is the series constant?): the noise-coefficient fit needs a positive deviation at 2 or more"
+    )]
+    FlatAllan { zero: usize, taus: usize },
     /// A NaN or infinite sample.
     #[error("non-finite value {value} at index {index}{}", axis.map(|a| format!(" of axis {a}")).unwrap_or_default())]
     NonFinite {

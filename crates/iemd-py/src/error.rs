@@ -25,6 +25,7 @@ impl From<iemd_core::Error> for Error {
         Error(match e {
             E::EmptyInput
             | E::TooShort { .. }
+            | E::FlatAllan { .. }
             | E::NonFinite { .. }
             | E::Gap { .. }
             | E::SampleRate(_)

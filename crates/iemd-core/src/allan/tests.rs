@@ -250,6 +250,30 @@ fn bad_input_is_an_error() {
     ));
 }
 
+#[test]
+fn a_constant_series_has_no_noise_to_fit_and_says_so() {
+    // Its deviation is zero at every tau: not "too short" (it is long).
+    let e = noise_coefficients(&[0.25; 1000], 100.0, &TauSet::Octave).unwrap_err();
+    assert_eq!(e, Error::FlatAllan { zero: 9, taus: 9 });
+    assert!(
+        e.to_string().contains("zero at 9 of 9 averaging times"),
+        "{e}"
+    );
+    // One positive tau is still too few for the fit: a single step at the end.
+    let mut y = vec![0.0; 1000];
+    y[999] = 1.0;
+    let a = oadev(&y, 100.0, &TauSet::Octave).unwrap();
+    let positive = a.adev.iter().filter(|&&v| v > 0.0).count();
+    assert!(positive >= 2, "a step shows at {positive} taus");
+    assert!(noise_coefficients(&y, 100.0, &TauSet::Octave).is_ok());
+    // Four samples give one octave tau: that is the record's length.
+    assert!(matches!(
+        noise_coefficients(&[1.0, 2.0, 0.5, 1.5], 1.0, &TauSet::Octave),
+        Err(Error::TooShort { len: 4, min: 5, .. })
+    ));
+    assert!(noise_coefficients(&[1.0, 2.0, 0.5, 1.5, 0.7], 1.0, &TauSet::Octave).is_ok());
+}
+
 fn curve(c: [f64; 5], taus: &[f64]) -> AllanDeviation {
     let adev: Vec<f64> = taus
         .iter()
