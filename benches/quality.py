@@ -80,7 +80,13 @@ Metrics
   (seeds x segments/axes); ratio = mean RMSE(iemd) / lowest mean RMSE among the peers
   (wavelet_bayes, wavelet_ti, butter, ar_rts; not iemd's own schemes); worst = the highest
   per-record ratio (iemd over that record's best peer); "<=raw" = iemd's RMSE is not above raw's
-  on every record; chosen = the candidates iemd chose, with counts; sigma = the noise level iemd
+  on every record; floor = raw's mean |mean error| over the best peer's mean RMSE, the ratio of
+  an estimate that keeps the record's mean (as a denoiser without the truth does) and is exact but
+  for that constant, a bound no such estimate beats (the sensor's turn-on bias is not in the
+  truth; the geometric mean of the floors is printed in the summary); with ``--oracle``, oracle =
+  the ratio of the candidate of least true RMSE per record among iemd's own (``_iemd.
+  candidate_outputs``, the run's noise model included): what a choice that saw the truth would
+  score, so that the choice's loss and the candidates' own show apart; chosen = the candidates iemd chose, with counts; sigma = the noise level iemd
   reports (``report["noise_level"]``, mean over records, with its sources), when it does.
 
 Targets, per run (printed as met / NOT met)
@@ -126,6 +132,7 @@ DATA = os.path.join(SHARED, "data")
 
 try:
     import iemd
+    from iemd import _iemd
 except ImportError:
     sys.exit("quality.py: the iemd package is not installed (run `pip install .` at the repository root)")
 
@@ -651,6 +658,19 @@ def run_method(method, x, fs, nm=None):
     raise ValueError(method)
 
 
+def oracle(rec, nm):
+    """The candidate of least true RMSE among those iemd chooses from on this record (blind, or
+    with the noise model nm): the error of a choice that saw the truth, which separates what the
+    risk estimate loses from what the candidates themselves leave."""
+    cfg = json.loads(_iemd.default_config_json())
+    if nm is not None:
+        cfg["denoise"]["noise"] = iemd._noise_models(nm, "quality.py")
+    outs = _iemd.candidate_outputs(rec.x, rec.fs, json.dumps(cfg))
+    errs = {n: math.sqrt(float(np.mean((y - rec.truth) ** 2))) for n, y, _ in outs if len(y)}
+    best = min(errs, key=lambda n: _finite(errs[n]))
+    return dict(rmse=errs[best], candidate=best)
+
+
 def _plain(v):
     """JSON-safe copy (numpy scalars and arrays to Python, non-finite floats to None)."""
     if isinstance(v, dict):
@@ -699,6 +719,9 @@ def parse_args(argv):
     ap.add_argument("--calibrated", action="store_true",
                     help="simulated noise: count the preset's constant bias (and, for the simulator "
                          "profiles, its scale-factor error) as truth, not as error")
+    ap.add_argument("--oracle", action="store_true",
+                    help="also score the choice: per record the least true RMSE among iemd's own "
+                         "candidates (what a choice that saw the truth would take), per case its ratio")
     ap.add_argument("--json", metavar="OUT", help="write every number to this JSON file")
     ap.add_argument("--list", action="store_true", help="print the case names and exit")
     a = ap.parse_args(argv)
@@ -840,6 +863,9 @@ def main(argv=None):
                         traceback.print_exc()
                 timing[m] += dt
                 calls[m] += 1
+            if a.oracle:
+                out["oracle"] = {d: oracle(rec, nm if d == MODEL else None) for d in defaults
+                                 if d != MODEL or nm is not None}
             r = out["methods"]
             out["best_peer"] = min(PEERS, key=lambda p: _finite(r[p]["rmse"]))
             for d in defaults:
@@ -904,9 +930,17 @@ def case_summary(case, per_record, methods, defaults):
     mean_rmse = {m: mean_of(m, "rmse") for m in present}
     mean_snr = {m: (mean_of(m, "snr_db") if case.snr else None) for m in present}
     best = min(PEERS, key=lambda p: _finite(mean_rmse.get(p)))
+    # |mean error| bounds the RMSE from below, and every estimate that keeps the record's
+    # mean has raw's mean error: the ratio such an estimate, exact but for that constant
+    # (the sensor's turn-on bias and the record's mean wander), would score.
+    raw_bias = [abs(rec["methods"]["raw"]["mean_error"]) for rec in per_record
+                if "raw" in rec["methods"] and rec["methods"]["raw"].get("mean_error") is not None]
+    b = _finite(mean_rmse.get(best))
+    floor = (float(np.mean(raw_bias)) / b
+             if raw_bias and len(raw_bias) == len(per_record) and 0 < b < math.inf else None)
     c = dict(case=case.name, motion=case.motion, preset=case.preset, description=case.description,
              walking=case.walking, records=per_record, mean_rmse=mean_rmse, mean_snr_db=mean_snr,
-             best_peer=best, runs={})
+             best_peer=best, bias_floor=floor, runs={})
     for d in defaults:
         if d not in present:
             continue
@@ -921,6 +955,11 @@ def case_summary(case, per_record, methods, defaults):
             worst_record=max(per_record, key=lambda rec: rec["ratio"][d])["label"],
             strictly_best=bool(ratio < 1.0), le_raw_every_record=not worse, worse_than_raw=worse,
             chosen=dict(Counter(str(rec["methods"][d].get("chosen")) for rec in per_record)),
+            oracle_ratio=(float(np.mean([rec["oracle"][d]["rmse"] for rec in per_record]))
+                          / mean_rmse[best] if all(d in rec.get("oracle", {}) for rec in per_record)
+                          else None),
+            oracle_chosen=dict(Counter(rec["oracle"][d]["candidate"] for rec in per_record
+                                       if d in rec.get("oracle", {}))),
             noise_sigma_mean=float(np.mean(sig)) if sig else None, noise_sources=dict(src))
     return c
 
@@ -940,8 +979,10 @@ def print_run_table(run, d, cases, methods, note_blind_only=()):
         print("  no case in this run")
         return
     w = max(24, max(len(c["case"]) for c in cases) + 1)
+    orc = any(c["runs"][d].get("oracle_ratio") is not None for c in cases)
     print(f"{'case':<{w}}{'n':>3} " + "".join(m.rjust(colw(m)) for m in cols)
-          + f"{'best peer':>14}{'ratio':>7}{'worst':>7} <=raw  iemd chose (records); noise sigma (source)")
+          + f"{'best peer':>14}{'ratio':>7}{'worst':>7}{'floor':>7}" + (f"{'oracle':>7}" if orc else "")
+          + " <=raw  iemd chose (records); noise sigma (source)")
     for c in cases:
         r = c["runs"][d]
         chosen = ", ".join(f"{k} x{v}" for k, v in sorted(r["chosen"].items()))
@@ -952,6 +993,7 @@ def print_run_table(run, d, cases, methods, note_blind_only=()):
         print(f"{c['case']:<{w}}{len(c['records']):>3} "
               + "".join(fmt(c["mean_rmse"].get(m), colw(m)) for m in cols)
               + f"{c['best_peer']:>14}{r['ratio']:>7.3f}{r['worst_record_ratio']:>7.3f}"
+              + fmt(c.get("bias_floor"), 7, ".3f") + (fmt(r.get("oracle_ratio"), 7, ".3f") if orc else "")
               + f"  {'yes' if r['le_raw_every_record'] else 'NO ':<4} {chosen}{sig}")
 
 
@@ -1010,6 +1052,17 @@ def summarise(run, d, cases):
               + ", ".join(floored) + ")")
     print(f"  geometric mean of the case ratios{sub}: {fmt(gm, 0, '.3f')}  (target <= {TARGET_GEOMEAN}: "
           f"{ok(gm is not None and gm <= TARGET_GEOMEAN)})" + (f"; over all {n} cases {gm_all:.3f}" if walking else ""))
+    gm_floor = _geomean([c.get("bias_floor") for c in scored])
+    if gm_floor is not None:
+        print(f"  geometric mean of the case floors{sub}: {gm_floor:.3f}  (floor = raw's mean |mean error|"
+              " over the best peer's RMSE: the ratio of an estimate that keeps the record's mean and is"
+              " exact but for that constant)")
+    gm_oracle = _geomean([c["runs"][d].get("oracle_ratio") for c in scored])
+    if gm_oracle is not None and all(c["runs"][d].get("oracle_ratio") is not None for c in scored):
+        print(f"  geometric mean of the case oracle ratios{sub}: {gm_oracle:.3f}  (per record the candidate"
+              " of least true RMSE: what a choice that saw the truth would score with these candidates)")
+    else:
+        gm_oracle = None
     if worst:
         print(f"  worst single record ratio{sub}: {wv:.3f} ({worst['case']} "
               f"[{worst['runs'][d]['worst_record']}])  (target <= {TARGET_WORST}: {ok(wv <= TARGET_WORST)})"
@@ -1024,7 +1077,7 @@ def summarise(run, d, cases):
     print(f"  all targets: {ok(met)}")
     return dict(cases=n, records=n_records, worse_than_raw=worse, strictly_best=best,
                 geomean_ratio=gm, geomean_ratio_all_cases=gm_all, geomean_floor=GEOMEAN_FLOOR,
-                geomean_floored_cases=floored,
+                geomean_floored_cases=floored, geomean_bias_floor=gm_floor, geomean_oracle=gm_oracle,
                 worst_record_ratio=wv, worst_record_case=worst["case"] if worst else None,
                 worst_record_ratio_all_cases=worst_all["runs"][d]["worst_record_ratio"],
                 walking_cases={c["case"]: c["runs"][d]["ratio"] for c in walking},
