@@ -84,6 +84,14 @@ def test_bad_input_raises_value_error() -> None:
         iemd.allan(np.array(["a", "b"]))
 
 
+def test_a_constant_series_has_no_coefficients_and_says_why() -> None:
+    # Long enough, but its Allan deviation is zero at every tau: the message says so.
+    with pytest.raises(ValueError, match=r"zero at \d+ of \d+ averaging times \(is the series constant\?\)"):
+        iemd.noise_coefficients(np.full(10_000, 0.3), fs=100.0)
+    r = iemd.allan(np.full(10_000, 0.3), fs=100.0)
+    assert np.all(r["adev"] == 0.0)
+
+
 def test_noise_coefficients_recover_the_preset() -> None:
     # 1 h of the 3dm-10a preset at 100 Hz: N = 1.8 deg/h^0.5 and B = 108 deg/h went in.
     s = iemd.simulate("static", preset="3dm-10a", duration=3600.0, seed=5)
