@@ -39,6 +39,15 @@ Cases (names ``motion/preset``, ``real_noise/motion`` or the recording's name)
   profiles, motion + b0 for the others), as the real-noise cases count the record's long-term mean:
   the error is then the noise alone.
 
+  Low-passed noise, ``dlpf_<motion>/<preset>`` for static, swing and vehicle (the simulator's
+  truth, 10 min): the record is Quant(truth + L(e)), e as above and L a causal 2nd-order
+  Butterworth low-pass at 20 Hz (fs/5): the digital low-pass filter that consumer MEMS gyros run
+  on chip (an MPU-6050's DLPF setting of 20 Hz, say), which makes the noise's spectrum fall above
+  20 Hz and neighbouring samples' noise correlated (the imucal still poses show the same: lag-1
+  correlation 0.11-0.28, the density above 40 Hz about half that below 30 Hz). The motion is not
+  filtered (the case is about the noise's colour, not the filter's delay). The noise model of
+  the model run is that of a separate static record through the same filter.
+
   Real noise, ``real_noise/<motion>`` for static, rotation, swing, sweep, vehicle (the
   simulator's truth), steps, ramp, slow_sweep, bursts, two_tones (all 10 min here, bursts too) and
   walk_motion (the decimated walks as above, taken as 100 Hz): ``fast-foav/gyro2_x.txt``
@@ -149,6 +158,9 @@ RUNS = {"blind": BLIND, "model": MODEL}
 SIM_PROFILES = ("static", "rotation", "swing", "sweep", "vehicle")
 SYNTH_MOTIONS = ("steps", "ramp", "slow_sweep", "bursts", "two_tones")
 REAL_MOTION = ("walk_motion", "turn_motion")
+DLPF_MOTIONS = ("static", "swing", "vehicle")
+DLPF_HZ = 20.0                            # the on-chip low-pass of the dlpf_* cases' noise
+DLPF_WARMUP = 200                         # samples of the filter's start dropped
 REAL_NOISE_MOTIONS = SIM_PROFILES + SYNTH_MOTIONS + ("walk_motion",)
 WALKING = ("walk_motion",)                # motion filling the finest scale: the blind run's rule
 DEFAULT_PRESETS = ("3dm-10a", "consumer")
@@ -417,6 +429,33 @@ def synth_records(motion, preset):
     return make
 
 
+def dlpf(e, fs):
+    """e through a 2nd-order Butterworth low-pass at DLPF_HZ, causal (as a gyro's digital
+    low-pass filter runs), its first DLPF_WARMUP samples dropped."""
+    from scipy.signal import butter, lfilter
+    b, a = butter(2, DLPF_HZ / (fs / 2.0))
+    return lfilter(b, a, e)[DLPF_WARMUP:]
+
+
+def dlpf_error(preset, n, fs, seed):
+    """n samples of the preset's static error through the low-pass, the rate LSB not yet applied."""
+    return dlpf(static_error(preset, n + DLPF_WARMUP, fs, seed)[:, 0], fs)
+
+
+def dlpf_records(profile, preset):
+    def make(seeds, quick):
+        axis = 2 if profile == "vehicle" else 0
+        out = []
+        for seed in seeds:
+            kw = {"amplitude": 10.0} if profile == "swing" else {}
+            s = iemd.simulate(profile, preset=preset, duration=600.0, fs=FS, seed=seed, **kw)
+            truth = s["truth"][:, axis].copy()
+            x = quantise(truth + dlpf_error(preset, truth.size, FS, seed), PRESET_LSB.get(preset, 0.0))
+            out.append(Record(f"seed {seed}", x, truth + bias_in_truth(preset), FS, ("dlpf", preset, FS, seed)))
+        return out
+    return make
+
+
 def walk_records(preset):
     def make(seeds, quick):
         w = walks()
@@ -551,6 +590,12 @@ def all_cases(presets, quick):
             cases.append(Case(f"{motion}/{p}", motion, p, f"{desc}; {how}", make,
                               snr=motion != "static", walking=motion in WALKING,
                               data_needed=DATA_FILES.get(motion)))
+    for motion in DLPF_MOTIONS:
+        desc = DESCRIPTIONS[motion].format(static_len="10 min")
+        for p in presets:
+            cases.append(Case(f"dlpf_{motion}/{p}", motion, p,
+                              f"{desc}; + {p} static error through a {DLPF_HZ:g} Hz 2nd-order low-pass,"
+                              " re-quantised", dlpf_records(motion, p), snr=motion != "static"))
     for motion in REAL_NOISE_MOTIONS:
         desc = (DESCRIPTIONS[motion].format(static_len="10 min").replace("20 min", "10 min")
                 .replace(", x axis", "").replace(", z (yaw) axis", ", its yaw rate"))
@@ -582,6 +627,11 @@ def noise_model(key):
             _, preset, fs, seed = key
             s = iemd.simulate("static", preset=preset, duration=NOISE_MODEL_SECONDS, fs=fs, seed=1000 + seed)
             return iemd.noise_coefficients(s["gyro"][:, 0], fs=fs)
+        if key[0] == "dlpf":
+            _, preset, fs, seed = key
+            n = int(round(NOISE_MODEL_SECONDS * fs))
+            e = quantise(dlpf_error(preset, n, fs, 1000 + seed), PRESET_LSB.get(preset, 0.0))
+            return iemd.noise_coefficients(e, fs=fs)
         g, _ = real_noise()
         return iemd.noise_coefficients(g[real_noise_split(g):], fs=REAL_NOISE_FS)
     return _cached(("noise_model",) + key, make)
@@ -591,8 +641,10 @@ NM_KEYS = ("n_deg_per_sqrt_h", "b_deg_per_h", "k_deg_per_h_1p5")
 
 
 def nm_label(key):
-    return "real: gyro2_x.txt last third" if key[0] == "real" else \
-        f"sim: {key[1]} static 1800 s, fs {key[2]:.4g}, seed {1000 + key[3]}"
+    if key[0] == "real":
+        return "real: gyro2_x.txt last third"
+    low = f", {DLPF_HZ:g} Hz low-pass" if key[0] == "dlpf" else ""
+    return f"sim: {key[1]} static 1800 s{low}, fs {key[2]:.4g}, seed {1000 + key[3]}"
 
 
 def probe_noise_keyword():
