@@ -954,7 +954,10 @@ def noise_coefficients(
     -------
     dict
         ``q_deg``, ``n_deg_per_sqrt_h``, ``b_deg_per_h``, ``k_deg_per_h_1p5``,
-        ``r_deg_per_h2``, ``c`` (C_-2..C_2 in (deg/s)^2 s^n), ``n_taus`` and
+        ``r_deg_per_h2``, ``c`` (C_-2..C_2 in (deg/s)^2 s^n), ``n_taus``,
+        ``from_tau_s`` (the shortest tau fitted: where the sensor low-passes
+        its output on chip, the start of the curve, which rises below the
+        white-noise line, is left out) and
         ``readings`` (N on the -1/2 line at tau = 1 s, B = minimum / 0.6643,
         with ``b_floor_reached`` False when it is only an upper bound, K on
         the +1/2 line at tau = 3 s, with the taus they were read at), and

@@ -53,6 +53,28 @@
 //!
 //! See [`fit_coefficients`] for the weighting and how a negative `C_n` is handled,
 //! and [`slope_readings`] for the graphical readings.
+//!
+//! **Band limit.** The five terms describe the sensor's noise over the band
+//! it passes. Most MEMS gyros low-pass their output on chip (a digital
+//! low-pass filter with a corner of a fraction of the output rate, an
+//! MPU-6050's 20 Hz at 100 Hz, say): below about two periods of the corner
+//! the clusters average noise that the filter has already smoothed, and the
+//! curve lies below the white-noise line, rising from the shortest tau (with
+//! a 2nd-order 20 Hz Butterworth at 100 Hz: 0.107, 0.151, 0.137 deg/s at
+//! 0.01, 0.02, 0.04 s where the unfiltered noise gives 0.302, 0.214, 0.151).
+//! No term of the model does that, and the shortest taus weigh most in the
+//! fit (their degrees of freedom), so fitted through them N came out 0.59
+//! deg/h^0.5 and B 559 deg/h for a sensor of 1.8 and about 100. So the fit
+//! and the +1/2 reading start past that part of the curve ([`band_start`]):
+//! from the shortest tau on, a point is left out while sigma^2 tau grows by
+//! more than [`BAND_RISE`] = 1.25 times per octave to the next one, up to
+//! tau = [`BAND_TAU_MAX`] = 1 s. Within one octave of tau, sigma^2 tau is
+//! constant for white noise, halves for quantisation noise and doubles for
+//! flicker noise, so the first octaves of a sensor that shows its white
+//! noise (every MEMS gyro at these taus) rise only where the band ends; the
+//! same filtered noise then gives N 1.74 and B 85 deg/h, its unfiltered
+//! form 1.80 and 104 (3dm-10a, 30 min at 100 Hz, octave taus). The
+//! shortest tau fitted is reported (`from_tau_s`).
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -462,6 +484,35 @@ pub struct NoiseCoefficients {
     pub c: [Option<f64>; 5],
     /// Number of taus used in the fit.
     pub n_taus: usize,
+    /// The shortest tau (s) in the fit: the shorter ones are the band-limited
+    /// start of the curve (module doc, "Band limit").
+    #[serde(default)]
+    pub from_tau_s: f64,
+}
+
+/// Per octave of tau, the growth of sigma^2 tau above which the start of the
+/// curve is band-limited (module doc, "Band limit").
+pub const BAND_RISE: f64 = 1.25;
+
+/// The longest tau (s) taken as the start of the curve.
+pub const BAND_TAU_MAX: f64 = 1.0;
+
+/// The first of the points (tau, sigma^2), ascending in tau, past the
+/// band-limited start of the curve (module doc, "Band limit"); at most
+/// `len - 2`, so two points always remain.
+pub fn band_start(tau: &[f64], var: &[f64]) -> usize {
+    let mut i = 0;
+    while i + 2 < tau.len() && tau[i + 1] <= BAND_TAU_MAX {
+        let octaves = (tau[i + 1] / tau[i]).log2();
+        let growth = (var[i + 1] * tau[i + 1]) / (var[i] * tau[i]);
+        if octaves > 0.0 && growth.powf(1.0 / octaves) > BAND_RISE {
+            i += 1;
+        } else {
+            break;
+        }
+    }
+    // The point where the rise ends is still below the white line (the knee).
+    if i > 0 && i + 2 < tau.len() { i + 1 } else { i }
 }
 
 /// Readings off the ADEV curve the way they are taken by eye (IEEE Std 952 annex C).
@@ -536,11 +587,14 @@ pub fn fit_coefficients(av: &AllanDeviation) -> Result<NoiseCoefficients, Error>
             taus: av.tau.len(),
         });
     }
+    let tau: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let var: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let pts = &pts[band_start(&tau, &var)..];
     let mut active = [true; 5];
     let c = loop {
-        let mut c = solve_weighted(&pts, &active, None);
+        let mut c = solve_weighted(pts, &active, None);
         for _ in 0..3 {
-            c = solve_weighted(&pts, &active, Some(&c));
+            c = solve_weighted(pts, &active, Some(&c));
         }
         let worst = (0..5)
             .filter(|&i| active[i])
@@ -562,6 +616,7 @@ pub fn fit_coefficients(av: &AllanDeviation) -> Result<NoiseCoefficients, Error>
         r_deg_per_h2: cn[4].map(|v| (2.0 * v).sqrt() * S_PER_H * S_PER_H),
         c: cn,
         n_taus: pts.len(),
+        from_tau_s: pts[0].0,
     })
 }
 
@@ -645,8 +700,12 @@ pub fn slope_readings(av: &AllanDeviation) -> SlopeReadings {
     let tau: Vec<f64> = ok.iter().map(|&i| av.tau[i]).collect();
     let dev: Vec<f64> = ok.iter().map(|&i| av.adev[i]).collect();
     let slopes = local_slopes(&tau, &dev);
-    let nearest = |target: f64| -> Option<usize> {
-        (0..slopes.len())
+    // The +1/2 line is not read off the band-limited start of the curve, where
+    // it rises from the shortest tau (module doc, "Band limit").
+    let var: Vec<f64> = dev.iter().map(|d| d * d).collect();
+    let start = band_start(&tau, &var);
+    let nearest = |target: f64, from: usize| -> Option<usize> {
+        (from..slopes.len())
             .filter(|&i| slopes[i].is_finite() && (slopes[i] - target).abs() < 0.25)
             .min_by(|&a, &b| {
                 (slopes[a] - target)
@@ -654,8 +713,8 @@ pub fn slope_readings(av: &AllanDeviation) -> SlopeReadings {
                     .total_cmp(&(slopes[b] - target).abs())
             })
     };
-    let n_at = nearest(-0.5);
-    let k_at = nearest(0.5);
+    let n_at = nearest(-0.5, 0);
+    let k_at = nearest(0.5, start);
     let b_at = (0..dev.len()).min_by(|&a, &b| dev[a].total_cmp(&dev[b]));
     let floor_reached =
         b_at.is_some_and(|i| i + 1 < dev.len() || slopes[i].is_nan() || slopes[i] >= -0.25);

@@ -261,11 +261,12 @@ const UNITS: [(&str, &str); 3] = [("n", "deg/h^0.5"), ("b", "deg/h"), ("k", "deg
 const FIELDS: [&str; 3] = ["n_deg_per_sqrt_h", "b_deg_per_h", "k_deg_per_h_1p5"];
 /// Keys of an Allan report's coefficients (and of the Python
 /// `noise_coefficients` dict) that the model does not use.
-const OTHER_KEYS: [&str; 7] = [
+const OTHER_KEYS: [&str; 8] = [
     "q_deg",
     "r_deg_per_h2",
     "c",
     "n_taus",
+    "from_tau_s",
     "readings",
     "column",
     "units",

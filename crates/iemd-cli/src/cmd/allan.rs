@@ -123,14 +123,15 @@ fn text_report(table: &Table, reports: &[NoiseReport]) -> String {
         let g = &r.readings;
         let _ = writeln!(
             s,
-            "# {}: fit Q {} deg, N {} deg/h^0.5, B {} deg/h, K {} deg/h^1.5, R {} deg/h^2 ({} taus)",
+            "# {}: fit Q {} deg, N {} deg/h^0.5, B {} deg/h, K {} deg/h^1.5, R {} deg/h^2 ({} taus from {} s)",
             c.name,
             fmt_opt(k.q_deg),
             fmt_opt(k.n_deg_per_sqrt_h),
             fmt_opt(k.b_deg_per_h),
             fmt_opt(k.k_deg_per_h_1p5),
             fmt_opt(k.r_deg_per_h2),
-            k.n_taus
+            k.n_taus,
+            k.from_tau_s
         );
         let _ = writeln!(
             s,

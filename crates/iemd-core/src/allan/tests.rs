@@ -274,6 +274,85 @@ fn a_constant_series_has_no_noise_to_fit_and_says_so() {
     assert!(noise_coefficients(&[1.0, 2.0, 0.5, 1.5, 0.7], 1.0, &TauSet::Octave).is_ok());
 }
 
+/// y through a 2nd-order Butterworth low-pass at `fc` Hz (the bilinear
+/// transform's biquad, Q = 1/sqrt 2), as a gyro's on-chip filter runs it.
+fn low_pass(y: &[f64], fc: f64, fs: f64) -> Vec<f64> {
+    let w = (std::f64::consts::PI * fc / fs).tan();
+    let (k, q) = (w * w, std::f64::consts::SQRT_2);
+    let a0 = 1.0 + q * w + k;
+    let (b0, b1, b2) = (k / a0, 2.0 * k / a0, k / a0);
+    let (a1, a2) = (2.0 * (k - 1.0) / a0, (1.0 - q * w + k) / a0);
+    let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
+    y.iter()
+        .map(|&x0| {
+            let y0 = b0 * x0 + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+            (x2, x1, y2, y1) = (x1, x0, y1, y0);
+            y0
+        })
+        .collect()
+}
+
+#[test]
+fn the_fit_starts_past_an_on_chip_low_pass_and_finds_the_white_noise_of_its_band() {
+    let fs = 100.0;
+    let y = white(200_000, 0.3, 11);
+    let plain = noise_coefficients(&y, fs, &TauSet::Octave).unwrap();
+    // White noise: nothing is left out, and N = 0.3 / sqrt(fs) deg/s^0.5.
+    assert_eq!(plain.coefficients.from_tau_s, 0.01);
+    assert_eq!(plain.coefficients.n_taus, plain.allan.tau.len());
+    let n_true = 0.3 / fs.sqrt() * 60.0;
+    let n_plain = plain.coefficients.n_deg_per_sqrt_h.unwrap();
+    assert!(rel(n_plain, n_true) < 0.02, "{n_plain} vs {n_true}");
+    // The same noise through a 20 Hz low-pass: the same density below 20 Hz,
+    // so the same N; its curve rises from 0.01 to 0.02 s.
+    let low = low_pass(&y, 20.0, fs);
+    let a = oadev(&low, fs, &TauSet::Octave).unwrap();
+    assert!(a.adev[1] > a.adev[0], "{:?}", &a.adev[..3]);
+    let r = noise_coefficients(&low, fs, &TauSet::Octave).unwrap();
+    let c = &r.coefficients;
+    assert!(
+        c.from_tau_s >= 0.04 && c.from_tau_s <= 0.16,
+        "{}",
+        c.from_tau_s
+    );
+    let n = c.n_deg_per_sqrt_h.unwrap();
+    assert!(rel(n, n_true) < 0.06, "N {n} vs {n_true}");
+    // No +1/2 line is read off the rise.
+    assert!(
+        r.readings.k_tau_s.is_none_or(|t| t >= c.from_tau_s),
+        "{:?}",
+        r.readings
+    );
+    // And the fit agrees with the N read off the -1/2 line.
+    let read = r.readings.n_deg_per_sqrt_h.unwrap();
+    assert!(rel(n, read) < 0.06, "fit {n}, reading {read}");
+}
+
+#[test]
+fn band_start_leaves_out_a_rising_start_only() {
+    let tau = [0.01, 0.02, 0.04, 0.08, 0.16, 0.32];
+    // White (sigma^2 tau constant) and quantisation (halving): nothing.
+    let white: Vec<f64> = tau.iter().map(|t| 1.0 / t).collect();
+    let quant: Vec<f64> = tau.iter().map(|t| 1.0 / (t * t)).collect();
+    assert_eq!(band_start(&tau, &white), 0);
+    assert_eq!(band_start(&tau, &quant), 0);
+    // A rise of 4x, then 1.6x, then white: two points and the knee.
+    let mut low = white.clone();
+    low[0] /= 6.4;
+    low[1] /= 1.6;
+    assert_eq!(band_start(&tau, &low), 3);
+    // A 1.2x rise per octave is within the white line's range.
+    let gentle: Vec<f64> = tau
+        .iter()
+        .map(|t| 1.2f64.powf((t / 0.01).log2()) / t)
+        .collect();
+    assert_eq!(band_start(&tau, &gentle), 0);
+    // Never past 1 s, and two points always remain.
+    let rising: Vec<f64> = tau.iter().map(|t| t * t).collect();
+    assert_eq!(band_start(&tau, &rising), 4);
+    assert_eq!(band_start(&tau[..2], &rising[..2]), 0);
+}
+
 fn curve(c: [f64; 5], taus: &[f64]) -> AllanDeviation {
     let adev: Vec<f64> = taus
         .iter()
