@@ -747,4 +747,4 @@ pub fn noise_coefficients(y: &[f64], fs: f64, taus: &TauSet) -> Result<NoiseRepo
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

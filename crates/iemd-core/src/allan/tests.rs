@@ -276,7 +276,7 @@ fn a_constant_series_has_no_noise_to_fit_and_says_so() {
 
 /// y through a 2nd-order Butterworth low-pass at `fc` Hz (the bilinear
 /// transform's biquad, Q = 1/sqrt 2), as a gyro's on-chip filter runs it.
-fn low_pass(y: &[f64], fc: f64, fs: f64) -> Vec<f64> {
+pub(crate) fn low_pass(y: &[f64], fc: f64, fs: f64) -> Vec<f64> {
     let w = (std::f64::consts::PI * fc / fs).tan();
     let (k, q) = (w * w, std::f64::consts::SQRT_2);
     let a0 = 1.0 + q * w + k;

@@ -69,9 +69,18 @@
 //!
 //! A noise model ([`crate::noise_model`], `denoise.noise`) is checked
 //! against the record: its white level may not exceed twice the record's
-//! median-|IMF_1| level (the record cannot be quieter than its sensor), nor
-//! fall below a twentieth of its stillest windows' level (a model of another
-//! sensor, rate or unit); either is an error, never a silent fallback.
+//! (the record cannot be quieter than its sensor), nor fall below a
+//! twentieth of its stillest windows' level (a model of another sensor, rate
+//! or unit); either is an error, never a silent fallback. The record's level
+//! for the first test is the largest of its median-|IMF_1| level and
+//! sqrt(m sigma^2(m)) at m = 2, 4, 8, 16 samples (sigma^2 the Allan variance
+//! of the record in per-sample units, [`band_level`]): for white noise of
+//! per-sample sigma each is sigma, while a sensor that low-passes its output
+//! on chip has lost noise in IMF_1's band only (fs/4 to fs/2), so there the
+//! IMF_1 level reads low (0.146 for 0.30 deg/s white noise through a 20 Hz
+//! low-pass at 100 Hz) and m = 8 already gives 0.28: the model of that
+//! sensor, whose Allan fit starts past the filter's band ([`crate::allan`]),
+//! is its own and must pass. Motion only raises the record's levels.
 //!
 //! Cost: one EMD of the record plus, for `iemd`, one EMD of each half and the
 //! white-noise calibration (cached), every candidate applied to the record
@@ -433,16 +442,45 @@ fn record_levels(
     Ok((cal, levels))
 }
 
+/// The record's white level for the model check (module doc): the largest
+/// of `imf1` and sqrt(m sigma^2(m)) over m = 2, 4, 8, 16 samples within the
+/// record, sigma^2 its overlapping Allan variance in per-sample units.
+/// O(N) per m.
+fn band_level(x: &[f64], imf1: f64) -> f64 {
+    let ms: Vec<usize> = [2, 4, 8, 16]
+        .into_iter()
+        .filter(|&m| 2 * m < x.len())
+        .collect();
+    if ms.is_empty() {
+        return imf1;
+    }
+    // At fs = 1 a tau is m samples and the variance is per sample.
+    crate::allan::oadev(x, 1.0, &crate::allan::TauSet::Samples(ms))
+        .map(|a| {
+            a.m.iter()
+                .zip(&a.adev)
+                .map(|(&m, &d)| d * (m as f64).sqrt())
+                .fold(imf1, f64::max)
+        })
+        .unwrap_or(imf1)
+}
+
 /// A model whose white level the record contradicts is an error (module doc).
-fn check_model(levels: &NoiseEstimates, axis: Option<usize>) -> Result<(), Error> {
+fn check_model(x: &[f64], levels: &NoiseEstimates, axis: Option<usize>) -> Result<(), Error> {
     let Some(model) = levels.noise_model else {
         return Ok(());
     };
-    if model > 2.0 * levels.imf1_median && levels.imf1_median > 0.0 {
+    // The Allan passes run only where IMF_1 alone would refuse the model.
+    let record = if model > 2.0 * levels.imf1_median && levels.imf1_median > 0.0 {
+        band_level(x, levels.imf1_median)
+    } else {
+        levels.imf1_median
+    };
+    if model > 2.0 * record && record > 0.0 {
         return Err(Error::NoiseMismatch {
             axis,
             model,
-            record: levels.imf1_median,
+            record,
             relation: "more than twice",
             reason: "a record cannot be quieter than its sensor: a model of another sensor, rate or unit?",
         });
@@ -544,7 +582,7 @@ fn denoise_checked(
                 _ => (None, None),
             };
             let (cal, levels) = record_levels(&d, cfg, model, fs)?;
-            check_model(&levels, axis)?;
+            check_model(x, &levels, axis)?;
             let inp = choice::Inputs {
                 x,
                 fs,

@@ -722,6 +722,38 @@ fn a_model_the_record_contradicts_is_an_error() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("twentieth"), "{e}");
+    // A sensor that low-passes its output on chip (15 Hz at 100 Hz) has lost
+    // noise in IMF_1's band only: the model of its band's white noise, as the
+    // Allan fit gives it, is its own and passes; ten times it does not.
+    let low = crate::allan::tests::low_pass(&x, 15.0, 100.0);
+    let own = crate::allan::noise_coefficients(&low, 100.0, &crate::allan::TauSet::Octave)
+        .unwrap()
+        .coefficients;
+    let n_own = own.n_deg_per_sqrt_h.unwrap();
+    assert!(n_own > 1.6 && n_own < 2.0, "N {n_own}");
+    let sigma_imf1 = denoise(&low, 100.0, &Config::default())
+        .unwrap()
+        .report
+        .noise_estimates
+        .unwrap()
+        .imf1_median;
+    assert!(
+        n_own / 60.0 * 10.0 > 2.0 * sigma_imf1,
+        "IMF_1 alone would refuse the model: N {n_own}, sigma {sigma_imf1}"
+    );
+    let fitted = NoiseModel {
+        n_deg_per_sqrt_h: n_own,
+        ..model_3dm()
+    };
+    assert!(denoise(&low, 100.0, &with_model(fitted)).is_ok());
+    let loud = NoiseModel {
+        n_deg_per_sqrt_h: 10.0 * n_own,
+        ..model_3dm()
+    };
+    let e = denoise(&low, 100.0, &with_model(loud))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("more than twice"), "{e}");
     let mut three = Config::default();
     three.denoise.noise = Some(vec![model_3dm(); 3]);
     assert!(denoise(&x, 100.0, &three).is_err());
