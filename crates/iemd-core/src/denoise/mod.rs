@@ -74,7 +74,7 @@
 //! or unit); either is an error, never a silent fallback. The record's level
 //! for the first test is the largest of its median-|IMF_1| level and
 //! sqrt(m sigma^2(m)) at m = 2, 4, 8, 16 samples (sigma^2 the Allan variance
-//! of the record in per-sample units, [`band_level`]): for white noise of
+//! of the record in per-sample units, `band_level`): for white noise of
 //! per-sample sigma each is sigma, while a sensor that low-passes its output
 //! on chip has lost noise in IMF_1's band only (fs/4 to fs/2), so there the
 //! IMF_1 level reads low (0.146 for 0.30 deg/s white noise through a 20 Hz
