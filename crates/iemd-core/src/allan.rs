@@ -68,13 +68,15 @@
 //! and the +1/2 reading start past that part of the curve ([`band_start`]):
 //! from the shortest tau on, a point is left out while sigma^2 tau grows by
 //! more than [`BAND_RISE`] = 1.25 times per octave to the next one, up to
-//! tau = [`BAND_TAU_MAX`] = 1 s. Within one octave of tau, sigma^2 tau is
-//! constant for white noise, halves for quantisation noise and doubles for
-//! flicker noise, so the first octaves of a sensor that shows its white
+//! tau = [`BAND_TAU_MAX`] = 1 s, and then the point where the rise ends (the
+//! knee, still below the white line). Within one octave of tau, sigma^2 tau
+//! is constant for white noise, halves for quantisation noise and doubles
+//! for flicker noise, so the first octaves of a sensor that shows its white
 //! noise (every MEMS gyro at these taus) rise only where the band ends; the
-//! same filtered noise then gives N 1.74 and B 85 deg/h, its unfiltered
-//! form 1.80 and 104 (3dm-10a, 30 min at 100 Hz, octave taus). The
-//! shortest tau fitted is reported (`from_tau_s`).
+//! same filtered noise then gives N 1.73 and B 111 deg/h, its unfiltered
+//! form 1.80 and 104 (3dm-10a, 30 min at 100 Hz, octave taus: the fit from
+//! 0.08 s instead of 0.01 s; without the knee's point, from 0.04 s, N 1.67
+//! and B 121). The shortest tau fitted is reported (`from_tau_s`).
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -574,11 +576,20 @@ pub fn fit_coefficients(av: &AllanDeviation) -> Result<NoiseCoefficients, Error>
         .map(|((&t, &a), &e)| (t, a * a, e))
         .collect();
     if av.tau.len() < 2 {
-        // Octave taus need m = 1, 2 <= (n - 1) / 2.
-        return Err(Error::TooShort {
-            len: av.n_samples,
-            min: 5,
-            what: "the noise-coefficient fit (two averaging times)",
+        // Octave taus need m = 1, 2 <= (n - 1) / 2; a longer record was given
+        // fewer than two taus.
+        return Err(if av.n_samples < 5 {
+            Error::TooShort {
+                len: av.n_samples,
+                min: 5,
+                what: "the noise-coefficient fit (two averaging times)",
+            }
+        } else {
+            Error::Config {
+                field: "taus",
+                value: av.tau.len().to_string(),
+                reason: "the noise-coefficient fit needs at least 2 averaging times",
+            }
         });
     }
     if pts.len() < 2 {

@@ -272,6 +272,9 @@ fn a_constant_series_has_no_noise_to_fit_and_says_so() {
         Err(Error::TooShort { len: 4, min: 5, .. })
     ));
     assert!(noise_coefficients(&[1.0, 2.0, 0.5, 1.5, 0.7], 1.0, &TauSet::Octave).is_ok());
+    // A long record given one tau: the taus are the problem, not the record.
+    let e = noise_coefficients(&white(1000, 1.0, 3), 1.0, &TauSet::Samples(vec![10])).unwrap_err();
+    assert!(matches!(e, Error::Config { field: "taus", .. }), "{e}");
 }
 
 /// y through a 2nd-order Butterworth low-pass at `fc` Hz (the bilinear
