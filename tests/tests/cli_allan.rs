@@ -296,6 +296,67 @@ fn allan_bad_input_is_exit_code_2() {
 }
 
 #[test]
+fn allan_of_a_low_passed_sensor_fits_past_the_filter_and_says_where() {
+    // A static record through a one-pole low-pass (corner about 5 Hz at 100
+    // Hz), as a gyro's on-chip filter gives it: its curve rises from 0.01 s.
+    let s = simulate(
+        &Simulation::from_preset(
+            Profile::named("static").unwrap(),
+            "3dm-10a",
+            100.0,
+            600.0,
+            1,
+            4,
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let mut y = 0.0;
+    let low: Vec<f64> = s.gyro[0]
+        .iter()
+        .map(|&g| {
+            y = 0.7 * y + 0.3 * g;
+            y
+        })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("low.csv");
+    let mut text = String::from("gyro_x\n");
+    for v in &low {
+        text.push_str(&format!("{v}\n"));
+    }
+    fs::write(&csv, text).unwrap();
+    let svg = dir.path().join("low.svg");
+    let o = iemd(&[
+        "allan",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let fit = out.lines().find(|l| l.contains(": fit Q")).unwrap();
+    assert!(!fit.contains("from 0.01 s"), "{fit}");
+    let lib = noise_coefficients(&low, 100.0, &TauSet::Octave)
+        .unwrap()
+        .coefficients;
+    assert!(
+        lib.from_tau_s > 0.01 && fit.contains(&format!("from {} s", lib.from_tau_s)),
+        "{fit}"
+    );
+    // N of the band: the low-pass keeps the white noise's density at low
+    // frequencies, 1.8 deg/h^0.5 for this preset.
+    let n = lib.n_deg_per_sqrt_h.unwrap();
+    assert!(rel(n, 1.8) < 0.15, "N {n}");
+    let plot = fs::read_to_string(&svg).unwrap();
+    assert!(
+        plot.contains(&format!("fit from {} s", lib.from_tau_s)),
+        "no mark in the plot"
+    );
+}
+
+#[test]
 fn help_lists_simulate_and_allan() {
     let o = iemd(&["--help"]);
     assert!(o.status.success());

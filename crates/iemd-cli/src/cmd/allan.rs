@@ -249,15 +249,31 @@ impl Figure for AllanFigure<'_> {
             .draw()?;
 
         // Slope guide lines through the first axis's curve: -1 through its first
-        // point, -1/2 through the N reading, 0 at the minimum, +1/2 through the K
-        // reading, +1 through its last point.
+        // fitted point, -1/2 through the N reading, 0 at the minimum, +1/2 through
+        // the K reading, +1 through its last point.
         let r0 = &reports[0];
         let a0 = &r0.allan;
         let grey = RGBColor(150, 150, 150);
         let line = |slope: f64, tau: f64, dev: f64| move |t: f64| dev * (t / tau).powf(slope);
         let mut guides: Vec<(f64, f64, f64, &str)> = Vec::new();
-        if let (Some(&t), Some(&d)) = (a0.tau.first(), a0.adev.first()) {
-            guides.push((-1.0, t, d, "-1 (Q)"));
+        let from = r0.coefficients.from_tau_s;
+        if let Some(j) = a0.tau.iter().position(|&t| t >= from) {
+            guides.push((-1.0, a0.tau[j], a0.adev[j], "-1 (Q)"));
+        }
+        // Where the fit starts past a band-limited start of the curve (a sensor
+        // that low-passes its output on chip), a line marks where.
+        if a0.tau.first().is_some_and(|&t| from > t) && from > x0 && from < x1 {
+            chart.draw_series(DashedLineSeries::new(
+                vec![(from, y0), (from, y1)],
+                3,
+                3,
+                grey.stroke_width(1),
+            ))?;
+            chart.draw_series(std::iter::once(Text::new(
+                format!("fit from {from} s"),
+                (from * 1.05, y1 / 1.6),
+                ("sans-serif", 13).into_font().color(&grey),
+            )))?;
         }
         if let Some(n) = r0.readings.n_deg_per_sqrt_h {
             guides.push((-0.5, 1.0, n / 60.0, "-1/2 (N)"));
