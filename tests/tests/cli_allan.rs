@@ -2,7 +2,7 @@
 //! Tests on recordings skip, saying so, when `../shared/data/` is absent.
 
 mod common;
-use common::{data, iemd, read_csv, stderr};
+use common::{column_csv, data, iemd, read_csv, stderr};
 
 use std::fs;
 
@@ -321,11 +321,7 @@ fn allan_of_a_low_passed_sensor_fits_past_the_filter_and_says_where() {
         .collect();
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("low.csv");
-    let mut text = String::from("gyro_x\n");
-    for v in &low {
-        text.push_str(&format!("{v}\n"));
-    }
-    fs::write(&csv, text).unwrap();
+    fs::write(&csv, column_csv("gyro_x", &low)).unwrap();
     let svg = dir.path().join("low.svg");
     let o = iemd(&[
         "allan",

@@ -3,7 +3,7 @@
 //! and every subcommand on every real recording and on bad files.
 
 mod common;
-use common::{data, iemd, iemd_bin, iemd_with_stdin, read_csv, stderr};
+use common::{column_csv, data, iemd, iemd_bin, iemd_with_stdin, read_csv, stderr};
 
 use std::fs;
 use std::io::Write;
@@ -418,10 +418,7 @@ fn denoise_and_allan_pipe_through_standard_input_and_output() {
     let x: Vec<f64> = (0..n)
         .map(|i| (i as f64 * 0.05).sin() + 0.3 * (i as f64 * 1.7).sin())
         .collect();
-    let mut text = String::from("gx\n");
-    for v in &x {
-        text.push_str(&format!("{v}\n"));
-    }
+    let text = column_csv("gx", &x);
     let pipe = |args: &[&str]| {
         let o = iemd_with_stdin(args, text.as_bytes());
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));

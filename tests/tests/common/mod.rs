@@ -75,6 +75,15 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     (names, cols)
 }
 
+/// The text of a one-column CSV: the header `name`, then a value a line.
+pub fn column_csv(name: &str, values: &[f64]) -> String {
+    let mut text = format!("{name}\n");
+    for v in values {
+        text.push_str(&format!("{v}\n"));
+    }
+    text
+}
+
 /// A recording simulated by `iemd simulate ARGS -o DIR/NAME`; its path.
 pub fn simulated(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
     let path = dir.join(name);
