@@ -20,10 +20,13 @@
 //! - A headerless file with a single line of several numbers (one axis written
 //!   as one row) is read as one column, one sample per field.
 //!
-//! - The input is read as a stream, one record at a time: only the chosen
-//!   columns and the time column are kept, as f64 (8 bytes per sample and
-//!   column), never the whole text. Cost O(N) time; memory 8 N bytes per column
-//!   kept (up to twice that while a column's vector grows during the read).
+//! - Only the chosen columns and the time column are kept, as f64 (8 bytes
+//!   per sample and column), never the whole text. Cost O(N) time; memory 8 N
+//!   bytes per column kept (up to twice that while a column's vector grows
+//!   during the read). A regular CSV or TSV file is parsed in blocks of 4 MiB
+//!   cut at lines' ends, side by side on the thread pool (at most two batches
+//!   of 2 blocks per thread in memory); other inputs one record at a time
+//!   (see `read_table_in_blocks`). Both give the same values and messages.
 //! - [`RowReader`] gives the rows one at a time, each as soon as its line has
 //!   arrived (`iemd stream`), by the same rules and with the same messages,
 //!   except that a headerless line of several numbers is always one row.
@@ -224,7 +227,8 @@ fn delimiter(place: &Place, first: &str) -> Delim {
 /// Records of a table, each with its 1-based line number, read as a stream:
 /// only the current record is held, never the whole text.
 enum Records {
-    Csv(csv::Reader<Box<dyn Read>>),
+    /// A CSV reader and the number of lines of the input before its first.
+    Csv(csv::Reader<Box<dyn Read>>, u64),
     Whitespace {
         input: Box<dyn BufRead>,
         line: u64,
@@ -234,6 +238,11 @@ enum Records {
 
 impl Records {
     fn new(input: Box<dyn Read>, delim: Delim) -> Self {
+        Records::starting_at(input, delim, 1)
+    }
+
+    /// Records of `input`, whose first line is line `first_line` of the table.
+    fn starting_at(input: Box<dyn Read>, delim: Delim, first_line: u64) -> Self {
         match delim {
             Delim::Byte(b) => Records::Csv(
                 csv::ReaderBuilder::new()
@@ -246,10 +255,11 @@ impl Records {
                     // builds a new record for every row, which under `perf`
                     // was half the time of `iemd allan` on 1e7 rows.
                     .from_reader(input),
+                first_line - 1,
             ),
             Delim::Whitespace => Records::Whitespace {
                 input: Box::new(BufReader::new(input)),
-                line: 0,
+                line: first_line - 1,
                 buf: String::new(),
             },
         }
@@ -258,13 +268,13 @@ impl Records {
     /// Reads the next record into `rec`; returns its line, or None at the end.
     fn next(&mut self, rec: &mut StringRecord, name: &str) -> Result<Option<u64>> {
         match self {
-            Records::Csv(r) => match r.read_record(rec) {
-                Ok(true) => Ok(Some(rec.position().map_or(0, |p| p.line()))),
+            Records::Csv(r, before) => match r.read_record(rec) {
+                Ok(true) => Ok(Some(rec.position().map_or(0, |p| p.line()) + *before)),
                 Ok(false) => Ok(None),
                 Err(e) => {
                     let line = e
                         .position()
-                        .map_or(String::new(), |p| format!(" line {}:", p.line()));
+                        .map_or(String::new(), |p| format!(" line {}:", p.line() + *before));
                     let what = match e.kind() {
                         csv::ErrorKind::Utf8 { .. } => "not UTF-8 text".to_string(),
                         _ => e.to_string(),
@@ -364,7 +374,175 @@ fn resolve(spec: &ColumnSpec, names: &[String], source: &str) -> Result<usize> {
 
 /// Reads the requested columns of a table (see the module doc for the rules).
 pub fn read_table(place: &Place, req: &Request) -> Result<Table> {
-    read_from(place, open(place)?, req)
+    read_table_in_blocks(place, req, FIRST_BLOCK, BLOCK)
+}
+
+/// Bytes read before the blocks are parsed in parallel (at least: reads end
+/// at a line's end), and the size of each block.
+const FIRST_BLOCK: usize = 1 << 20;
+const BLOCK: usize = 4 << 20;
+
+/// [`read_table`] with the sizes of the first block and of the blocks after
+/// it. A regular, uncompressed CSV or TSV file whose first block holds a data
+/// row after the header is parsed block by block, the blocks of a batch (2
+/// per thread) side by side on the thread pool while the next batch is read,
+/// with the same values and messages as the one-record-at-a-time reader. A
+/// block is cut at a line's end, and a newline ends a record only outside
+/// quotes, so a file with a `"` anywhere is read again from the start one
+/// record at a time, as are standard input, `.gz` files, pipes and text
+/// separated by spaces. Cost: the same work as one record at a time, spread
+/// over the threads; the one-record reader's work is the CSV reader's and
+/// the float parsing, both per row. Measured on 2 cores, five runs each,
+/// `iemd allan -q -c gyro_x` of a simulated 1e7-row file
+/// (`time,truth_x,gyro_x`, 168 MB): 0.69-0.81 s against 0.96-1.05 s one
+/// record at a time (the whole process, Allan deviation included); of
+/// 3 columns of 1e7 rows (328 MB): 1.57-1.72 s against 2.23-2.30 s, peak
+/// memory 634 MB against 774 MB. A hand-written splitter of lines without
+/// quotes, tried in the CSV reader's place, was 7% faster (0.77 s against
+/// 0.82 s), too little for a parser of our own.
+fn read_table_in_blocks(place: &Place, req: &Request, first: usize, block: usize) -> Result<Table> {
+    let Place::File(path) = place else {
+        return read_from(place, open(place)?, req);
+    };
+    let size = std::fs::metadata(path)
+        .ok()
+        .filter(|m| m.is_file())
+        .map(|m| m.len());
+    let gz = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+    let (Some(size), false) = (size, gz) else {
+        return read_from(place, open(place)?, req);
+    };
+    let source = place.name();
+    let file =
+        File::open(path).map_err(|e| CliError::input(format!("{source}: cannot open: {e}")))?;
+    // Its own reader (not `open`'s boxed one): it is read on the pool.
+    let mut input = BufReader::new(file);
+    let head = read_block(&mut input, first, &source)?;
+    let more = !input
+        .fill_buf()
+        .map_err(|e| CliError::input(format!("{source}: cannot read: {e}")))?
+        .is_empty();
+    let whole = |head: Vec<u8>, input: BufReader<File>| {
+        read_from(place, Box::new(io::Cursor::new(head).chain(input)), req)
+    };
+    if !more || head.contains(&b'"') {
+        return whole(head, input);
+    }
+    let (_, first_data) = read_prefix(&mut io::Cursor::new(&head[..]), &source)?;
+    let Delim::Byte(delim) = delimiter(place, &first_data) else {
+        return whole(head, input);
+    };
+    // Where the head holds no data row after the header (or ends in a bad
+    // one), the one-record reader gives the answer, or the error, for the
+    // whole file.
+    let Ok(Head {
+        mut records,
+        mut rec,
+        names,
+        has_header,
+        first,
+    }) = read_head(place, Box::new(io::Cursor::new(head.clone())), req)
+    else {
+        return whole(head, input);
+    };
+    let mut pending = vec![first];
+    if !has_header && names.len() > 1 {
+        // Whether the table is a single row is known only after a second one.
+        match records.next(&mut rec, &source)? {
+            Some(line) => pending.push((line, rec.clone())),
+            None => return whole(head, input),
+        }
+    }
+    let mut parser = RowParser::new(names, pending[0].0, req, &source)?;
+    let mut rows = Rows::new(parser.picked.len());
+    rows.take_all(&mut parser, &mut records, &mut rec, &pending, &source)?;
+    // The rows to come, from the head's bytes per row: one allocation of the
+    // columns instead of a doubling (and a copy) every so often.
+    let expected = (size as f64 / head.len() as f64 * rows.cols[0].len() as f64 * 1.05) as usize;
+    rows.cols
+        .iter_mut()
+        .for_each(|c| c.reserve(expected.saturating_sub(c.len())));
+    if parser.time.is_some() {
+        rows.time.reserve(expected.saturating_sub(rows.time.len()));
+    }
+
+    let per_batch = 2 * rayon::current_num_threads();
+    let mut lines_before = newlines(&head);
+    drop(head);
+    // A batch: blocks and the line each starts at; None where a block holds a quote.
+    type Batch = Option<Vec<(Vec<u8>, u64)>>;
+    let mut read_batch = |input: &mut BufReader<File>| -> Result<Batch> {
+        let mut batch = Vec::with_capacity(per_batch);
+        while batch.len() < per_batch {
+            let b = read_block(input, block, &source)?;
+            if b.is_empty() {
+                break;
+            }
+            if b.contains(&b'"') {
+                return Ok(None);
+            }
+            batch.push((b, lines_before + 1));
+            lines_before += newlines(&batch.last().unwrap().0);
+        }
+        Ok(Some(batch))
+    };
+    let parse_batch = |batch: Vec<(Vec<u8>, u64)>, parser: &RowParser| {
+        use rayon::prelude::*;
+        batch
+            .into_par_iter()
+            .map(|(b, first_line)| {
+                let mut p = parser.clone();
+                p.prev_time = None;
+                p.repeats = 0;
+                let mut rows = Rows::new(p.picked.len());
+                let input = Box::new(io::Cursor::new(b));
+                let mut records = Records::starting_at(input, Delim::Byte(delim), first_line);
+                let got =
+                    rows.take_all(&mut p, &mut records, &mut StringRecord::new(), &[], &source);
+                (rows, p.repeats, got)
+            })
+            .collect::<Vec<_>>()
+    };
+    let mut next = read_batch(&mut input)?;
+    loop {
+        let Some(batch) = next else {
+            // A quoted field may hold a newline: read the whole file again.
+            return read_from(place, open(place)?, req);
+        };
+        if batch.is_empty() {
+            break;
+        }
+        let (parsed, following) =
+            rayon::join(|| parse_batch(batch, &parser), || read_batch(&mut input));
+        for (block_rows, repeats, got) in parsed {
+            rows.append(block_rows, &mut parser, repeats, &source)?;
+            got?;
+        }
+        next = following?;
+    }
+    finish_table(&source, parser, rows, req)
+}
+
+/// The number of lines that end in `bytes`.
+fn newlines(bytes: &[u8]) -> u64 {
+    bytes.iter().filter(|&&b| b == b'\n').count() as u64
+}
+
+/// At least `at_least` bytes of `input` (fewer only at its end), up to the end
+/// of a line.
+fn read_block(input: &mut dyn BufRead, at_least: usize, source: &str) -> Result<Vec<u8>> {
+    let cannot = |e: io::Error| CliError::input(format!("{source}: cannot read: {e}"));
+    let mut b = Vec::with_capacity(at_least + 256);
+    input
+        .take(at_least as u64)
+        .read_to_end(&mut b)
+        .map_err(cannot)?;
+    if !b.ends_with(b"\n") {
+        input.read_until(b'\n', &mut b).map_err(cannot)?;
+    }
+    Ok(b)
 }
 
 /// Parses a table already read as text: what [`read_table`] does after
@@ -512,6 +690,7 @@ fn single_row(source: &str, row: &StringRecord, line: u64, req: &Request) -> Res
 /// Which fields of a record are read, and how: the requested columns, the
 /// time column (checked to never go backwards) and the width every record
 /// must have.
+#[derive(Clone)]
 struct RowParser {
     names: Vec<String>,
     width_line: u64,
@@ -585,19 +764,108 @@ impl RowParser {
             return Ok(None);
         };
         let t = parse_field(&r[c], source, line, c, &names[c])?;
-        if let Some(prev) = self.prev_time {
+        self.follow(line, t, source)?;
+        Ok(Some(t))
+    }
+
+    /// Checks that time `t` of line `line` does not go back from the time
+    /// before it, and counts a repeat.
+    fn follow(&mut self, line: u64, t: f64, source: &str) -> Result<()> {
+        if let (Some(prev), Some(c)) = (self.prev_time, self.time) {
             if t < prev {
                 return Err(CliError::input(format!(
                     "{source}: line {line}, column {} ({:?}): time goes backwards: {t} after {prev}",
                     c + 1,
-                    names[c]
+                    self.names[c]
                 )));
             }
             // Loggers sometimes write a sample twice; that is reported, not refused.
             self.repeats += (t == prev) as usize;
         }
         self.prev_time = Some(t);
-        Ok(Some(t))
+        Ok(())
+    }
+}
+
+/// The rows of a table as they are read: the requested columns and the time.
+struct Rows {
+    cols: Vec<Vec<f64>>,
+    time: Vec<f64>,
+    /// The line and time of the first row, where there is a time column.
+    first: Option<(u64, f64)>,
+}
+
+impl Rows {
+    fn new(width: usize) -> Self {
+        Rows {
+            cols: vec![Vec::new(); width],
+            time: Vec::new(),
+            first: None,
+        }
+    }
+
+    /// Parses and keeps the `pending` records, then the rest of `records`.
+    fn take_all(
+        &mut self,
+        parser: &mut RowParser,
+        records: &mut Records,
+        rec: &mut StringRecord,
+        pending: &[(u64, StringRecord)],
+        source: &str,
+    ) -> Result<()> {
+        let mut row = vec![0.0; self.cols.len()];
+        for (line, r) in pending {
+            self.push(parser, *line, r, &mut row, source)?;
+        }
+        while let Some(line) = records.next(rec, source)? {
+            self.push(parser, line, rec, &mut row, source)?;
+        }
+        Ok(())
+    }
+
+    /// Parses and keeps record `r` of line `line`; `row` is scratch space.
+    fn push(
+        &mut self,
+        parser: &mut RowParser,
+        line: u64,
+        r: &StringRecord,
+        row: &mut [f64],
+        source: &str,
+    ) -> Result<()> {
+        let t = parser.parse(line, r, row, source)?;
+        self.cols
+            .iter_mut()
+            .zip(&*row)
+            .for_each(|(c, &v)| c.push(v));
+        if let Some(t) = t {
+            if self.time.is_empty() {
+                self.first = Some((line, t));
+            }
+            self.time.push(t);
+        }
+        Ok(())
+    }
+
+    /// Appends the rows of the block that follows; `parser` has parsed every
+    /// row so far and checks the block's first time against its last.
+    fn append(
+        &mut self,
+        block: Rows,
+        parser: &mut RowParser,
+        repeats: usize,
+        source: &str,
+    ) -> Result<()> {
+        if let Some((line, t)) = block.first {
+            parser.follow(line, t, source)?;
+            parser.prev_time = block.time.last().copied();
+            parser.repeats += repeats;
+        }
+        self.cols
+            .iter_mut()
+            .zip(&block.cols)
+            .for_each(|(c, b)| c.extend_from_slice(b));
+        self.time.extend_from_slice(&block.time);
+        Ok(())
     }
 }
 
@@ -611,22 +879,16 @@ fn read_rows(
     req: &Request,
 ) -> Result<Table> {
     let mut parser = RowParser::new(names, pending[0].0, req, source)?;
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); parser.picked.len()];
-    let mut time: Vec<f64> = Vec::new();
-    let mut row = vec![0.0; cols.len()];
-    let mut take = |line: u64, r: &StringRecord| -> Result<()> {
-        let t = parser.parse(line, r, &mut row, source)?;
-        cols.iter_mut().zip(&row).for_each(|(c, &v)| c.push(v));
-        time.extend(t);
-        Ok(())
-    };
-    for (line, r) in pending {
-        take(*line, r)?;
-    }
-    while let Some(line) = records.next(rec, source)? {
-        take(line, rec)?;
-    }
+    let mut rows = Rows::new(parser.picked.len());
+    rows.take_all(&mut parser, records, rec, pending, source)?;
+    finish_table(source, parser, rows, req)
+}
 
+/// The table of the rows read by `parser`.
+fn finish_table(source: &str, parser: RowParser, rows: Rows, req: &Request) -> Result<Table> {
+    let Rows {
+        mut cols, mut time, ..
+    } = rows;
     // A vector grown by doubling holds up to twice its length; the columns
     // live through the whole computation, so give the slack back.
     cols.iter_mut().for_each(Vec::shrink_to_fit);
@@ -637,8 +899,13 @@ fn read_rows(
         name: names[c].clone(),
         values: time,
     });
-    let (fs, fs_source) = rate(req.fs, time.as_ref(), source)?;
-    let time_jitter = time.as_ref().map_or(0.0, |t| jitter(&t.values));
+    // The median step, found once for the rate and the jitter.
+    let steps = time
+        .as_ref()
+        .filter(|t| t.values.len() >= 2)
+        .map(|t| (t, median_dt(&t.values)));
+    let (fs, fs_source) = rate_of_steps(req.fs, steps, source)?;
+    let time_jitter = steps.map_or(0.0, |(t, med)| jitter(&t.values, med));
     Ok(Table {
         source: source.to_string(),
         columns: parser
@@ -736,6 +1003,19 @@ impl RowReader {
 
 /// The sampling rate: `--fs`, else 1 / median(dt) of the time column, else the default.
 pub fn rate(fs: Option<f64>, time: Option<&Column>, source: &str) -> Result<(f64, FsSource)> {
+    let steps = time
+        .filter(|t| t.values.len() >= 2)
+        .map(|t| (t, median_dt(&t.values)));
+    rate_of_steps(fs, steps, source)
+}
+
+/// [`rate`], given the time column with its median step where it has two
+/// times or more.
+fn rate_of_steps(
+    fs: Option<f64>,
+    time: Option<(&Column, f64)>,
+    source: &str,
+) -> Result<(f64, FsSource)> {
     if let Some(fs) = fs {
         if !(fs.is_finite() && fs > 0.0) {
             return Err(CliError::input(format!(
@@ -745,8 +1025,8 @@ pub fn rate(fs: Option<f64>, time: Option<&Column>, source: &str) -> Result<(f64
         return Ok((fs, FsSource::Option));
     }
     match time {
-        Some(t) if t.values.len() >= 2 => {
-            let fs = 1.0 / median_dt(&t.values);
+        Some((t, median_dt)) => {
+            let fs = 1.0 / median_dt;
             if fs.is_finite() && fs > 0.0 {
                 Ok((fs, FsSource::TimeColumn))
             } else {
@@ -768,11 +1048,11 @@ fn median_dt(t: &[f64]) -> f64 {
 }
 
 /// Largest relative deviation of a time step from the median step.
-fn jitter(t: &[f64]) -> f64 {
+/// `med` is the median step.
+fn jitter(t: &[f64], med: f64) -> f64 {
     if t.len() < 3 {
         return 0.0;
     }
-    let med = median_dt(t);
     t.windows(2)
         .map(|w| ((w[1] - w[0]) - med).abs() / med)
         .fold(0.0, f64::max)
@@ -1145,6 +1425,152 @@ mod tests {
     fn single_row_is_one_column() {
         let t = read("r.txt", "1 2 3 4 5\n", &Request::default()).unwrap();
         assert_eq!(t.columns[0].values, vec![1.0, 2.0, 3.0, 4.0, 5.0]);
+    }
+
+    /// Reads `text` as file `name` block by block, with blocks of many
+    /// sizes (down to a line each), and one record at a time: the same
+    /// table, or the same error.
+    fn same_in_blocks(name: &str, text: &[u8], req: &Request) -> Result<Table> {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        let place = Place::File(p);
+        let whole = read_from(&place, open(&place).unwrap(), req);
+        for (first, block) in [(1, 1), (8, 3), (20, 7), (64, 16), (FIRST_BLOCK, BLOCK)] {
+            let got = read_table_in_blocks(&place, req, first, block);
+            match (&whole, &got) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(a.columns.len(), b.columns.len());
+                    for (x, y) in a.columns.iter().zip(&b.columns) {
+                        assert_eq!(x.name, y.name);
+                        assert_eq!(
+                            x.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                            y.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                            "blocks of {block} bytes"
+                        );
+                    }
+                    let times =
+                        |t: &Table| t.time.as_ref().map(|c| (c.name.clone(), c.values.clone()));
+                    assert_eq!(times(a), times(b));
+                    assert_eq!((a.fs, a.fs_source), (b.fs, b.fs_source));
+                    assert_eq!(a.time_jitter.to_bits(), b.time_jitter.to_bits());
+                    assert_eq!(a.time_repeats, b.time_repeats, "blocks of {block} bytes");
+                }
+                (Err(a), Err(b)) => {
+                    assert_eq!(a.to_string(), b.to_string(), "blocks of {block} bytes")
+                }
+                _ => panic!(
+                    "blocks of {block} bytes: {:?} against {:?}",
+                    whole.as_ref().err(),
+                    got.as_ref().err()
+                ),
+            }
+        }
+        whole
+    }
+
+    #[test]
+    fn blocks_read_the_same_table_as_one_record_at_a_time() {
+        let mut text = String::from("# logged by a test\n\ntime,gx,gy\n");
+        for i in 0..300 {
+            // A repeated time every 37 rows, comments and blank lines between rows.
+            let t = (i - (i % 37 == 5) as i32) as f64 * 0.01;
+            text += &format!("{t},{},{}\n", (i as f64 * 0.37).sin(), i);
+            if i % 53 == 0 {
+                text += "# a note\n";
+            }
+            if i % 71 == 0 {
+                text += "\n";
+            }
+        }
+        let t = same_in_blocks("a.csv", text.as_bytes(), &Request::default()).unwrap();
+        assert_eq!(t.columns[0].values.len(), 300);
+        assert_eq!(t.time_repeats, 8);
+        let req = Request {
+            columns: vec![ColumnSpec::parse("gy"), ColumnSpec::parse("2")],
+            ..Request::default()
+        };
+        let t = same_in_blocks("a.csv", text.as_bytes(), &req).unwrap();
+        assert_eq!(t.columns[0].values[299], 299.0);
+        // Windows line ends, a tab-separated file, no header.
+        same_in_blocks(
+            "b.csv",
+            text.replace('\n', "\r\n").as_bytes(),
+            &Request::default(),
+        )
+        .unwrap();
+        same_in_blocks(
+            "c.tsv",
+            text.replace(',', "\t").as_bytes(),
+            &Request::default(),
+        )
+        .unwrap();
+        let headerless: String = (0..200).map(|i| format!("{i},{}\n", i * 2)).collect();
+        let t = same_in_blocks("d.csv", headerless.as_bytes(), &Request::default()).unwrap();
+        assert_eq!(t.columns[0].name, "column_1");
+        // A quoted field holding a newline far from the start: the whole
+        // file is read again.
+        let quoted = format!("{headerless}5,\"a\nb\"\n6,7\n");
+        let t = same_in_blocks("e.csv", quoted.as_bytes(), &Request::default()).unwrap();
+        assert_eq!(t.columns[0].values[200..], [5.0, 6.0]);
+        // Missing values where they are allowed.
+        let gappy: String = text
+            .lines()
+            .enumerate()
+            .map(|(k, l)| match l.split(',').collect::<Vec<_>>()[..] {
+                [t, _, i] if k % 10 == 5 => format!("{t},,{i}\n"),
+                _ => format!("{l}\n"),
+            })
+            .collect();
+        let req = Request {
+            allow_missing: true,
+            ..Request::default()
+        };
+        let t = same_in_blocks("f.csv", gappy.as_bytes(), &req).unwrap();
+        assert!(t.columns[0].values.iter().any(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn blocks_give_the_same_errors_at_the_same_lines() {
+        let rows: Vec<String> = (0..400)
+            .map(|i| format!("{},{}", i as f64 * 0.01, i))
+            .collect();
+        let table = |rows: &[String]| format!("time,gx\n{}\n", rows.join("\n")).into_bytes();
+        let mut bad = rows.clone();
+        bad[350] = "3.5,x".into();
+        let e = same_in_blocks("a.csv", &table(&bad), &Request::default()).unwrap_err();
+        assert!(e.to_string().contains("line 352, column 2"), "{e}");
+        let mut back = rows.clone();
+        back[300] = "2.5,1".into();
+        let e = same_in_blocks("b.csv", &table(&back), &Request::default()).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("line 302, column 1 (\"time\"): time goes backwards"),
+            "{e}"
+        );
+        let mut short = rows.clone();
+        short[380] = "3.8".into();
+        let e = same_in_blocks("c.csv", &table(&short), &Request::default()).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("line 382: 1 fields, but line 2 has 2"),
+            "{e}"
+        );
+        // Two faults: the first is named, whatever the blocks.
+        let mut two = back.clone();
+        two[390] = "3.9,y".into();
+        two[200] = "2.0,z".into();
+        let e = same_in_blocks("d.csv", &table(&two), &Request::default()).unwrap_err();
+        assert!(e.to_string().contains("line 202"), "{e}");
+        let mut bytes = table(&rows);
+        let at = bytes.len() - 20;
+        bytes[at] = 0xff;
+        let e = same_in_blocks("e.csv", &bytes, &Request::default()).unwrap_err();
+        assert!(e.to_string().contains("not UTF-8 text"), "{e}");
+        // A header and nothing after it but comments; comments only.
+        let e = same_in_blocks("f.csv", b"time,gx\n# a\n# b\n", &Request::default()).unwrap_err();
+        assert!(e.to_string().contains("no data rows follow"), "{e}");
+        same_in_blocks("g.csv", b"# a\n\n# b\n", &Request::default()).unwrap_err();
     }
 
     #[test]
