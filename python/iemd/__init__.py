@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from typing import Any, Literal
 
 import numpy as np
@@ -343,6 +344,15 @@ class IemdResult:
     drift_variance : float or None
         With ``noise=``: the drift variance the model predicts a tracking
         estimate can follow over the record (input unit squared).
+    noise_whiteness : float or None
+        Schemes "emd" and "iemd": how white the noise of the record's
+        stillest stretches is at the sample scale (1 for white noise,
+        0.56-0.58 behind a gyro's on-chip low-pass at fs/5); None when the
+        record is too short to tell (under about 10,000 samples).
+    warnings : list of str
+        What to know about this result; :func:`denoise` and :func:`iemd`
+        also issue each as a ``UserWarning`` (today: blind denoising of
+        band-limited noise, whose level the record alone reads too low).
     report : dict
         All of the above (and per-IMF sifting diagnostics) as plain data,
         the same as the CLI's ``--json`` report per axis.
@@ -374,6 +384,8 @@ class IemdResult:
         self.noise_estimates: dict[str, Any] | None = report["noise_estimates"]
         self.drift_variance: float | None = report["drift_variance"]
         self.gaps_filled: list[dict[str, int]] = list(report.get("gaps_filled", []))
+        self.noise_whiteness: float | None = report.get("noise_whiteness")
+        self.warnings: list[str] = list(report.get("warnings", []))
 
     def __repr__(self) -> str:
         return (f"IemdResult(scheme={self.scheme!r}, n={self.denoised.size}, "
@@ -424,6 +436,10 @@ def _denoise_rows(x: ArrayLike, fs: Any, scheme: Any, axis: Any, options: dict[s
     results = [IemdResult(d.astype(dtype, copy=False), imfs.astype(dtype, copy=False),
                           res.astype(dtype, copy=False), json.loads(rep))
                for d, imfs, res, rep in out]
+    for k, r in enumerate(results):
+        for w in r.warnings:
+            where = f"axis {k}: " if len(results) > 1 else ""
+            warnings.warn(f"{func}(): {where}{w}", UserWarning, stacklevel=3)
     return results, a, dtype
 
 

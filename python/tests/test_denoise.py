@@ -230,3 +230,64 @@ def test_acf_variance_matches_statsmodels() -> None:
     r = iemd.iemd(x, fs=FS, scheme="paper")
     want = [acf(imf, nlags=imf.size - 1, fft=True)[1:].var() for imf in r.imfs]
     np.testing.assert_allclose(r.acf_variance, want, rtol=1e-9, atol=1e-15)
+
+
+def _low_passed_swing(fc: float | None, seed: int = 4) -> np.ndarray:
+    """10 min of an 8 deg/s swing at 100 Hz in white noise of sd 0.3, the noise
+    through scipy's 2nd-order Butterworth low-pass at fc Hz (a gyro's on-chip
+    filter) when fc is given."""
+    from scipy.signal import butter, lfilter
+
+    n = 60000
+    e = np.random.default_rng(seed).normal(0.0, 0.3, n + 200)
+    if fc is not None:
+        b, a = butter(2, fc / (FS / 2))
+        e = lfilter(b, a, e)
+    return swing(n)[1] + e[200:]
+
+
+def test_band_limited_noise_is_measured_and_warned_of_blind() -> None:
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # white noise: no warning at all
+        r = iemd.iemd(_low_passed_swing(None), fs=FS)
+    assert 0.95 < r.noise_whiteness < 1.05 and r.warnings == []
+    x = _low_passed_swing(20.0)
+    with pytest.warns(UserWarning, match="band-limited") as caught:
+        r = iemd.iemd(x, fs=FS)
+    assert len(caught) == 1 and r.noise_whiteness < 0.65
+    assert r.report["warnings"] == r.warnings and "noise model" in r.warnings[0]
+    # 2-D input: one warning per axis, naming it.
+    with pytest.warns(UserWarning, match="axis 1: ") as caught:
+        iemd.denoise(np.column_stack([_low_passed_swing(None), x]), fs=FS)
+    assert len(caught) == 1
+    # The filter's corner sets the figure: fs/2.5 is nearer white than fs/5.
+    with pytest.warns(UserWarning):
+        r40 = iemd.iemd(_low_passed_swing(40.0), fs=FS)
+    assert r.noise_whiteness < r40.noise_whiteness < 0.9
+    # With the sensor's own model (of a static record through the same filter), no warning.
+    static = _low_passed_swing(20.0, seed=5) - swing(60000)[1]
+    model = iemd.noise_coefficients(static, FS)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = iemd.iemd(x, fs=FS, noise=model)
+    assert r.warnings == [] and r.noise_whiteness < 0.65
+
+
+def test_real_static_noise_reads_as_white() -> None:
+    x = np.loadtxt(data_file("fast-foav/gyro2_x.txt")).ravel()[:200000]
+    r = iemd.iemd(x - x.mean(), fs=FS)
+    assert 0.97 < r.noise_whiteness < 1.03 and r.warnings == []
+
+
+def test_cli_warns_of_band_limited_noise_naming_the_column(tmp_path) -> None:
+    p = tmp_path / "low.csv"
+    np.savetxt(p, np.column_stack([np.arange(60000) / FS, _low_passed_swing(20.0)]),
+               delimiter=",", header="time,gz", comments="", fmt="%.6f")
+    out = subprocess.run([str(iemd_cli()), "denoise", str(p), "-o", str(tmp_path / "o.csv")],
+                         capture_output=True, text=True, check=True)
+    assert "column gz: the noise of the record's stillest stretches is band-limited" in out.stderr
+    quiet = subprocess.run([str(iemd_cli()), "-q", "denoise", str(p), "-o", str(tmp_path / "q.csv")],
+                           capture_output=True, text=True, check=True)
+    assert quiet.stderr == ""

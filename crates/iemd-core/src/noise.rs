@@ -95,6 +95,59 @@ pub fn quantile(v: &mut [f64]) -> f64 {
     *v.select_nth_unstable_by(i, f64::total_cmp).1
 }
 
+/// Below this whiteness ([`still_whiteness`]) the noise is band-limited.
+/// Measured on the records of `benches/quality.py` (3 seeds, `3dm-10a` and
+/// `consumer`): every record of white simulated noise or of the real
+/// fast-foav noise 0.988-1.011, those through a 2nd-order low-pass at fs/5
+/// 0.561-0.582; on a swing in white noise through scipy's 2nd-order
+/// Butterworth at fs/5, fs/3.3 and fs/2.5: 0.57, 0.72 and 0.87; on 200,000
+/// samples of fast-foav's static record, 1.00-1.01.
+pub const BAND_LIMITED_WHITENESS: f64 = 0.9;
+
+/// Fewest windows [`still_whiteness`] reads.
+pub const MIN_STILL_WINDOWS: usize = 16;
+
+/// How white the noise of a record's stillest stretches is at the sample
+/// scale: in the [`QUANTILE`] of [`WINDOW`]-sample windows of least IMF_1
+/// RMS (the `still_windows` level's), r = sum (D^3 x)^2 / sum (D^2 x)^2 /
+/// (10/3), D the first difference taken within each window of the record x.
+/// White noise of any level gives 1 (E (D^3 x)^2 = 20 sigma^2, E (D^2 x)^2 =
+/// 6 sigma^2), slow motion adds nothing measurable to either difference,
+/// and noise that a low-pass filter (a gyro's on-chip filter) has taken from
+/// the finest scale gives less. None with fewer than [`MIN_STILL_WINDOWS`]
+/// windows to read (or no difference at all). `imf1` is x's first IMF.
+/// Cost O(N) and a selection.
+///
+/// Why the stillest windows: over a whole record, motion that fills the
+/// finest scale lowers the ratio as a filter does (0.50-0.57 over the
+/// Gait-Tracking walks with white noise added; a 10 Hz oscillation over two
+/// thirds of a record takes it below 0.5 while the still third reads 1,
+/// `denoise::tests`). The walks (4,135-7,033 samples), the imucal turns and
+/// stills and the Fusion stills (412-741) are too short for 16 windows.
+pub fn still_whiteness(x: &[f64], imf1: &[f64]) -> Option<f64> {
+    let levels = window_levels(imf1);
+    let k = (levels.len() as f64 * QUANTILE) as usize;
+    if k < MIN_STILL_WINDOWS || x.len() < levels.len() * WINDOW {
+        return None;
+    }
+    let mut order: Vec<usize> = (0..levels.len()).collect();
+    order.select_nth_unstable_by(k - 1, |&a, &b| levels[a].total_cmp(&levels[b]));
+    // In window order, so the sums do not depend on the selection's order.
+    let mut chosen = order[..k].to_vec();
+    chosen.sort_unstable();
+    let (mut d2, mut d3) = (0.0, 0.0);
+    for w in chosen {
+        let v = &x[w * WINDOW..(w + 1) * WINDOW];
+        for t in 3..WINDOW {
+            let s2 = v[t] - 2.0 * v[t - 1] + v[t - 2];
+            let s3 = v[t] - 3.0 * v[t - 1] + 3.0 * v[t - 2] - v[t - 3];
+            d2 += s2 * s2;
+            d3 += s3 * s3;
+        }
+    }
+    (d2 > 0.0).then(|| d3 / d2 / (10.0 / 3.0))
+}
+
 fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
     let mut sums: Vec<f64> = Vec::new();
     let mut counts: Vec<usize> = Vec::new();

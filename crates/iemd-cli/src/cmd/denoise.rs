@@ -196,6 +196,11 @@ pub fn run(args: Args) -> Result<()> {
         plot::write(p, &figure(&table, &results))?;
     }
     progress.finish();
+    for (c, r) in table.columns.iter().zip(&results) {
+        for w in &r.report.warnings {
+            crate::progress::warn(&format!("{}: column {}: {w}", table.source, c.name));
+        }
+    }
     Ok(())
 }
 

@@ -239,6 +239,19 @@ pub struct Report {
     /// Runs of non-finite input samples filled by interpolation before
     /// denoising (`denoise.fill_gaps`; empty when there were none).
     pub gaps_filled: Vec<Gap>,
+    /// Schemes `emd`, `iemd`: how white the noise of the record's stillest
+    /// stretches is at the sample scale, 1 for white noise
+    /// ([`crate::noise::still_whiteness`]); None when the record has too few
+    /// windows to tell.
+    #[serde(default)]
+    pub noise_whiteness: Option<f64>,
+    /// What the user should know about this result, one sentence each (the
+    /// CLI prints them, Python issues them as warnings). Today one: blind,
+    /// noise whose whiteness is below
+    /// [`crate::noise::BAND_LIMITED_WHITENESS`] (a gyro's on-chip low-pass),
+    /// which the record-level estimates, taken as white, read too low.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 /// Denoises one axis sampled at `fs` Hz.
@@ -560,6 +573,8 @@ fn denoise_checked(
         noise_sigma: None,
         noise_level: None,
         noise_estimates: None,
+        noise_whiteness: None,
+        warnings: Vec::new(),
         drift_variance: None,
         candidates: Vec::new(),
         chosen: None,
@@ -617,6 +632,14 @@ fn denoise_checked(
                 report.noise_level = Some(NoiseLevel { sigma, source });
             }
             let y = r.y;
+            if !d.imfs.is_empty() {
+                report.noise_whiteness = crate::noise::still_whiteness(x, &d.imfs.get(0)?);
+            }
+            if let (Some(w), None) = (report.noise_whiteness, levels.noise_model)
+                && w < crate::noise::BAND_LIMITED_WHITENESS
+            {
+                report.warnings.push(band_limited_warning(w));
+            }
             report.noise_estimates = Some(levels);
             y
         }
@@ -632,6 +655,17 @@ fn denoise_checked(
         residue,
         report,
     })
+}
+
+/// The warning for blind denoising of band-limited noise (whiteness `w`).
+fn band_limited_warning(w: f64) -> String {
+    format!(
+        "the noise of the record's stillest stretches is band-limited (whiteness {w:.2}, white \
+         noise 1; a gyro's on-chip low-pass filter?): without a noise model its level is read too \
+         low and the result is noisier than it need be; give the noise model of a static \
+         recording of this sensor at the same settings (`iemd allan --json`, then `--noise` / \
+         `noise=`)"
+    )
 }
 
 /// What a scheme computes without the decomposition of the record, beside it.

@@ -960,3 +960,77 @@ fn gates_of_one_transform_give_each_its_own_output() {
         }
     });
 }
+
+#[test]
+fn band_limited_noise_is_reported_and_warned_of_only_blind() {
+    let (n, fs) = (60_000, 100.0);
+    let swing: Vec<f64> = (0..n)
+        .map(|t| 10.0 * (2.0 * PI * 0.4 * t as f64 / fs).sin())
+        .collect();
+    let white = noise(n + 200, 31, 0.3);
+    let report = |x: &[f64], cfg: &Config| denoise(x, fs, cfg).unwrap().report;
+    let plain: Vec<f64> = swing.iter().zip(&white).map(|(s, e)| s + e).collect();
+    let r = report(&plain, &Config::default());
+    let w = r.noise_whiteness.unwrap();
+    assert!((0.92..1.05).contains(&w), "white noise: {w}");
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    // A 2nd-order low-pass at fs/5 on chip: reported, and warned of blind.
+    let low = crate::allan::tests::low_pass(&white, 20.0, fs)[200..].to_vec();
+    let filtered: Vec<f64> = swing.iter().zip(&low).map(|(s, e)| s + e).collect();
+    let r = report(&filtered, &Config::default());
+    let w = r.noise_whiteness.unwrap();
+    assert!(w < 0.7, "low-passed noise: {w}");
+    assert_eq!(r.warnings.len(), 1);
+    assert!(
+        r.warnings[0].contains("band-limited (whiteness"),
+        "{}",
+        r.warnings[0]
+    );
+    // With the sensor's own model there is nothing to warn of.
+    let own = crate::allan::noise_coefficients(&low, fs, &crate::allan::TauSet::Octave)
+        .unwrap()
+        .coefficients;
+    let m = NoiseModel {
+        n_deg_per_sqrt_h: own.n_deg_per_sqrt_h.unwrap(),
+        ..model_3dm()
+    };
+    let r = report(&filtered, &with_model(m));
+    assert!(r.noise_whiteness.unwrap() < 0.7);
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    // Too few windows to tell: no figure, no warning.
+    let r = report(&filtered[..6000], &Config::default());
+    assert_eq!(r.noise_whiteness, None);
+    assert!(r.warnings.is_empty());
+}
+
+#[test]
+fn whiteness_is_read_where_the_record_is_still() {
+    // A still third, then a 10 Hz oscillation that fills the fine scales
+    // as a walk's heel strikes do: over the whole record the difference
+    // ratio is far below white noise's, in the still windows it is not.
+    let (n, fs) = (60_000, 100.0);
+    let e = noise(n, 32, 0.3);
+    let x: Vec<f64> = (0..n)
+        .map(|t| {
+            let moving = if t > n / 3 {
+                10.0 * (2.0 * PI * 10.0 * t as f64 / fs).sin()
+            } else {
+                0.0
+            };
+            moving + e[t]
+        })
+        .collect();
+    let d = |k: usize| -> f64 {
+        let mut v = x.clone();
+        for _ in 0..k {
+            v = v.windows(2).map(|w| w[1] - w[0]).collect();
+        }
+        v.iter().map(|a| a * a).sum::<f64>()
+    };
+    let whole = d(3) / d(2) / (10.0 / 3.0);
+    assert!(whole < 0.5, "whole record {whole}");
+    let r = denoise(&x, fs, &Config::default()).unwrap().report;
+    let w = r.noise_whiteness.unwrap();
+    assert!((0.92..1.05).contains(&w), "still windows {w}");
+    assert!(r.warnings.is_empty());
+}
