@@ -128,6 +128,7 @@ import os
 import sys
 import time
 import traceback
+import warnings
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 from typing import Callable
@@ -144,6 +145,10 @@ try:
     from iemd import _iemd
 except ImportError:
     sys.exit("quality.py: the iemd package is not installed (run `pip install .` at the repository root)")
+
+# The band-limited-noise warning is the report's (`noise_whiteness`): on the dlpf cases it is
+# expected, and a line per record would bury the tables.
+warnings.filterwarnings("ignore", message=r".*band-limited", category=UserWarning)
 
 if not os.path.isfile(os.path.join(PEERS_DIR, "baselines.py")):
     sys.exit(f"quality.py: the outside baselines are missing: {os.path.join(PEERS_DIR, 'baselines.py')}")

@@ -340,19 +340,22 @@ class IemdResult:
         "still_windows", "noise_model" or "noise_model_white".
     noise_estimates : dict or None
         Every white level estimated ("imf1_median", "still_windows",
-        "noise_model").
+        "noise_model", and "still_band": blind, with band-limited noise,
+        the level of the band below the filter, to which the first two are
+        raised).
     drift_variance : float or None
         With ``noise=``: the drift variance the model predicts a tracking
         estimate can follow over the record (input unit squared).
     noise_whiteness : float or None
         Schemes "emd" and "iemd": how white the noise of the record's
         stillest stretches is at the sample scale (1 for white noise,
-        0.56-0.58 behind a gyro's on-chip low-pass at fs/5); None when the
+        0.51-0.53 behind a gyro's on-chip low-pass at fs/5); None when the
         record is too short to tell (under about 10,000 samples).
     warnings : list of str
         What to know about this result; :func:`denoise` and :func:`iemd`
         also issue each as a ``UserWarning`` (today: blind denoising of
-        band-limited noise, whose level the record alone reads too low).
+        band-limited noise, whose level is then read from the band below the
+        filter; a noise model does better still).
     report : dict
         All of the above (and per-IMF sifting diagnostics) as plain data,
         the same as the CLI's ``--json`` report per axis.

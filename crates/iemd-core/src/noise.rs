@@ -98,18 +98,19 @@ pub fn quantile(v: &mut [f64]) -> f64 {
 /// Below this whiteness ([`still_whiteness`]) the noise is band-limited.
 /// Measured on the records of `benches/quality.py` (3 seeds, `3dm-10a` and
 /// `consumer`): every record of white simulated noise or of the real
-/// fast-foav noise 0.988-1.011, those through a 2nd-order low-pass at fs/5
-/// 0.561-0.582; on a swing in white noise through scipy's 2nd-order
-/// Butterworth at fs/5, fs/3.3 and fs/2.5: 0.57, 0.72 and 0.87; on 200,000
-/// samples of fast-foav's static record, 1.00-1.01.
+/// fast-foav noise 0.960-1.012 (the lowest on rate steps), those through a
+/// 2nd-order low-pass at fs/5 0.506-0.530; on a swing in white noise through
+/// scipy's 2nd-order Butterworth at fs/2.5, fs/3.3, fs/5 and fs/10: 0.85,
+/// 0.68, 0.51-0.53 and 0.35-0.36; on 100,000-sample stretches of fast-foav's
+/// static record, 0.996-0.999.
 pub const BAND_LIMITED_WHITENESS: f64 = 0.9;
 
 /// Fewest windows [`still_whiteness`] reads.
 pub const MIN_STILL_WINDOWS: usize = 16;
 
 /// How white the noise of a record's stillest stretches is at the sample
-/// scale: in the [`QUANTILE`] of [`WINDOW`]-sample windows of least IMF_1
-/// RMS (the `still_windows` level's), r = sum (D^3 x)^2 / sum (D^2 x)^2 /
+/// scale: in its stillest windows (the [`QUANTILE`] of [`WINDOW`]-sample
+/// windows whose neighbours have the least IMF_1 RMS), r = sum (D^3 x)^2 / sum (D^2 x)^2 /
 /// (10/3), D the first difference taken within each window of the record x.
 /// White noise of any level gives 1 (E (D^3 x)^2 = 20 sigma^2, E (D^2 x)^2 =
 /// 6 sigma^2), slow motion adds nothing measurable to either difference,
@@ -125,18 +126,8 @@ pub const MIN_STILL_WINDOWS: usize = 16;
 /// `denoise::tests`). The walks (4,135-7,033 samples), the imucal turns and
 /// stills and the Fusion stills (412-741) are too short for 16 windows.
 pub fn still_whiteness(x: &[f64], imf1: &[f64]) -> Option<f64> {
-    let levels = window_levels(imf1);
-    let k = (levels.len() as f64 * QUANTILE) as usize;
-    if k < MIN_STILL_WINDOWS || x.len() < levels.len() * WINDOW {
-        return None;
-    }
-    let mut order: Vec<usize> = (0..levels.len()).collect();
-    order.select_nth_unstable_by(k - 1, |&a, &b| levels[a].total_cmp(&levels[b]));
-    // In window order, so the sums do not depend on the selection's order.
-    let mut chosen = order[..k].to_vec();
-    chosen.sort_unstable();
     let (mut d2, mut d3) = (0.0, 0.0);
-    for w in chosen {
+    for w in stillest_windows(x, imf1)? {
         let v = &x[w * WINDOW..(w + 1) * WINDOW];
         for t in 3..WINDOW {
             let s2 = v[t] - 2.0 * v[t - 1] + v[t - 2];
@@ -146,6 +137,98 @@ pub fn still_whiteness(x: &[f64], imf1: &[f64]) -> Option<f64> {
         }
     }
     (d2 > 0.0).then(|| d3 / d2 / (10.0 / 3.0))
+}
+
+/// The stillest [`WINDOW`]-sample windows: the [`QUANTILE`] of them whose
+/// neighbours' IMF_1 RMS (the larger of the window before and the one after;
+/// the one there is at an end) is least, in window order; None with fewer
+/// than [`MIN_STILL_WINDOWS`] of them. The neighbours, not the window itself:
+/// motion lasts over neighbouring windows, the noise of one window is nearly
+/// independent of theirs, so what is read in the chosen windows is not
+/// biased by their choice (chosen by their own IMF_1, the windows of a
+/// 20 Hz low-passed noise gave its band level 15% low).
+fn stillest_windows(x: &[f64], imf1: &[f64]) -> Option<Vec<usize>> {
+    let levels = window_levels(imf1);
+    let m = levels.len();
+    let k = (m as f64 * QUANTILE) as usize;
+    if k < MIN_STILL_WINDOWS || x.len() < m * WINDOW {
+        return None;
+    }
+    let around: Vec<f64> = (0..m)
+        .map(|w| {
+            let before = if w > 0 { levels[w - 1] } else { 0.0 };
+            let after = levels.get(w + 1).copied().unwrap_or(0.0);
+            before.max(after)
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..m).collect();
+    order.select_nth_unstable_by(k - 1, |&a, &b| {
+        around[a].total_cmp(&around[b]).then(a.cmp(&b))
+    });
+    // In window order, so the sums do not depend on the selection's order.
+    let mut chosen = order[..k].to_vec();
+    chosen.sort_unstable();
+    Some(chosen)
+}
+
+/// Bins of the 63-point first differences' spectrum that
+/// [`still_band_level`] reads: 3/63 to 5/63 cycles per sample (4.8-7.9 Hz at
+/// 100 Hz).
+pub const BAND_BINS: std::ops::RangeInclusive<usize> = 3..=5;
+
+/// The white level (per-sample standard deviation) of the band below an
+/// on-chip low-pass: the noise density of the stillest windows (as
+/// [`still_whiteness`] chooses them) at [`BAND_BINS`], as sigma. In each window the
+/// first differences d (63 of them) are Hann-tapered (w) and
+/// P_k = |sum_t w_t d_t e^{-i theta_k t}|^2, theta_k = 2 pi k / 63; for white
+/// noise of variance sigma^2, E P_k = sigma^2 sum_s |w_{s-1} e^{i theta_k} -
+/// w_s|^2 (w = 0 outside 0..63), so P_k over that sum is an unbiased estimate
+/// of sigma^2, and for coloured noise of the density near theta_k. The
+/// level is the square root of its mean over the windows and bins. Why the
+/// differences: they take a slow motion's power down by (2 sin(pi f / fs))^2
+/// (6e-4 for a 0.4 Hz swing at 100 Hz), so the taper's leakage from it
+/// stays well under the noise at these bins. Why these bins: above the
+/// leakage of a slow motion and below a low-pass at fs/10 (where a 2nd-order
+/// Butterworth keeps 72% of the density at the top bin). None with fewer
+/// than [`MIN_STILL_WINDOWS`] windows. Cost O(N) and a selection.
+pub fn still_band_level(x: &[f64], imf1: &[f64]) -> Option<f64> {
+    const L: usize = WINDOW - 1;
+    let w: Vec<f64> = (0..L)
+        .map(|t| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (t as f64 + 0.5) / L as f64).cos())
+        .collect();
+    let bins: Vec<(f64, f64, f64)> = BAND_BINS
+        .map(|k| {
+            let th = 2.0 * std::f64::consts::PI * k as f64 / L as f64;
+            // sum_s |w_{s-1} e^{i th} - w_s|^2 over s = 0..=L.
+            let norm: f64 = (0..=L)
+                .map(|s| {
+                    let prev = if s > 0 { w[s - 1] } else { 0.0 };
+                    let cur = if s < L { w[s] } else { 0.0 };
+                    prev * prev + cur * cur - 2.0 * prev * cur * th.cos()
+                })
+                .sum();
+            (th.cos(), th.sin(), norm)
+        })
+        .collect();
+    let chosen = stillest_windows(x, imf1)?;
+    let mut sum = 0.0;
+    for &win in &chosen {
+        let v = &x[win * WINDOW..(win + 1) * WINDOW];
+        for &(c, s, norm) in &bins {
+            // e^{-i theta t} by rotation.
+            let (mut er, mut ei) = (1.0, 0.0);
+            let (mut re, mut im) = (0.0, 0.0);
+            for t in 0..L {
+                let d = w[t] * (v[t + 1] - v[t]);
+                re += d * er;
+                im += d * ei;
+                (er, ei) = (er * c + ei * s, ei * c - er * s);
+            }
+            sum += (re * re + im * im) / norm;
+        }
+    }
+    let mean = sum / (chosen.len() * bins.len()) as f64;
+    (mean > 0.0).then(|| mean.sqrt())
 }
 
 fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
@@ -211,6 +294,34 @@ pub fn sigma_from_imf1(imf1: &[f64], cal: &Calibration) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_band_level_is_the_density_below_a_low_pass_and_ignores_slow_motion() {
+        let n = 60_000;
+        let mut g = Gaussian::new(41, 0, 0);
+        let e: Vec<f64> = (0..n + 200).map(|_| 0.3 * g.next()).collect();
+        let imf1 = |x: &[f64]| decompose(x, &EmdConfig::default()).unwrap().imfs.remove(0);
+        let white = &e[200..];
+        let b = still_band_level(white, &imf1(white)).unwrap();
+        assert!((b / 0.3 - 1.0).abs() < 0.08, "white {b}");
+        // A 2nd-order low-pass at fs/5 with unit gain: the band below it
+        // keeps the density 0.3^2, though IMF_1's band lost most of it.
+        let low = crate::allan::tests::low_pass(&e, 20.0, 100.0)[200..].to_vec();
+        let b = still_band_level(&low, &imf1(&low)).unwrap();
+        assert!((b / 0.3 - 1.0).abs() < 0.1, "low-passed {b}");
+        // A 10 deg/s swing at 0.4 Hz adds nothing to it.
+        let swung: Vec<f64> = low
+            .iter()
+            .enumerate()
+            .map(|(t, v)| v + 10.0 * (2.0 * std::f64::consts::PI * 0.4 * t as f64 / 100.0).sin())
+            .collect();
+        let s = still_band_level(&swung, &imf1(&swung)).unwrap();
+        assert!((s / b - 1.0).abs() < 0.03, "swing {s} against {b}");
+        assert_eq!(
+            still_band_level(&white[..6000], &imf1(&white[..6000])),
+            None
+        );
+    }
 
     #[test]
     fn calibration_recovers_the_noise_level_of_white_noise() {

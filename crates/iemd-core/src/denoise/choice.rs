@@ -1163,18 +1163,19 @@ fn cross_validate(
         return Ok(Vec::new());
     }
     let (x, fs, model) = (inp.x, inp.fs, inp.model);
+    let band = inp.levels.still_band.is_some();
     let (r1, r2) = match &h.folds {
         Some([f1, f2]) => {
             let (r1, r2) = crate::parallel::join(
-                || fold_errors(f1, fs / 2.0, cands, cfg, model, plans, true),
-                || fold_errors(f2, fs / 2.0, cands, cfg, model, plans, true),
+                || fold_errors(f1, fs / 2.0, cands, cfg, model, plans, true, band),
+                || fold_errors(f2, fs / 2.0, cands, cfg, model, plans, true, band),
             );
             (r1?, r2?)
         }
         None => {
             let one = |which: usize| -> Result<Vec<Shares>, Error> {
                 let f = fold(x, which, fs, cfg, model, lean)?;
-                fold_errors(&f, fs / 2.0, cands, cfg, model, &Plans::new(), false)
+                fold_errors(&f, fs / 2.0, cands, cfg, model, &Plans::new(), false, band)
             };
             (one(0)?, one(1)?)
         }
@@ -1195,7 +1196,10 @@ fn cross_validate(
 
 /// Sums of squared prediction errors of each candidate fitted on the fold's
 /// half (at `fs` Hz) and shifted onto its test half, over each of
-/// [`CV_BLOCKS`] consecutive blocks of the test half.
+/// [`CV_BLOCKS`] consecutive blocks of the test half; `band_limited`: the
+/// record's noise is band-limited and blind, so the half's levels are raised
+/// as the record's were.
+#[allow(clippy::too_many_arguments)]
 fn fold_errors(
     f: &Fold,
     fs: f64,
@@ -1204,13 +1208,20 @@ fn fold_errors(
     model: Option<&NoiseModel>,
     plans: &Plans,
     share: bool,
+    band_limited: bool,
 ) -> Result<Vec<Shares>, Error> {
+    // Band-limited noise, blind: the half's levels are raised as the
+    // record's were, from its own samples (its band's density per sample).
+    let mut levels = f.levels.clone();
+    if band_limited && !f.d.imfs.is_empty() {
+        super::level::raise_to_band(&mut levels, &f.train, &f.d.imfs.get(0)?);
+    }
     let inp = Inputs {
         x: &f.train,
         fs,
         d: &f.d,
         cal: &f.cal,
-        levels: &f.levels,
+        levels: &levels,
         model,
         ar: None,
     };

@@ -18,6 +18,29 @@
 //!   `noise_model_white`: the same sigma without it (drift is kept, as a
 //!   blind estimate keeps it); then no level is read from the record.
 //!
+//! Band-limited noise (a gyro's on-chip low-pass): IMF_1's band (fs/4 to
+//! fs/2) then holds less noise than the band below the filter, so both
+//! record levels read low (0.146 for a sensor of 0.3 behind a 2nd-order
+//! low-pass at fs/5), and every candidate leaves noise in. Without a model,
+//! where the stillest windows' whiteness ([`crate::noise::still_whiteness`])
+//! is below [`crate::noise::BAND_LIMITED_WHITENESS`], both are raised to at
+//! least the density of the band below the filter
+//! ([`crate::noise::still_band_level`], `still_band`; the halves of the
+//! cross-validation likewise, each from its own samples): the gates then
+//! take the filter's band as the noise it is, and above it, where the
+//! density is overstated, a gate passes nothing a motion below the filter
+//! needs. Measured on `benches/quality.py`'s low-passed records (3 seeds,
+//! blind, against the best peer, a 5 Hz Butterworth low-pass): `3dm-10a`
+//! static, swing and drive 1.338, 1.394, 1.344 -> 0.597, 0.752, 0.727,
+//! `consumer` 1.073, 1.096, 1.074 -> 0.951, 0.950, 0.959; no other record
+//! changed (every other record's whiteness is 0.96 or more). A noise model
+//! does better still there (0.337, 0.744, 0.531): it knows the drift too.
+//! On a 10 deg/s swing in white noise of 0.3 through scipy's 2nd-order
+//! Butterworth at 40, 30 and 20 Hz (2 seeds) the blind estimate is that
+//! given the true white level, 0.047-0.050 deg/s (a 5 Hz low-pass:
+//! 0.088-0.090); at 10 Hz, where the band's top bin is past the corner,
+//! 0.050-0.062 against 0.047-0.050.
+//!
 //! With a model both model sources become candidates; without one both
 //! record levels do, and the
 //! cross-validation decides: an over-estimated level over-smooths, which the
@@ -65,6 +88,12 @@ pub struct NoiseEstimates {
     pub still_windows: f64,
     /// From the noise model, when there is one.
     pub noise_model: Option<f64>,
+    /// Blind, band-limited noise ([`crate::noise::still_whiteness`] below
+    /// [`crate::noise::BAND_LIMITED_WHITENESS`]): the level of the band
+    /// below the filter ([`crate::noise::still_band_level`]), to which the
+    /// two record levels above have been raised.
+    #[serde(default)]
+    pub still_band: Option<f64>,
 }
 
 impl NoiseEstimates {
@@ -105,6 +134,18 @@ pub fn estimates(
         imf1_median,
         still_windows,
         noise_model: model.map(|m| m.white_sigma(fs)),
+        still_band: None,
+    }
+}
+
+/// Band-limited noise without a model: the record levels raised to at least
+/// the level of the band below the filter (module doc), read from `x` and
+/// its first IMF `imf1`.
+pub fn raise_to_band(levels: &mut NoiseEstimates, x: &[f64], imf1: &[f64]) {
+    if let Some(b) = crate::noise::still_band_level(x, imf1) {
+        levels.still_band = Some(b);
+        levels.imf1_median = levels.imf1_median.max(b);
+        levels.still_windows = levels.still_windows.max(b);
     }
 }
 

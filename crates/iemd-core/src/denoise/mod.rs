@@ -313,7 +313,8 @@ pub fn candidate_outputs(
     let t0 = Instant::now();
     let (d, _) = decompose_and_screen(x, cfg, lean, &plans)?;
     let t1 = Instant::now();
-    let (cal, levels) = record_levels(&d, cfg, model.as_ref(), fs)?;
+    let (cal, mut levels) = record_levels(&d, cfg, model.as_ref(), fs)?;
+    band_limited_levels(x, &d, &mut levels)?;
     let t2 = Instant::now();
     let mut out = vec![
         (
@@ -448,11 +449,32 @@ fn record_levels(
             imf1_median: 0.0,
             still_windows: 0.0,
             noise_model: model.map(|m| m.white_sigma(fs)),
+            still_band: None,
         };
         return Ok((cal, levels));
     }
     let levels = level::estimates(&d.imfs.get(0)?, &cal, model, fs);
     Ok((cal, levels))
+}
+
+/// The whiteness of the record's noise ([`crate::noise::still_whiteness`]);
+/// without a model, below [`crate::noise::BAND_LIMITED_WHITENESS`], the
+/// record levels are raised to the band below the filter
+/// ([`level::raise_to_band`]).
+fn band_limited_levels(
+    x: &[f64],
+    d: &StoredDecomposition,
+    levels: &mut NoiseEstimates,
+) -> Result<Option<f64>, Error> {
+    if d.imfs.is_empty() {
+        return Ok(None);
+    }
+    let imf1 = d.imfs.get(0)?;
+    let w = crate::noise::still_whiteness(x, &imf1);
+    if levels.noise_model.is_none() && w.is_some_and(|w| w < crate::noise::BAND_LIMITED_WHITENESS) {
+        level::raise_to_band(levels, x, &imf1);
+    }
+    Ok(w)
 }
 
 /// The record's white level for the model check (module doc): the largest
@@ -596,7 +618,8 @@ fn denoise_checked(
                 Side::Halves(h, ar) => (Some(h), ar),
                 _ => (None, None),
             };
-            let (cal, levels) = record_levels(&d, cfg, model, fs)?;
+            let (cal, mut levels) = record_levels(&d, cfg, model, fs)?;
+            report.noise_whiteness = band_limited_levels(x, &d, &mut levels)?;
             check_model(x, &levels, axis)?;
             let inp = choice::Inputs {
                 x,
@@ -632,13 +655,12 @@ fn denoise_checked(
                 report.noise_level = Some(NoiseLevel { sigma, source });
             }
             let y = r.y;
-            if !d.imfs.is_empty() {
-                report.noise_whiteness = crate::noise::still_whiteness(x, &d.imfs.get(0)?);
-            }
             if let (Some(w), None) = (report.noise_whiteness, levels.noise_model)
                 && w < crate::noise::BAND_LIMITED_WHITENESS
             {
-                report.warnings.push(band_limited_warning(w));
+                report
+                    .warnings
+                    .push(band_limited_warning(w, levels.still_band));
             }
             report.noise_estimates = Some(levels);
             y
@@ -657,14 +679,22 @@ fn denoise_checked(
     })
 }
 
-/// The warning for blind denoising of band-limited noise (whiteness `w`).
-fn band_limited_warning(w: f64) -> String {
+/// The warning for blind denoising of band-limited noise (whiteness `w`,
+/// the band's level `band` when it could be read).
+fn band_limited_warning(w: f64, band: Option<f64>) -> String {
+    let level = match band {
+        Some(b) => {
+            format!("its white level is read from the band below the filter ({b:.4} per sample)")
+        }
+        None => {
+            "its white level is read from the finest scale, where the filter took noise out".into()
+        }
+    };
     format!(
         "the noise of the record's stillest stretches is band-limited (whiteness {w:.2}, white \
-         noise 1; a gyro's on-chip low-pass filter?): without a noise model its level is read too \
-         low and the result is noisier than it need be; give the noise model of a static \
+         noise 1; a gyro's on-chip low-pass filter?): {level}; the noise model of a static \
          recording of this sensor at the same settings (`iemd allan --json`, then `--noise` / \
-         `noise=`)"
+         `noise=`) does better still"
     )
 }
 

@@ -986,6 +986,16 @@ fn band_limited_noise_is_reported_and_warned_of_only_blind() {
         "{}",
         r.warnings[0]
     );
+    // Its level is read from the band below the filter (0.3 there), not from
+    // IMF_1's (about half of it), and the estimate is the better for it.
+    let levels = r.noise_estimates.as_ref().unwrap();
+    let band = levels.still_band.unwrap();
+    assert!((band / 0.3 - 1.0).abs() < 0.1, "band level {band}");
+    assert!(levels.imf1_median >= band && levels.still_windows >= band);
+    let y = denoise(&filtered, fs, &Config::default()).unwrap().denoised;
+    let raw = rmse(&filtered, &swing);
+    let got = rmse(&y, &swing);
+    assert!(got < 0.5 * raw, "{got} against raw {raw}");
     // With the sensor's own model there is nothing to warn of.
     let own = crate::allan::noise_coefficients(&low, fs, &crate::allan::TauSet::Octave)
         .unwrap()
