@@ -355,7 +355,7 @@ class IemdResult:
         What to know about this result; :func:`denoise` and :func:`iemd`
         also issue each as a ``UserWarning`` (today: blind denoising of
         band-limited noise, whose level is then read from the band below the
-        filter; a noise model does better still).
+        filter; a noise model can do better).
     report : dict
         All of the above (and per-IMF sifting diagnostics) as plain data,
         the same as the CLI's ``--json`` report per axis.

@@ -172,25 +172,34 @@ fn stillest_windows(x: &[f64], imf1: &[f64]) -> Option<Vec<usize>> {
 }
 
 /// Bins of the 63-point first differences' spectrum that
-/// [`still_band_level`] reads: 3/63 to 5/63 cycles per sample (4.8-7.9 Hz at
-/// 100 Hz).
-pub const BAND_BINS: std::ops::RangeInclusive<usize> = 3..=5;
+/// [`still_band_level`] reads: 2/63 to 8/63 cycles per sample (3.2-12.7 Hz
+/// at 100 Hz).
+pub const BAND_BINS: std::ops::RangeInclusive<usize> = 2..=8;
 
 /// The white level (per-sample standard deviation) of the band below an
-/// on-chip low-pass: the noise density of the stillest windows (as
-/// [`still_whiteness`] chooses them) at [`BAND_BINS`], as sigma. In each window the
-/// first differences d (63 of them) are Hann-tapered (w) and
+/// on-chip low-pass: the least noise density over [`BAND_BINS`] of the
+/// stillest windows (as [`still_whiteness`] chooses them), as sigma. In
+/// each window the first differences d (63 of them) are Hann-tapered (w) and
 /// P_k = |sum_t w_t d_t e^{-i theta_k t}|^2, theta_k = 2 pi k / 63; for white
 /// noise of variance sigma^2, E P_k = sigma^2 sum_s |w_{s-1} e^{i theta_k} -
-/// w_s|^2 (w = 0 outside 0..63), so P_k over that sum is an unbiased estimate
-/// of sigma^2, and for coloured noise of the density near theta_k. The
-/// level is the square root of its mean over the windows and bins. Why the
-/// differences: they take a slow motion's power down by (2 sin(pi f / fs))^2
-/// (6e-4 for a 0.4 Hz swing at 100 Hz), so the taper's leakage from it
-/// stays well under the noise at these bins. Why these bins: above the
-/// leakage of a slow motion and below a low-pass at fs/10 (where a 2nd-order
-/// Butterworth keeps 72% of the density at the top bin). None with fewer
-/// than [`MIN_STILL_WINDOWS`] windows. Cost O(N) and a selection.
+/// w_s|^2 (w = 0 outside 0..63), so P_k over that sum, averaged over the
+/// windows, is an unbiased estimate of sigma^2, and for coloured noise of
+/// the density near theta_k.
+///
+/// Why the least over the bins: below the filter's corner the noise density
+/// is flat, and motion only adds to it. A persistent motion in that band
+/// (a vibration, a hand's tremor) is in every window, the stillest too; it
+/// raises the bins it covers, and the mean over them took a 5 deg/s tone at
+/// 6 Hz in white noise of 0.3 for noise of 11.7, the denoised record 2.6
+/// times worse than the raw one (a 1 deg/s tremor at 6-12 Hz: 2.2, 3.2
+/// times). The taper's main lobe spans 4 bins, so over 7 bins a tone leaves
+/// some untouched. The least of 7 means is biased low by about a standard
+/// error of one (3-5% at 10 minutes at 100 Hz), and where the filter's
+/// corner is below the top bin it reads the density past the corner: too
+/// low, the safe side. Why the differences: they take a slow motion's power
+/// down by (2 sin(pi f / fs))^2 (6e-4 for a 0.4 Hz swing at 100 Hz), so the
+/// taper's leakage from it stays under the noise at these bins. None with
+/// fewer than [`MIN_STILL_WINDOWS`] windows. Cost O(N) and a selection.
 pub fn still_band_level(x: &[f64], imf1: &[f64]) -> Option<f64> {
     const L: usize = WINDOW - 1;
     let w: Vec<f64> = (0..L)
@@ -211,10 +220,10 @@ pub fn still_band_level(x: &[f64], imf1: &[f64]) -> Option<f64> {
         })
         .collect();
     let chosen = stillest_windows(x, imf1)?;
-    let mut sum = 0.0;
+    let mut sums = vec![0.0; bins.len()];
     for &win in &chosen {
         let v = &x[win * WINDOW..(win + 1) * WINDOW];
-        for &(c, s, norm) in &bins {
+        for (sum, &(c, s, norm)) in sums.iter_mut().zip(&bins) {
             // e^{-i theta t} by rotation.
             let (mut er, mut ei) = (1.0, 0.0);
             let (mut re, mut im) = (0.0, 0.0);
@@ -224,11 +233,11 @@ pub fn still_band_level(x: &[f64], imf1: &[f64]) -> Option<f64> {
                 im += d * ei;
                 (er, ei) = (er * c + ei * s, ei * c - er * s);
             }
-            sum += (re * re + im * im) / norm;
+            *sum += (re * re + im * im) / norm;
         }
     }
-    let mean = sum / (chosen.len() * bins.len()) as f64;
-    (mean > 0.0).then(|| mean.sqrt())
+    let least = sums.iter().copied().fold(f64::INFINITY, f64::min) / chosen.len() as f64;
+    (least > 0.0 && least.is_finite()).then(|| least.sqrt())
 }
 
 fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
@@ -316,7 +325,16 @@ mod tests {
             .map(|(t, v)| v + 10.0 * (2.0 * std::f64::consts::PI * 0.4 * t as f64 / 100.0).sin())
             .collect();
         let s = still_band_level(&swung, &imf1(&swung)).unwrap();
-        assert!((s / b - 1.0).abs() < 0.03, "swing {s} against {b}");
+        assert!((s / b - 1.0).abs() < 0.05, "swing {s} against {b}");
+        // A persistent 5 deg/s vibration at 6 Hz is in every window, the
+        // stillest too: it raises the bins it covers, not the level.
+        let shaken: Vec<f64> = white
+            .iter()
+            .enumerate()
+            .map(|(t, v)| v + 5.0 * (2.0 * std::f64::consts::PI * 6.0 * t as f64 / 100.0).sin())
+            .collect();
+        let v = still_band_level(&shaken, &imf1(&shaken)).unwrap();
+        assert!((v / 0.3 - 1.0).abs() < 0.15, "vibration {v}");
         assert_eq!(
             still_band_level(&white[..6000], &imf1(&white[..6000])),
             None

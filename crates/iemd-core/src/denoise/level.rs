@@ -31,15 +31,18 @@
 //! density is overstated, a gate passes nothing a motion below the filter
 //! needs. Measured on `benches/quality.py`'s low-passed records (3 seeds,
 //! blind, against the best peer, a 5 Hz Butterworth low-pass): `3dm-10a`
-//! static, swing and drive 1.338, 1.394, 1.344 -> 0.597, 0.752, 0.727,
-//! `consumer` 1.073, 1.096, 1.074 -> 0.951, 0.950, 0.959; no other record
-//! changed (every other record's whiteness is 0.96 or more). A noise model
-//! does better still there (0.337, 0.744, 0.531): it knows the drift too.
-//! On a 10 deg/s swing in white noise of 0.3 through scipy's 2nd-order
-//! Butterworth at 40, 30 and 20 Hz (2 seeds) the blind estimate is that
-//! given the true white level, 0.047-0.050 deg/s (a 5 Hz low-pass:
-//! 0.088-0.090); at 10 Hz, where the band's top bin is past the corner,
-//! 0.050-0.062 against 0.047-0.050.
+//! static, swing and drive 1.338, 1.394, 1.344 -> 0.481, 0.805, 0.727,
+//! `consumer` 1.073, 1.096, 1.074 -> 0.937, 0.952, 0.949 (the band level
+//! 0.273-0.274 for a sensor of 0.3); no other record changed (every other
+//! record's whiteness is 0.96 or more). A noise model does better on the
+//! `3dm-10a` ones (0.337, 0.744, 0.531): it knows the drift too. On a 10 deg/s swing
+//! in white noise of 0.3 through scipy's 2nd-order Butterworth at 40, 30
+//! and 20 Hz (2 seeds): 0.047-0.069 deg/s, against 0.047-0.050 given the
+//! true white level and 0.088-0.090 for a 5 Hz low-pass; at 10 Hz, where
+//! the band's upper bins are past the corner, 0.094-0.102 (raw 0.137).
+//! A persistent vibration in the band is motion, not noise: the band level
+//! is the least over its bins (a 5 deg/s tone at 6 Hz: 0.27-0.30 against
+//! 11.7 for their mean, the denoised record 0.135 against raw 0.30).
 //!
 //! With a model both model sources become candidates; without one both
 //! record levels do, and the

@@ -694,7 +694,7 @@ fn band_limited_warning(w: f64, band: Option<f64>) -> String {
         "the noise of the record's stillest stretches is band-limited (whiteness {w:.2}, white \
          noise 1; a gyro's on-chip low-pass filter?): {level}; the noise model of a static \
          recording of this sensor at the same settings (`iemd allan --json`, then `--noise` / \
-         `noise=`) does better still"
+         `noise=`) can do better: with it the level and the drift are the sensor's"
     )
 }
 

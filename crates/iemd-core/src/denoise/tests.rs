@@ -1044,3 +1044,32 @@ fn whiteness_is_read_where_the_record_is_still() {
     assert!((0.92..1.05).contains(&w), "still windows {w}");
     assert!(r.warnings.is_empty());
 }
+
+#[test]
+fn a_vibration_in_every_window_is_motion_not_band_limited_noise() {
+    // A 5 deg/s vibration at 6 Hz throughout a swing lowers the stillest
+    // windows' whiteness below the band-limited mark; the band's level must
+    // not take it for noise (its mean over the band's bins did, and the
+    // record came out 2.6 times worse than raw).
+    let (n, fs) = (60_000, 100.0);
+    let truth: Vec<f64> = (0..n)
+        .map(|t| {
+            let s = t as f64 / fs;
+            10.0 * (2.0 * PI * 0.4 * s).sin() + 5.0 * (2.0 * PI * 6.0 * s).sin()
+        })
+        .collect();
+    let e = noise(n, 33, 0.3);
+    let x: Vec<f64> = truth.iter().zip(&e).map(|(a, b)| a + b).collect();
+    let r = denoise(&x, fs, &Config::default()).unwrap();
+    assert!(r.report.noise_whiteness.unwrap() < crate::noise::BAND_LIMITED_WHITENESS);
+    let band = r
+        .report
+        .noise_estimates
+        .as_ref()
+        .unwrap()
+        .still_band
+        .unwrap();
+    assert!(band < 0.4, "band level {band}");
+    let (got, raw) = (rmse(&r.denoised, &truth), rmse(&x, &truth));
+    assert!(got < 0.6 * raw, "{got} against raw {raw}");
+}
