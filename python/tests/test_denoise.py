@@ -232,13 +232,12 @@ def test_acf_variance_matches_statsmodels() -> None:
     np.testing.assert_allclose(r.acf_variance, want, rtol=1e-9, atol=1e-15)
 
 
-def _low_passed_swing(fc: float | None, seed: int = 4) -> np.ndarray:
-    """10 min of an 8 deg/s swing at 100 Hz in white noise of sd 0.3, the noise
-    through scipy's 2nd-order Butterworth low-pass at fc Hz (a gyro's on-chip
-    filter) when fc is given."""
+def _low_passed_swing(fc: float | None, seed: int = 4, n: int = 60000) -> np.ndarray:
+    """n samples (10 min) of an 8 deg/s swing at 100 Hz in white noise of sd 0.3,
+    the noise through scipy's 2nd-order Butterworth low-pass at fc Hz (a gyro's
+    on-chip filter) when fc is given."""
     from scipy.signal import butter, lfilter
 
-    n = 60000
     e = np.random.default_rng(seed).normal(0.0, 0.3, n + 200)
     if fc is not None:
         b, a = butter(2, fc / (FS / 2))
@@ -283,7 +282,9 @@ def test_real_static_noise_reads_as_white() -> None:
 
 def test_cli_warns_of_band_limited_noise_naming_the_column(tmp_path) -> None:
     p = tmp_path / "low.csv"
-    np.savetxt(p, np.column_stack([np.arange(60000) / FS, _low_passed_swing(20.0)]),
+    # 20,000 samples: the debug binary's time, and enough still windows to tell.
+    n = 20000
+    np.savetxt(p, np.column_stack([np.arange(n) / FS, _low_passed_swing(20.0, n=n)]),
                delimiter=",", header="time,gz", comments="", fmt="%.6f")
     out = subprocess.run([str(iemd_cli()), "denoise", str(p), "-o", str(tmp_path / "o.csv")],
                          capture_output=True, text=True, check=True)

@@ -1211,7 +1211,10 @@ fn fold_errors(
     band_limited: bool,
 ) -> Result<Vec<Shares>, Error> {
     // Band-limited noise, blind: the half's levels are raised as the
-    // record's were, from its own samples (its band's density per sample).
+    // record's were, from its own samples (its band's density per sample,
+    // which decimation changes); a half too short for the band's level
+    // (fewer than 16 still windows, records under about 20,000 samples)
+    // keeps its own levels.
     let mut levels = f.levels.clone();
     if band_limited && !f.d.imfs.is_empty() {
         super::level::raise_to_band(&mut levels, &f.train, &f.d.imfs.get(0)?);

@@ -249,7 +249,8 @@ pub struct Report {
     /// CLI prints them, Python issues them as warnings). Today one: blind,
     /// noise whose whiteness is below
     /// [`crate::noise::BAND_LIMITED_WHITENESS`] (a gyro's on-chip low-pass),
-    /// which the record-level estimates, taken as white, read too low.
+    /// whose level is then read from the band below the filter
+    /// ([`level::raise_to_band`]) and which a noise model can do better on.
     #[serde(default)]
     pub warnings: Vec<String>,
 }
