@@ -1536,32 +1536,29 @@ mod tests {
             .map(|i| format!("{},{}", i as f64 * 0.01, i))
             .collect();
         let table = |rows: &[String]| format!("time,gx\n{}\n", rows.join("\n")).into_bytes();
-        let mut bad = rows.clone();
-        bad[350] = "3.5,x".into();
-        let e = same_in_blocks("a.csv", &table(&bad), &Request::default()).unwrap_err();
-        assert!(e.to_string().contains("line 352, column 2"), "{e}");
-        let mut back = rows.clone();
-        back[300] = "2.5,1".into();
-        let e = same_in_blocks("b.csv", &table(&back), &Request::default()).unwrap_err();
+        // The message for the rows with `edits` (row index, new text) made;
+        // row i is line i + 2.
+        let error_with = |name: &str, edits: &[(usize, &str)]| {
+            let mut edited = rows.clone();
+            for &(i, text) in edits {
+                edited[i] = text.into();
+            }
+            same_in_blocks(name, &table(&edited), &Request::default())
+                .unwrap_err()
+                .to_string()
+        };
+        let e = error_with("a.csv", &[(350, "3.5,x")]);
+        assert!(e.contains("line 352, column 2"), "{e}");
+        let e = error_with("b.csv", &[(300, "2.5,1")]);
         assert!(
-            e.to_string()
-                .contains("line 302, column 1 (\"time\"): time goes backwards"),
+            e.contains("line 302, column 1 (\"time\"): time goes backwards"),
             "{e}"
         );
-        let mut short = rows.clone();
-        short[380] = "3.8".into();
-        let e = same_in_blocks("c.csv", &table(&short), &Request::default()).unwrap_err();
-        assert!(
-            e.to_string()
-                .contains("line 382: 1 fields, but line 2 has 2"),
-            "{e}"
-        );
+        let e = error_with("c.csv", &[(380, "3.8")]);
+        assert!(e.contains("line 382: 1 fields, but line 2 has 2"), "{e}");
         // Two faults: the first is named, whatever the blocks.
-        let mut two = back.clone();
-        two[390] = "3.9,y".into();
-        two[200] = "2.0,z".into();
-        let e = same_in_blocks("d.csv", &table(&two), &Request::default()).unwrap_err();
-        assert!(e.to_string().contains("line 202"), "{e}");
+        let e = error_with("d.csv", &[(300, "2.5,1"), (390, "3.9,y"), (200, "2.0,z")]);
+        assert!(e.contains("line 202"), "{e}");
         let mut bytes = table(&rows);
         let at = bytes.len() - 20;
         bytes[at] = 0xff;

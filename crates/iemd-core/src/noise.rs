@@ -105,19 +105,18 @@ pub fn quantile(v: &mut [f64]) -> f64 {
 /// static record, 0.996-0.999.
 pub const BAND_LIMITED_WHITENESS: f64 = 0.9;
 
-/// Fewest windows [`still_whiteness`] reads.
+/// Fewest windows [`stillest_windows`] chooses.
 pub const MIN_STILL_WINDOWS: usize = 16;
 
 /// How white the noise of a record's stillest stretches is at the sample
-/// scale: in its stillest windows (the [`QUANTILE`] of [`WINDOW`]-sample
-/// windows whose neighbours have the least IMF_1 RMS), r = sum (D^3 x)^2 / sum (D^2 x)^2 /
-/// (10/3), D the first difference taken within each window of the record x.
+/// scale: in its stillest windows (`windows`, from [`stillest_windows`]),
+/// r = sum (D^3 x)^2 / sum (D^2 x)^2 / (10/3), D the first difference
+/// taken within each window of the record x.
 /// White noise of any level gives 1 (E (D^3 x)^2 = 20 sigma^2, E (D^2 x)^2 =
 /// 6 sigma^2), slow motion adds nothing measurable to either difference,
 /// and noise that a low-pass filter (a gyro's on-chip filter) has taken from
-/// the finest scale gives less. None with fewer than [`MIN_STILL_WINDOWS`]
-/// windows to read (or no difference at all). `imf1` is x's first IMF.
-/// Cost O(N) and a selection.
+/// the finest scale gives less. None where no difference is nonzero. Cost
+/// O(window samples).
 ///
 /// Why the stillest windows: over a whole record, motion that fills the
 /// finest scale lowers the ratio as a filter does (0.50-0.57 over the
@@ -125,9 +124,9 @@ pub const MIN_STILL_WINDOWS: usize = 16;
 /// thirds of a record takes it below 0.5 while the still third reads 1,
 /// `denoise::tests`). The walks (4,135-7,033 samples), the imucal turns and
 /// stills and the Fusion stills (412-741) are too short for 16 windows.
-pub fn still_whiteness(x: &[f64], imf1: &[f64]) -> Option<f64> {
+pub fn still_whiteness(x: &[f64], windows: &[usize]) -> Option<f64> {
     let (mut d2, mut d3) = (0.0, 0.0);
-    for w in stillest_windows(x, imf1)? {
+    for &w in windows {
         let v = &x[w * WINDOW..(w + 1) * WINDOW];
         for t in 3..WINDOW {
             let s2 = v[t] - 2.0 * v[t - 1] + v[t - 2];
@@ -139,15 +138,17 @@ pub fn still_whiteness(x: &[f64], imf1: &[f64]) -> Option<f64> {
     (d2 > 0.0).then(|| d3 / d2 / (10.0 / 3.0))
 }
 
-/// The stillest [`WINDOW`]-sample windows: the [`QUANTILE`] of them whose
-/// neighbours' IMF_1 RMS (the larger of the window before and the one after;
-/// the one there is at an end) is least, in window order; None with fewer
-/// than [`MIN_STILL_WINDOWS`] of them. The neighbours, not the window itself:
+/// The stillest [`WINDOW`]-sample windows of a record x whose first IMF is
+/// `imf1`, by index: the [`QUANTILE`] of them whose neighbours' IMF_1 RMS
+/// (the larger of the window before and the one after; the one there is at
+/// an end) is least, in window order; None with fewer than
+/// [`MIN_STILL_WINDOWS`] of them. What [`still_whiteness`] and
+/// [`still_band_level`] read. Cost O(N) and a selection. The neighbours, not the window itself:
 /// motion lasts over neighbouring windows, the noise of one window is nearly
 /// independent of theirs, so what is read in the chosen windows is not
 /// biased by their choice (chosen by their own IMF_1, the windows of a
 /// 20 Hz low-passed noise gave its band level 15% low).
-fn stillest_windows(x: &[f64], imf1: &[f64]) -> Option<Vec<usize>> {
+pub fn stillest_windows(x: &[f64], imf1: &[f64]) -> Option<Vec<usize>> {
     let levels = window_levels(imf1);
     let m = levels.len();
     let k = (m as f64 * QUANTILE) as usize;
@@ -178,7 +179,7 @@ pub const BAND_BINS: std::ops::RangeInclusive<usize> = 2..=8;
 
 /// The white level (per-sample standard deviation) of the band below an
 /// on-chip low-pass: the least noise density over [`BAND_BINS`] of the
-/// stillest windows (as [`still_whiteness`] chooses them), as sigma. In
+/// stillest windows (`windows`, from [`stillest_windows`]), as sigma. In
 /// each window the first differences d (63 of them) are Hann-tapered (w) and
 /// P_k = |sum_t w_t d_t e^{-i theta_k t}|^2, theta_k = 2 pi k / 63; for white
 /// noise of variance sigma^2, E P_k = sigma^2 sum_s |w_{s-1} e^{i theta_k} -
@@ -198,9 +199,9 @@ pub const BAND_BINS: std::ops::RangeInclusive<usize> = 2..=8;
 /// corner is below the top bin it reads the density past the corner: too
 /// low, the safe side. Why the differences: they take a slow motion's power
 /// down by (2 sin(pi f / fs))^2 (6e-4 for a 0.4 Hz swing at 100 Hz), so the
-/// taper's leakage from it stays under the noise at these bins. None with
-/// fewer than [`MIN_STILL_WINDOWS`] windows. Cost O(N) and a selection.
-pub fn still_band_level(x: &[f64], imf1: &[f64]) -> Option<f64> {
+/// taper's leakage from it stays under the noise at these bins. None without
+/// windows or density. Cost O(window samples).
+pub fn still_band_level(x: &[f64], windows: &[usize]) -> Option<f64> {
     const L: usize = WINDOW - 1;
     let w: Vec<f64> = (0..L)
         .map(|t| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (t as f64 + 0.5) / L as f64).cos())
@@ -219,9 +220,8 @@ pub fn still_band_level(x: &[f64], imf1: &[f64]) -> Option<f64> {
             (th.cos(), th.sin(), norm)
         })
         .collect();
-    let chosen = stillest_windows(x, imf1)?;
     let mut sums = vec![0.0; bins.len()];
-    for &win in &chosen {
+    for &win in windows {
         let v = &x[win * WINDOW..(win + 1) * WINDOW];
         for (sum, &(c, s, norm)) in sums.iter_mut().zip(&bins) {
             // e^{-i theta t} by rotation.
@@ -236,7 +236,7 @@ pub fn still_band_level(x: &[f64], imf1: &[f64]) -> Option<f64> {
             *sum += (re * re + im * im) / norm;
         }
     }
-    let least = sums.iter().copied().fold(f64::INFINITY, f64::min) / chosen.len() as f64;
+    let least = sums.iter().copied().fold(f64::INFINITY, f64::min) / windows.len() as f64;
     (least > 0.0 && least.is_finite()).then(|| least.sqrt())
 }
 
@@ -309,36 +309,33 @@ mod tests {
         let n = 60_000;
         let mut g = Gaussian::new(41, 0, 0);
         let e: Vec<f64> = (0..n + 200).map(|_| 0.3 * g.next()).collect();
-        let imf1 = |x: &[f64]| decompose(x, &EmdConfig::default()).unwrap().imfs.remove(0);
+        let band = |x: &[f64]| {
+            let imf1 = decompose(x, &EmdConfig::default()).unwrap().imfs.remove(0);
+            stillest_windows(x, &imf1).and_then(|w| still_band_level(x, &w))
+        };
+        let plus_sine = |x: &[f64], amp: f64, hz: f64| -> Vec<f64> {
+            let w = 2.0 * std::f64::consts::PI * hz / 100.0;
+            x.iter()
+                .enumerate()
+                .map(|(t, v)| v + amp * (w * t as f64).sin())
+                .collect()
+        };
         let white = &e[200..];
-        let b = still_band_level(white, &imf1(white)).unwrap();
+        let b = band(white).unwrap();
         assert!((b / 0.3 - 1.0).abs() < 0.08, "white {b}");
         // A 2nd-order low-pass at fs/5 with unit gain: the band below it
         // keeps the density 0.3^2, though IMF_1's band lost most of it.
         let low = crate::allan::tests::low_pass(&e, 20.0, 100.0)[200..].to_vec();
-        let b = still_band_level(&low, &imf1(&low)).unwrap();
+        let b = band(&low).unwrap();
         assert!((b / 0.3 - 1.0).abs() < 0.1, "low-passed {b}");
         // A 10 deg/s swing at 0.4 Hz adds nothing to it.
-        let swung: Vec<f64> = low
-            .iter()
-            .enumerate()
-            .map(|(t, v)| v + 10.0 * (2.0 * std::f64::consts::PI * 0.4 * t as f64 / 100.0).sin())
-            .collect();
-        let s = still_band_level(&swung, &imf1(&swung)).unwrap();
+        let s = band(&plus_sine(&low, 10.0, 0.4)).unwrap();
         assert!((s / b - 1.0).abs() < 0.05, "swing {s} against {b}");
         // A persistent 5 deg/s vibration at 6 Hz is in every window, the
         // stillest too: it raises the bins it covers, not the level.
-        let shaken: Vec<f64> = white
-            .iter()
-            .enumerate()
-            .map(|(t, v)| v + 5.0 * (2.0 * std::f64::consts::PI * 6.0 * t as f64 / 100.0).sin())
-            .collect();
-        let v = still_band_level(&shaken, &imf1(&shaken)).unwrap();
+        let v = band(&plus_sine(white, 5.0, 6.0)).unwrap();
         assert!((v / 0.3 - 1.0).abs() < 0.15, "vibration {v}");
-        assert_eq!(
-            still_band_level(&white[..6000], &imf1(&white[..6000])),
-            None
-        );
+        assert_eq!(band(&white[..6000]), None);
     }
 
     #[test]

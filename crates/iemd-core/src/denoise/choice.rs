@@ -1216,8 +1216,11 @@ fn fold_errors(
     // (fewer than 16 still windows, records under about 20,000 samples)
     // keeps its own levels.
     let mut levels = f.levels.clone();
-    if band_limited && !f.d.imfs.is_empty() {
-        super::level::raise_to_band(&mut levels, &f.train, &f.d.imfs.get(0)?);
+    if band_limited
+        && !f.d.imfs.is_empty()
+        && let Some(w) = crate::noise::stillest_windows(&f.train, &f.d.imfs.get(0)?)
+    {
+        super::level::raise_to_band(&mut levels, &f.train, &w);
     }
     let inp = Inputs {
         x: &f.train,

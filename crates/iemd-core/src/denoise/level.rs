@@ -142,10 +142,10 @@ pub fn estimates(
 }
 
 /// Band-limited noise without a model: the record levels raised to at least
-/// the level of the band below the filter (module doc), read from `x` and
-/// its first IMF `imf1`.
-pub fn raise_to_band(levels: &mut NoiseEstimates, x: &[f64], imf1: &[f64]) {
-    if let Some(b) = crate::noise::still_band_level(x, imf1) {
+/// the level of the band below the filter (module doc), read from `x` in
+/// its stillest windows ([`crate::noise::stillest_windows`]).
+pub fn raise_to_band(levels: &mut NoiseEstimates, x: &[f64], windows: &[usize]) {
+    if let Some(b) = crate::noise::still_band_level(x, windows) {
         levels.still_band = Some(b);
         levels.imf1_median = levels.imf1_median.max(b);
         levels.still_windows = levels.still_windows.max(b);

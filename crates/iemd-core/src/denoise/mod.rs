@@ -470,10 +470,13 @@ fn band_limited_levels(
     if d.imfs.is_empty() {
         return Ok(None);
     }
-    let imf1 = d.imfs.get(0)?;
-    let w = crate::noise::still_whiteness(x, &imf1);
+    // Both figures are read in the same windows, chosen once.
+    let Some(windows) = crate::noise::stillest_windows(x, &d.imfs.get(0)?) else {
+        return Ok(None);
+    };
+    let w = crate::noise::still_whiteness(x, &windows);
     if levels.noise_model.is_none() && w.is_some_and(|w| w < crate::noise::BAND_LIMITED_WHITENESS) {
-        level::raise_to_band(levels, x, &imf1);
+        level::raise_to_band(levels, x, &windows);
     }
     Ok(w)
 }
@@ -656,12 +659,9 @@ fn denoise_checked(
                 report.noise_level = Some(NoiseLevel { sigma, source });
             }
             let y = r.y;
-            if let (Some(w), None) = (report.noise_whiteness, levels.noise_model)
-                && w < crate::noise::BAND_LIMITED_WHITENESS
-            {
-                report
-                    .warnings
-                    .push(band_limited_warning(w, levels.still_band));
+            // `still_band` is set only blind and below the mark (`band_limited_levels`).
+            if let (Some(w), Some(band)) = (report.noise_whiteness, levels.still_band) {
+                report.warnings.push(band_limited_warning(w, band));
             }
             report.noise_estimates = Some(levels);
             y
@@ -681,21 +681,14 @@ fn denoise_checked(
 }
 
 /// The warning for blind denoising of band-limited noise (whiteness `w`,
-/// the band's level `band` when it could be read).
-fn band_limited_warning(w: f64, band: Option<f64>) -> String {
-    let level = match band {
-        Some(b) => {
-            format!("its white level is read from the band below the filter ({b:.4} per sample)")
-        }
-        None => {
-            "its white level is read from the finest scale, where the filter took noise out".into()
-        }
-    };
+/// the level `band` read from the band below the filter).
+fn band_limited_warning(w: f64, band: f64) -> String {
     format!(
         "the noise of the record's stillest stretches is band-limited (whiteness {w:.2}, white \
-         noise 1; a gyro's on-chip low-pass filter?): {level}; the noise model of a static \
-         recording of this sensor at the same settings (`iemd allan --json`, then `--noise` / \
-         `noise=`) can do better: with it the level and the drift are the sensor's"
+         noise 1; a gyro's on-chip low-pass filter?): its white level is read from the band \
+         below the filter ({band:.4} per sample); the noise model of a static recording of this \
+         sensor at the same settings (`iemd allan --json`, then `--noise` / `noise=`) can do \
+         better: with it the level and the drift are the sensor's"
     )
 }
 
