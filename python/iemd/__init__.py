@@ -342,7 +342,10 @@ class IemdResult:
         Every white level estimated ("imf1_median", "still_windows",
         "noise_model", and "still_band": blind, with band-limited noise,
         the level of the band below the filter, to which the first two are
-        raised).
+        raised), and "finest_scale" and "finest_whiteness": the level and
+        whiteness of the record's second and third differences, medians
+        over 8-sample windows; where the whiteness is 0.9 or more the first
+        two levels are at most 1.5 times "finest_scale").
     drift_variance : float or None
         With ``noise=``: the drift variance the model predicts a tracking
         estimate can follow over the record (input unit squared).

@@ -240,6 +240,89 @@ pub fn still_band_level(x: &[f64], windows: &[usize]) -> Option<f64> {
     (least > 0.0 && least.is_finite()).then(|| least.sqrt())
 }
 
+/// Samples of second (and third) differences per window of [`finest_scale`].
+pub const FINE_WINDOW: usize = 8;
+
+/// Fewest windows from which [`finest_scale`] reads anything.
+pub const MIN_FINE_WINDOWS: usize = 10;
+
+/// On white Gaussian noise, the median over [`FINE_WINDOW`]-sample windows
+/// of mean((D^2 x)^2) over its expectation 6 sigma^2, and of mean((D^3
+/// x)^2) over 20 sigma^2: 0.8422 and 0.8181 (Monte Carlo, 10 runs of 4e6
+/// samples, standard errors 3e-4; `finest_scale_is_calibrated_on_white_noise`
+/// reads them back from seeded noise).
+pub const FINE_MEDIAN_D2: f64 = 0.8422;
+/// See [`FINE_MEDIAN_D2`].
+pub const FINE_MEDIAN_D3: f64 = 0.8181;
+
+/// What a record's finest scale says of its white level, read robustly
+/// ([`finest_scale`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FineScale {
+    /// sigma from the second differences: sqrt(median_w mean_w (D^2 x)^2 /
+    /// (6 [`FINE_MEDIAN_D2`])).
+    pub level: f64,
+    /// (median_w mean_w (D^3 x)^2 / median_w mean_w (D^2 x)^2) / (10/3) /
+    /// ([`FINE_MEDIAN_D3`] / [`FINE_MEDIAN_D2`]): 1 for white noise, less
+    /// where a low-pass filter took noise off the finest scale (as
+    /// [`still_whiteness`], whose sums this takes medians of).
+    pub whiteness: f64,
+}
+
+/// The white level and whiteness of a record `x` from the medians, over
+/// consecutive windows of [`FINE_WINDOW`] samples, of the mean squared second
+/// and third differences (`FineScale`). Windows whose second differences
+/// are all 0 (the record exactly constant or straight there: clipped, held,
+/// quantised) hold no noise and are left out; None with fewer than
+/// [`MIN_FINE_WINDOWS`] windows left.
+///
+/// Why: white noise of variance sigma^2 puts 6 sigma^2 into each squared
+/// second difference, and motion only adds to it, so where the finest scale
+/// is white (`whiteness` near 1) no white level can exceed `level` by much.
+/// The medians make it blind to what fills a minority of the windows: the
+/// jumps of rate steps or of a square wave (a step touches 2 second
+/// differences, 1 or 2 windows), the corners of a clipped swing, spikes;
+/// IMF_1, whose envelopes overshoot at such jumps and across stretches
+/// without extrema, can read 20-400 times the noise there (a 1 Hz square
+/// wave of 20 deg/s, a 300 deg/s swing clipped at 250, in noise of 0.3;
+/// `denoise::tests`). Motion that fills the finest scale (a walk, a tone near
+/// fs/2) raises `level`: the bound is then loose, never too low. A
+/// band-limited noise's second differences hold less than its in-band level
+/// (a 2nd-order low-pass at fs/5: 0.07 for 0.3), which `whiteness` tells
+/// (0.5 there). Cost O(N) and two selections.
+pub fn finest_scale(x: &[f64]) -> Option<FineScale> {
+    let n = x.len();
+    let windows = n.saturating_sub(3) / FINE_WINDOW;
+    if windows < MIN_FINE_WINDOWS {
+        return None;
+    }
+    let (mut m2, mut m3) = (Vec::with_capacity(windows), Vec::with_capacity(windows));
+    for w in 0..windows {
+        let (mut s2, mut s3) = (0.0, 0.0);
+        for t in w * FINE_WINDOW + 3..(w + 1) * FINE_WINDOW + 3 {
+            let d2 = x[t] - 2.0 * x[t - 1] + x[t - 2];
+            let d3 = x[t] - 3.0 * x[t - 1] + 3.0 * x[t - 2] - x[t - 3];
+            s2 += d2 * d2;
+            s3 += d3 * d3;
+        }
+        // A window in which the record is exactly straight (flat where it
+        // is clipped or held) holds no noise to read.
+        if s2 > 0.0 {
+            m2.push(s2 / FINE_WINDOW as f64);
+            m3.push(s3 / FINE_WINDOW as f64);
+        }
+    }
+    if m2.len() < MIN_FINE_WINDOWS {
+        return None;
+    }
+    let median = |v: &mut [f64]| *v.select_nth_unstable_by(v.len() / 2, f64::total_cmp).1;
+    let (d2, d3) = (median(&mut m2), median(&mut m3));
+    (d2.is_finite() && d3.is_finite()).then(|| FineScale {
+        level: (d2 / (6.0 * FINE_MEDIAN_D2)).sqrt(),
+        whiteness: d3 / d2 / (10.0 / 3.0) / (FINE_MEDIAN_D3 / FINE_MEDIAN_D2),
+    })
+}
+
 fn calibrate_uncached(len: usize, runs: usize, emd: &EmdConfig) -> Calibration {
     let mut sums: Vec<f64> = Vec::new();
     let mut counts: Vec<usize> = Vec::new();
@@ -303,6 +386,62 @@ pub fn sigma_from_imf1(imf1: &[f64], cal: &Calibration) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Seeded white noise of sd `sigma`.
+    fn white_noise(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
+        let mut g = Gaussian::new(seed, 0, 0);
+        (0..n).map(|_| sigma * g.next()).collect()
+    }
+
+    #[test]
+    fn finest_scale_is_calibrated_on_white_noise() {
+        for (seed, sigma) in [(1, 0.3), (2, 7.0)] {
+            let x = white_noise(2_000_000, sigma, seed);
+            let f = finest_scale(&x).unwrap();
+            assert!(
+                (f.level / sigma - 1.0).abs() < 0.005,
+                "level {} for {sigma}",
+                f.level
+            );
+            assert!(
+                (f.whiteness - 1.0).abs() < 0.01,
+                "whiteness {}",
+                f.whiteness
+            );
+        }
+    }
+
+    #[test]
+    fn finest_scale_ignores_jumps_and_flat_stretches_and_tells_a_low_pass() {
+        let n = 60_000;
+        let e = white_noise(n + 200, 0.3, 5);
+        let t = |i: usize| i as f64 / 100.0;
+        let pi2 = 2.0 * std::f64::consts::PI;
+        // A 1 Hz square wave of 20: a jump of 40 every 50 samples.
+        let square: Vec<f64> = (0..n)
+            .map(|i| 20.0 * (pi2 * t(i)).sin().signum() + e[i])
+            .collect();
+        // A 300 deg/s swing clipped at 250: 38% of the record exactly constant.
+        let clipped: Vec<f64> = (0..n)
+            .map(|i| (300.0 * (pi2 * 0.2 * t(i)).sin() + e[i]).clamp(-250.0, 250.0))
+            .collect();
+        let sq = finest_scale(&square).unwrap();
+        // The windows a jump touches (a fifth of them) lift the median a little.
+        assert!(sq.level > 0.29 && sq.level < 0.36, "square wave: {sq:?}");
+        assert!(sq.whiteness > 0.95, "square wave: {sq:?}");
+        let cl = finest_scale(&clipped).unwrap();
+        assert!((cl.level / 0.3 - 1.0).abs() < 0.05, "clipped: {cl:?}");
+        assert!(cl.whiteness > 0.9, "clipped: {cl:?}");
+        // A 2nd-order low-pass at fs/5: in-band 0.3, little at the finest scale.
+        let low = crate::allan::tests::low_pass(&e, 20.0, 100.0)[200..].to_vec();
+        let lp = finest_scale(&low).unwrap();
+        assert!(lp.whiteness < 0.6 && lp.level < 0.1, "low-passed: {lp:?}");
+        // Nothing to read in a constant or a straight line, or in 80 samples.
+        assert_eq!(finest_scale(&[3.0; 1000]), None);
+        let line: Vec<f64> = (0..1000).map(|i| 0.5 * i as f64).collect();
+        assert_eq!(finest_scale(&line), None);
+        assert_eq!(finest_scale(&e[..80]), None);
+    }
 
     #[test]
     fn the_band_level_is_the_density_below_a_low_pass_and_ignores_slow_motion() {

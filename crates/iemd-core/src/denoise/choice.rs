@@ -695,7 +695,7 @@ fn fold(
     let d = crate::emd::decompose_stored(&train, &cfg.emd, super::imf_budget(train.len(), lean))?;
     // The halves keep the record's per-sample white level (decimation does
     // not change it): the model's level is that of the full rate, fs.
-    let (cal, levels) = super::record_levels(&d, cfg, model, fs)?;
+    let (cal, levels) = super::record_levels(&train, &d, cfg, model, fs)?;
     Ok(Fold {
         train,
         test,

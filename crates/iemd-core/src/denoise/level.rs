@@ -44,6 +44,26 @@
 //! is the least over its bins (a 5 deg/s tone at 6 Hz: 0.27-0.30 against
 //! 11.7 for their mean, the denoised record 0.135 against raw 0.30).
 //!
+//! The finest scale's bound ([`cap_to_finest`]): white noise of variance
+//! sigma^2 puts 6 sigma^2 into every squared second difference and motion
+//! only adds to it, so where the record's finest scale is white its robust
+//! level ([`crate::noise::finest_scale`], medians over 8-sample windows)
+//! bounds the white level. Both record levels are capped at [`FINE_CAP`] =
+//! 1.5 times it where its whiteness is at least
+//! [`crate::noise::BAND_LIMITED_WHITENESS`] (with a model too, for the
+//! model's check), and below that mark the noise is not taken as
+//! band-limited. What it mends: jumps and flat stretches, which IMF_1's
+//! envelopes overshoot at (a step's jump; a stretch without extrema, where a
+//! gyro saturated or held its output), so that both IMF_1 levels read far
+//! above the noise: a 1 Hz square wave of 20 deg/s in noise of 0.3 read
+//! 6.0 and came out 8x worse than raw, a 300 deg/s swing clipped at 250
+//! read 110-320 and came out 28x worse; capped, 0.70x and 0.57x raw. The
+//! cap is loose by design (the medians of white noise are within 2% at
+//! 1,000 windows): on every record of `benches/quality.py` it changes
+//! nothing. Where it does not apply: motion that fills the finest scale
+//! (the bound is then loose), noise a low-pass filtered (its second
+//! differences hold less than its band; the whiteness tells).
+//!
 //! With a model both model sources become candidates; without one both
 //! record levels do, and the
 //! cross-validation decides: an over-estimated level over-smooths, which the
@@ -97,6 +117,16 @@ pub struct NoiseEstimates {
     /// two record levels above have been raised.
     #[serde(default)]
     pub still_band: Option<f64>,
+    /// The level of the record's finest scale
+    /// ([`crate::noise::FineScale::level`]), when it can be read.
+    #[serde(default)]
+    pub finest_scale: Option<f64>,
+    /// Its whiteness ([`crate::noise::FineScale::whiteness`]): at
+    /// [`crate::noise::BAND_LIMITED_WHITENESS`] or more the two record
+    /// levels above are at most [`FINE_CAP`] times `finest_scale`, and the
+    /// noise is not taken as band-limited.
+    #[serde(default)]
+    pub finest_whiteness: Option<f64>,
 }
 
 impl NoiseEstimates {
@@ -138,6 +168,28 @@ pub fn estimates(
         still_windows,
         noise_model: model.map(|m| m.white_sigma(fs)),
         still_band: None,
+        finest_scale: None,
+        finest_whiteness: None,
+    }
+}
+
+/// How far above the finest scale's level a record level may lie where that
+/// scale is white (module doc).
+pub const FINE_CAP: f64 = 1.5;
+
+/// The record levels of `x` capped at [`FINE_CAP`] times the level of its
+/// finest scale ([`crate::noise::finest_scale`]) where that scale is white
+/// (module doc); both figures are kept in `levels`.
+pub fn cap_to_finest(levels: &mut NoiseEstimates, x: &[f64]) {
+    let Some(f) = crate::noise::finest_scale(x) else {
+        return;
+    };
+    levels.finest_scale = Some(f.level);
+    levels.finest_whiteness = Some(f.whiteness);
+    if f.whiteness >= crate::noise::BAND_LIMITED_WHITENESS {
+        let cap = FINE_CAP * f.level;
+        levels.imf1_median = levels.imf1_median.min(cap);
+        levels.still_windows = levels.still_windows.min(cap);
     }
 }
 

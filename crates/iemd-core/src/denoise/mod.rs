@@ -314,7 +314,7 @@ pub fn candidate_outputs(
     let t0 = Instant::now();
     let (d, _) = decompose_and_screen(x, cfg, lean, &plans)?;
     let t1 = Instant::now();
-    let (cal, mut levels) = record_levels(&d, cfg, model.as_ref(), fs)?;
+    let (cal, mut levels) = record_levels(x, &d, cfg, model.as_ref(), fs)?;
     band_limited_levels(x, &d, &mut levels)?;
     let t2 = Instant::now();
     let mut out = vec![
@@ -429,10 +429,12 @@ fn decompose_and_screen(
     Ok((d, s))
 }
 
-/// The white-noise calibration for a decomposed series' length and its white
-/// levels ([`level`]); `fs` is the rate at which the model's level is taken
-/// (the record's, also for its halves).
+/// The white-noise calibration for a decomposed series `x` (decomposition
+/// `d`) and its white levels ([`level`]), capped by its finest scale
+/// ([`level::cap_to_finest`]); `fs` is the rate at which the model's level
+/// is taken (the record's, also for its halves).
 fn record_levels(
+    x: &[f64],
     d: &StoredDecomposition,
     cfg: &Config,
     model: Option<&NoiseModel>,
@@ -451,10 +453,13 @@ fn record_levels(
             still_windows: 0.0,
             noise_model: model.map(|m| m.white_sigma(fs)),
             still_band: None,
+            finest_scale: None,
+            finest_whiteness: None,
         };
         return Ok((cal, levels));
     }
-    let levels = level::estimates(&d.imfs.get(0)?, &cal, model, fs);
+    let mut levels = level::estimates(&d.imfs.get(0)?, &cal, model, fs);
+    level::cap_to_finest(&mut levels, x);
     Ok((cal, levels))
 }
 
@@ -475,7 +480,13 @@ fn band_limited_levels(
         return Ok(None);
     };
     let w = crate::noise::still_whiteness(x, &windows);
-    if levels.noise_model.is_none() && w.is_some_and(|w| w < crate::noise::BAND_LIMITED_WHITENESS) {
+    // Jumps in every still window (a square wave's) take the sums' ratio
+    // down as a filter does; the finest scale's medians do not see them.
+    let limit = crate::noise::BAND_LIMITED_WHITENESS;
+    if levels.noise_model.is_none()
+        && w.is_some_and(|w| w < limit)
+        && levels.finest_whiteness.is_none_or(|f| f < limit)
+    {
         level::raise_to_band(levels, x, &windows);
     }
     Ok(w)
@@ -622,7 +633,7 @@ fn denoise_checked(
                 Side::Halves(h, ar) => (Some(h), ar),
                 _ => (None, None),
             };
-            let (cal, mut levels) = record_levels(&d, cfg, model, fs)?;
+            let (cal, mut levels) = record_levels(x, &d, cfg, model, fs)?;
             report.noise_whiteness = band_limited_levels(x, &d, &mut levels)?;
             check_model(x, &levels, axis)?;
             let inp = choice::Inputs {

@@ -22,7 +22,7 @@ fn with_blind_inputs<R>(
     f: impl FnOnce(&choice::Inputs) -> R,
 ) -> R {
     let d = decompose_stored(x, &cfg.emd, usize::MAX).unwrap();
-    let (cal, levels) = record_levels(&d, cfg, None, fs).unwrap();
+    let (cal, levels) = record_levels(x, &d, cfg, None, fs).unwrap();
     f(&choice::Inputs {
         x,
         fs,
@@ -1072,4 +1072,59 @@ fn a_vibration_in_every_window_is_motion_not_band_limited_noise() {
     assert!(band < 0.4, "band level {band}");
     let (got, raw) = (rmse(&r.denoised, &truth), rmse(&x, &truth));
     assert!(got < 0.6 * raw, "{got} against raw {raw}");
+}
+
+#[test]
+fn jumps_and_clipped_stretches_do_not_raise_the_level() {
+    // IMF_1's envelopes overshoot at a square wave's jumps and across a
+    // clipped swing's flat tops: its levels read 20x and 400x the noise there,
+    // and the gates at those levels came out 8x and 28x worse than raw. The
+    // finest scale's level caps them (`level::cap_to_finest`).
+    let n = 30_000;
+    let t = |i: usize| i as f64 / 100.0;
+    let e = noise(n, 23, 0.3);
+    let square: Vec<f64> = (0..n)
+        .map(|i| 20.0 * (2.0 * PI * t(i)).sin().signum())
+        .collect();
+    let swing: Vec<f64> = (0..n)
+        .map(|i| 300.0 * (2.0 * PI * 0.2 * t(i)).sin())
+        .collect();
+    let clip = |v: f64| v.clamp(-250.0, 250.0);
+    let cases = [
+        (
+            "square wave",
+            square.clone(),
+            square.iter().zip(&e).map(|(s, v)| s + v).collect(),
+        ),
+        (
+            "clipped swing",
+            swing.iter().map(|&s| clip(s)).collect(),
+            swing
+                .iter()
+                .zip(&e)
+                .map(|(s, v)| clip(s + v))
+                .collect::<Vec<f64>>(),
+        ),
+    ];
+    for (name, truth, x) in cases {
+        let d = denoise(&x, 100.0, &Config::default()).unwrap();
+        let levels = d.report.noise_estimates.as_ref().unwrap();
+        let fine = levels.finest_scale.unwrap();
+        assert!(
+            (fine / 0.3 - 1.0).abs() < 0.2,
+            "{name}: finest scale {fine}"
+        );
+        assert!(levels.finest_whiteness.unwrap() > 0.9, "{name}: {levels:?}");
+        assert!(
+            levels.imf1_median <= level::FINE_CAP * fine,
+            "{name}: {levels:?}"
+        );
+        assert!(
+            levels.still_windows <= level::FINE_CAP * fine,
+            "{name}: {levels:?}"
+        );
+        assert_eq!(levels.still_band, None, "{name}: not band-limited");
+        let (e, raw) = (rmse(&d.denoised, &truth), rmse(&x, &truth));
+        assert!(e < 0.8 * raw, "{name}: rmse {e} vs raw {raw}");
+    }
 }
