@@ -274,6 +274,23 @@ def test_band_limited_noise_is_measured_and_warned_of_blind() -> None:
     assert r.warnings == [] and r.noise_whiteness < 0.65
 
 
+def test_a_saturated_gyro_and_a_square_wave_come_out_better_than_raw() -> None:
+    # Clipped stretches and jumps make IMF 1 read far above the noise; the
+    # finest scale's level bounds it (`noise_estimates.finest_scale`).
+    n = 30000
+    t = np.arange(n) / FS
+    e = np.random.default_rng(8).normal(0.0, 0.3, n)
+    big = 300 * np.sin(2 * np.pi * 0.2 * t)
+    square = 20 * np.sign(np.sin(2 * np.pi * t + 0.1))
+    for truth, x in [(np.clip(big, -250, 250), np.clip(big + e, -250, 250)), (square, square + e)]:
+        r = iemd.iemd(x, fs=FS)
+        est = r.noise_estimates
+        assert 0.25 < est["finest_scale"] < 0.36 and est["finest_whiteness"] > 0.9
+        assert est["imf1_median"] <= 1.5 * est["finest_scale"] + 1e-12
+        raw = np.sqrt(np.mean((x - truth) ** 2))
+        assert np.sqrt(np.mean((r.denoised - truth) ** 2)) < 0.8 * raw
+
+
 def test_real_static_noise_reads_as_white() -> None:
     x = np.loadtxt(data_file("fast-foav/gyro2_x.txt")).ravel()[:200000]
     r = iemd.iemd(x - x.mean(), fs=FS)
