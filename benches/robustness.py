@@ -6,7 +6,8 @@ static error of the simulator's ``3dm-10a`` preset (white level about 0.3 deg/s)
 another kind; the truth is the motion. Kinds of motion: a swing in rad/s (the unit must not
 matter), at 1 kHz and 50 Hz, on a 500 deg/s offset, 1,000 samples long; square waves and random
 steps (jumps every 20-200 samples); swings of 300 and 400 deg/s clipped at 250 (a saturated
-gyro); a 25 Hz vibration and a 45 Hz tone in the truth; a chirp to 40 Hz; smooth random motion.
+gyro); a 25 Hz vibration and a 45 Hz tone in the truth, and on the quiet ``tactical`` preset at
+200 Hz a 50 Hz vibration and a 90 Hz tone; a chirp to 40 Hz; smooth random motion.
 Kinds of noise: coarse quantisation (a swing at 0.5 deg/s per LSB, a still record at 1 deg/s),
 5% of samples held (a logger repeating its last value), 0.1% spikes of 20 deg/s, Student-t(3)
 noise, the noise tripled halfway (motors starting), a consumer-grade sensor.
@@ -113,6 +114,14 @@ def records(seed: int):
     yield "3 deg/s at 45 Hz", tone, tone + e, fs
     chirp = 5 * np.sin(2 * np.pi * (0.1 * t + (40 - 0.1) * t**2 / (2 * t[-1])))
     yield "chirp 0.1-40 Hz of 5", chirp, chirp + e, fs
+    # A quiet sensor under a persistent vibration at fs/4 and a tone near fs/2.
+    fs2 = 200.0
+    t2 = np.arange(n) / fs2
+    quiet = static_error(n, fs2, seed, "tactical")
+    vib = 10 * np.sin(2 * np.pi * 0.4 * t2) + 2 * np.sin(2 * np.pi * 50 * t2)
+    yield "tactical 200 Hz: swing + 50 Hz", vib, vib + quiet, fs2
+    tone = 3 * np.sin(2 * np.pi * 90 * t2)
+    yield "tactical 200 Hz: 3 deg/s at 90 Hz", tone, tone + quiet, fs2
     from scipy.signal import butter, filtfilt
     b, a = butter(2, 1.0 / (fs / 2))
     smooth = filtfilt(b, a, np.cumsum(rng.standard_normal(n)) * 0.05)

@@ -345,7 +345,10 @@ class IemdResult:
         raised), and "finest_scale" and "finest_whiteness": the level and
         whiteness of the record's second and third differences, medians
         over 8-sample windows; where the whiteness is 0.9 or more the first
-        two levels are at most 1.5 times "finest_scale").
+        two levels are at most 1.5 times "finest_scale"), and "mid_band":
+        the least noise density over fs/32 to fs/8 of the stillest windows,
+        as a level (records of about 10,000 samples or more; the first two
+        levels are at most 1.5 times it).
     drift_variance : float or None
         With ``noise=``: the drift variance the model predicts a tracking
         estimate can follow over the record (input unit squared).

@@ -1210,17 +1210,17 @@ fn fold_errors(
     share: bool,
     band_limited: bool,
 ) -> Result<Vec<Shares>, Error> {
-    // Band-limited noise, blind: the half's levels are raised as the
-    // record's were, from its own samples (its band's density per sample,
-    // which decimation changes); a half too short for the band's level
-    // (fewer than 16 still windows, records under about 20,000 samples)
-    // keeps its own levels.
+    // The half's levels are bounded by its band as the record's were
+    // (raised to it too where the record's noise is band-limited and
+    // blind), from its own samples (its band's density per sample, which
+    // decimation changes). A half too short for the band's level (fewer
+    // than 16 still windows, records under about 20,000 samples) keeps its
+    // own levels.
     let mut levels = f.levels.clone();
-    if band_limited
-        && !f.d.imfs.is_empty()
+    if !f.d.imfs.is_empty()
         && let Some(w) = crate::noise::stillest_windows(&f.train, &f.d.imfs.get(0)?)
     {
-        super::level::raise_to_band(&mut levels, &f.train, &w);
+        super::level::bound_by_band(&mut levels, &f.train, &w, band_limited);
     }
     let inp = Inputs {
         x: &f.train,

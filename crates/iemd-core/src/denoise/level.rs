@@ -64,6 +64,22 @@
 //! (the bound is then loose), noise a low-pass filtered (its second
 //! differences hold less than its band; the whiteness tells).
 //!
+//! The middle band's bound ([`bound_by_band`]): the same holds at every
+//! frequency, white noise's density is flat and motion only adds, so the
+//! least density over the middle band of the stillest windows
+//! ([`crate::noise::still_band_level`], fs/32 to fs/8: `mid_band`) bounds
+//! the white level too, where the motion in the finest scale is
+//! persistent and no window is still there: a vibration at fs/4 or a tone
+//! near fs/2 fills IMF_1 and its second differences alike. Both record
+//! levels are capped at [`FINE_CAP`] times it, for records long enough for
+//! 16 stillest windows (about 10,000 samples), the band-limited ones too
+//! (whose levels are raised to it first). Measured on white noise of 0.0235
+//! deg/s (a tactical-grade gyro at 200 Hz) under a swing and 2 deg/s at 50
+//! Hz, or 3 deg/s at 90 Hz: the record levels read 1.9-2.4 and 2.8-3.5, and
+//! the denoised records came out 6.9x and 3.7x worse than raw; capped,
+//! 0.12x and 0.07x raw. On every record of `benches/quality.py` it changes
+//! nothing.
+//!
 //! With a model both model sources become candidates; without one both
 //! record levels do, and the
 //! cross-validation decides: an over-estimated level over-smooths, which the
@@ -127,6 +143,13 @@ pub struct NoiseEstimates {
     /// noise is not taken as band-limited.
     #[serde(default)]
     pub finest_whiteness: Option<f64>,
+    /// The least noise density over the middle band of the stillest
+    /// windows ([`crate::noise::still_band_level`]), as a level, for records
+    /// long enough for their stillest windows: the two record levels above
+    /// are at most [`FINE_CAP`] times it unless the noise is band-limited
+    /// (then they are raised to it, `still_band`).
+    #[serde(default)]
+    pub mid_band: Option<f64>,
 }
 
 impl NoiseEstimates {
@@ -170,6 +193,7 @@ pub fn estimates(
         still_band: None,
         finest_scale: None,
         finest_whiteness: None,
+        mid_band: None,
     }
 }
 
@@ -193,14 +217,29 @@ pub fn cap_to_finest(levels: &mut NoiseEstimates, x: &[f64]) {
     }
 }
 
-/// Band-limited noise without a model: the record levels raised to at least
-/// the level of the band below the filter (module doc), read from `x` in
-/// its stillest windows ([`crate::noise::stillest_windows`]).
-pub fn raise_to_band(levels: &mut NoiseEstimates, x: &[f64], windows: &[usize]) {
-    if let Some(b) = crate::noise::still_band_level(x, windows) {
+/// The record levels bounded by the least density of the middle band of
+/// `x`, read in its stillest windows ([`crate::noise::still_band_level`];
+/// module doc): at most [`FINE_CAP`] times it, and with `band_limited`
+/// (blind, band-limited noise) also at least it.
+pub fn bound_by_band(
+    levels: &mut NoiseEstimates,
+    x: &[f64],
+    windows: &[usize],
+    band_limited: bool,
+) {
+    let Some(b) = crate::noise::still_band_level(x, windows) else {
+        return;
+    };
+    levels.mid_band = Some(b);
+    let cap = FINE_CAP * b;
+    for level in [&mut levels.imf1_median, &mut levels.still_windows] {
+        if band_limited {
+            *level = level.max(b);
+        }
+        *level = level.min(cap);
+    }
+    if band_limited {
         levels.still_band = Some(b);
-        levels.imf1_median = levels.imf1_median.max(b);
-        levels.still_windows = levels.still_windows.max(b);
     }
 }
 

@@ -250,7 +250,7 @@ pub struct Report {
     /// noise whose whiteness is below
     /// [`crate::noise::BAND_LIMITED_WHITENESS`] (a gyro's on-chip low-pass),
     /// whose level is then read from the band below the filter
-    /// ([`level::raise_to_band`]) and which a noise model can do better on.
+    /// ([`level::bound_by_band`]) and which a noise model can do better on.
     #[serde(default)]
     pub warnings: Vec<String>,
 }
@@ -455,6 +455,7 @@ fn record_levels(
             still_band: None,
             finest_scale: None,
             finest_whiteness: None,
+            mid_band: None,
         };
         return Ok((cal, levels));
     }
@@ -465,8 +466,8 @@ fn record_levels(
 
 /// The whiteness of the record's noise ([`crate::noise::still_whiteness`]);
 /// without a model, below [`crate::noise::BAND_LIMITED_WHITENESS`], the
-/// record levels are raised to the band below the filter
-/// ([`level::raise_to_band`]).
+/// record levels are raised to the band below the filter; either way they
+/// are capped by it ([`level::bound_by_band`]).
 fn band_limited_levels(
     x: &[f64],
     d: &StoredDecomposition,
@@ -483,12 +484,10 @@ fn band_limited_levels(
     // Jumps in every still window (a square wave's) take the sums' ratio
     // down as a filter does; the finest scale's medians do not see them.
     let limit = crate::noise::BAND_LIMITED_WHITENESS;
-    if levels.noise_model.is_none()
+    let band_limited = levels.noise_model.is_none()
         && w.is_some_and(|w| w < limit)
-        && levels.finest_whiteness.is_none_or(|f| f < limit)
-    {
-        level::raise_to_band(levels, x, &windows);
-    }
+        && levels.finest_whiteness.is_none_or(|f| f < limit);
+    level::bound_by_band(levels, x, &windows, band_limited);
     Ok(w)
 }
 

@@ -1128,3 +1128,31 @@ fn jumps_and_clipped_stretches_do_not_raise_the_level() {
         assert!(e < 0.8 * raw, "{name}: rmse {e} vs raw {raw}");
     }
 }
+
+#[test]
+fn a_persistent_tone_at_the_finest_scale_is_motion_not_noise() {
+    // A quiet sensor (white noise of 0.0235 deg/s at 200 Hz) under a 2 deg/s
+    // vibration at fs/4, or 3 deg/s at 0.45 fs: the tone fills IMF_1, whose
+    // levels read 80-150 times the noise, and the gates at those levels
+    // took the tone out (6.9x and 3.7x worse than raw). The middle band's
+    // least density bounds them (`level::bound_by_band`).
+    let (fs, n) = (200.0, 60_000);
+    let e = noise(n, 29, 0.0235);
+    let t = |i: usize| i as f64 / fs;
+    for (name, hz, amp) in [("fs/4", 50.0, 2.0), ("0.45 fs", 90.0, 3.0)] {
+        let truth: Vec<f64> = (0..n)
+            .map(|i| 10.0 * (2.0 * PI * 0.4 * t(i)).sin() + amp * (2.0 * PI * hz * t(i)).sin())
+            .collect();
+        let x: Vec<f64> = truth.iter().zip(&e).map(|(a, b)| a + b).collect();
+        let d = denoise(&x, fs, &Config::default()).unwrap();
+        let levels = d.report.noise_estimates.as_ref().unwrap();
+        let band = levels.mid_band.unwrap();
+        assert!((band / 0.0235 - 1.0).abs() < 0.2, "{name}: band {band}");
+        assert!(
+            levels.still_windows <= level::FINE_CAP * band,
+            "{name}: {levels:?}"
+        );
+        let (err, raw) = (rmse(&d.denoised, &truth), rmse(&x, &truth));
+        assert!(err < 0.5 * raw, "{name}: rmse {err} vs raw {raw}");
+    }
+}
