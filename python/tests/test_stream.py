@@ -436,3 +436,21 @@ def test_the_ladder_follows_a_turn_after_a_still_start():
         y = np.concatenate([st.push(x), st.finish()])[:, 0]
         out[ladder] = np.sqrt(np.mean((y - truth) ** 2))
     assert out[True] < raw < out[False], (out, raw)
+
+
+@pytest.mark.parametrize("clip", [None, 250.0])
+def test_a_swing_of_300_deg_per_s_comes_out_better_than_raw_at_lag_0(clip):
+    """A hand-turned swing of 300 deg/s (and a gyro saturating at 250):
+    the stream's white level stays near the sensor's, so even the causal
+    output is well below the raw error."""
+    noise = iemd.simulate("static", preset="3dm-10a", duration=300.0, fs=FS, seed=2)
+    t = np.arange(noise["gyro"].shape[0]) / FS
+    truth = 300.0 * np.sin(2 * np.pi * 0.2 * t)
+    x = noise["gyro"][:, 0] - noise["truth"][:, 0] + truth
+    if clip is not None:
+        truth, x = np.clip(truth, -clip, clip), np.clip(x, -clip, clip)
+    st = iemd.Stream(FS, 1, lag=0.0)
+    y = np.concatenate([st.push(x), st.finish()])[:, 0]
+    tail = slice(10_000, None)
+    assert rmse(y[tail], truth[tail]) < 0.98 * rmse(x[tail], truth[tail])
+    assert 0.04 < st.models()[0]["r"] < 0.2

@@ -720,7 +720,7 @@ pub struct NoiseFit {
 /// stay positive definite (the smallest eigenvalue of their Toeplitz matrix),
 /// by bisection on the Levinson-Durbin prediction errors (all positive exactly
 /// when the matrix is positive definite). O(p^2) per step, 60 steps.
-fn noise_bound(gamma: &[f64]) -> f64 {
+pub(crate) fn noise_bound(gamma: &[f64]) -> f64 {
     let p = gamma.len() - 1;
     let (mut g, mut buf) = (gamma.to_vec(), vec![0.0; 2 * p]);
     // Every order's prediction error positive: the recursion ran all p
@@ -830,6 +830,26 @@ impl Whittle {
             len: n,
             weight: 0.0,
         }
+    }
+
+    /// The autocovariances at lags 0..=`max_lag` whose spectrum is this
+    /// periodogram: gamma_k = (2 / n) sum_j I_j cos(w_j k) over the bins
+    /// held (the block mean and the Nyquist bin left out). Their spectrum
+    /// is the periodogram, never negative, so the Toeplitz matrix of any
+    /// section of them is positive semi-definite. O(n max_lag).
+    pub fn autocovariance(&self, max_lag: usize) -> Vec<f64> {
+        let n = self.len as f64;
+        let mut gamma = vec![0.0; max_lag + 1];
+        for &(c, s, i) in &self.bins {
+            // cos(k w) by the rotation (cos, sin) of w.
+            let (mut ck, mut sk) = (1.0, 0.0);
+            for g in gamma.iter_mut() {
+                *g += i * ck;
+                (ck, sk) = (ck * c - sk * s, sk * c + ck * s);
+            }
+        }
+        gamma.iter_mut().for_each(|g| *g *= 2.0 / n);
+        gamma
     }
 
     /// Folds in one block of `n` samples given by its real FFT `spec`
@@ -1894,6 +1914,24 @@ mod tests {
             .map(|(ar, r)| low.loglik(ar, *r) + high.loglik(ar, *r))
             .collect();
         assert_same_differences(&f, &p, "full", "pooled");
+    }
+
+    /// Of a block of odd length (no Nyquist bin) with its mean removed, the
+    /// periodogram's autocovariances are the circular ones, and their
+    /// Toeplitz matrix is positive definite.
+    #[test]
+    fn a_periodogram_s_autocovariances_are_the_circular_ones() {
+        let (_, y) = noisy_ar2(1023, 3);
+        let mu = mean(&y);
+        let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();
+        let n = yc.len();
+        let w = Whittle::new(&yc);
+        let got = w.autocovariance(8);
+        for (k, g) in got.iter().enumerate() {
+            let want = (0..n).map(|t| yc[t] * yc[(t + k) % n]).sum::<f64>() / n as f64;
+            assert!((g - want).abs() < 1e-10 * got[0], "lag {k}: {g} vs {want}");
+        }
+        assert!(noise_bound(&got) > 0.0);
     }
 }
 

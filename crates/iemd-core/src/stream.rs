@@ -125,7 +125,7 @@
 //! the average periodogram (before the first block: of the window), the AR
 //! part of each order and R by noise-compensated Yule-Walker on the
 //! long-memory autocovariances (before the first block: the window's), R
-//! searched over (0, R_max). Two rules make it safe on real records:
+//! searched over (0, R_max). Three rules make it safe on real records:
 //! - where the likelihood cannot tell white noise from a white AR part (a
 //!   still record: R -> 0 returns the input, R -> R_max a constant, almost
 //!   equally likely), the largest R within 1 nat of the best is taken;
@@ -134,7 +134,25 @@
 //! - the white level of a sensor does not change with the motion, so a fit's
 //!   R may exceed the least R fitted before by 2x at most: on a walk the
 //!   motion fills the finest scale and a window of it looks like white noise
-//!   of 50x the sensor's (RMSE 0.90 against 0.30 raw before this rule).
+//!   of 50x the sensor's (RMSE 0.90 against 0.30 raw before this rule);
+//! - the long memory's autocovariances are sums of products x_t x_{t-k},
+//!   each weighted by its own time, so under a large slow motion (a swing of
+//!   amplitude A at w rad/sample, memory M samples, or the samples so far)
+//!   each lag's sum is off by about (A^2 / 2) / (2 w M) in a way no
+//!   spectrum gives: their Toeplitz matrix's least eigenvalue, R_max, can
+//!   fall far below the noise (on a 300 deg/s swing at 0.2 Hz in 3dm-10a
+//!   noise, white 0.088 (deg/s)^2, the first fit after a block gave R
+//!   0.0005 and the cap above held it there: 1.05-1.09x the raw error at
+//!   lag 0, clipped at 250 too). The average periodogram's own
+//!   autocovariances ([`Whittle::autocovariance`]) are those of a spectrum
+//!   (Hann-tapered, so little of a line leaks far from it), so where the long
+//!   memory's R_max is below half of theirs the fit takes them: that swing
+//!   then 0.64x raw at lag 0 and 0.35x at 0.25 s (R 0.088). They miss the
+//!   motion slower than a block and the samples since the last one; taken
+//!   always, `benches/stream_quality.py` (blind) had rate steps and sweeps
+//!   3-15% worse at every lag. Taken only so: the geometric mean over its
+//!   cases within 0.1% blind and 0.4-0.6% better with the model at every
+//!   lag; the ramps (3dm-10a) up to 4% worse, the slow sweeps 1-18% better.
 //!
 //! With a noise model (`denoise.noise`) R is its white level N^2 fs; its
 //! drift terms and spectral lines are not used (an AR model has no place
@@ -236,7 +254,7 @@ use std::thread::JoinHandle;
 
 use crate::config::{Config, RefitMode, StreamConfig};
 use crate::error::Error;
-use crate::kalman::{NoiseFit, StateSpace, SteadyState, Whittle, fit_spectrum};
+use crate::kalman::{NoiseFit, StateSpace, SteadyState, Whittle, fit_spectrum, noise_bound};
 use crate::model::autocovariance;
 use crate::noise_model::{NoiseModel, per_axis};
 
@@ -516,6 +534,10 @@ const PRIOR_LOG_ODDS: f64 = 4.6; // ln 100
 /// A fit's white level may exceed the least one fitted before by this
 /// factor at most (module doc).
 const R_CAP: f64 = 2.0;
+/// The long memory's noise bound may fall to this share of the average
+/// periodogram's before the fit takes the periodogram's autocovariances
+/// ([`consistent_autocovariances`]).
+const SPECTRUM_AGREEMENT: f64 = 0.5;
 /// Below this share the fitted filter is restarted from the likeliest one.
 const RESTART_SHARE: f64 = 1e-3;
 /// Relative error to which a new model's warm-up forgets its start (module
@@ -1208,6 +1230,20 @@ impl Stream {
     }
 }
 
+/// The long memory's autocovariances, unless their noise bound (the least
+/// eigenvalue of their Toeplitz matrix, R_max of the fit) is below
+/// [`SPECTRUM_AGREEMENT`] times the bound of the average periodogram's own
+/// autocovariances ([`Whittle::autocovariance`]); then those (module doc,
+/// "The model follows the signal").
+fn consistent_autocovariances(spectrum: &Whittle, gamma: Vec<f64>) -> Vec<f64> {
+    let from_spectrum = spectrum.autocovariance(gamma.len() - 1);
+    if noise_bound(&gamma) < SPECTRUM_AGREEMENT * noise_bound(&from_spectrum) {
+        from_spectrum
+    } else {
+        gamma
+    }
+}
+
 impl Axis {
     /// The newest block's periodogram joins the average: its own mean
     /// removed, Hann-tapered (scaled by sqrt(8/3) to keep the power), so
@@ -1241,7 +1277,10 @@ impl Axis {
         let r_cap = self.r_floor.map(|r| R_CAP * r);
         let fit = move |y: &[f64]| {
             let (spectrum, (mu, gamma)) = match history {
-                Some(h) => h,
+                Some((spectrum, (mu, gamma))) => {
+                    let gamma = consistent_autocovariances(&spectrum, gamma);
+                    (spectrum, (mu, gamma))
+                }
                 None => {
                     let mu = y.iter().sum::<f64>() / y.len() as f64;
                     let yc: Vec<f64> = y.iter().map(|v| v - mu).collect();

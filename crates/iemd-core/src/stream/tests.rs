@@ -717,3 +717,36 @@ fn a_causal_output_does_not_lag_a_ramp() {
     assert!(got < 0.18 && got < raw, "ramp: {got} vs raw {raw}");
     assert!(lagged.abs() < 0.11, "ramp: mean error {lagged}");
 }
+
+/// A swing of 300 deg/s (a hand-turned gyro, or one near saturation): the
+/// long memory's autocovariances carry an error of the swing's power over
+/// the memory that is no valid autocovariance sequence, and the first
+/// fit after a block had put R at 0.6% of the sensor's white level (the
+/// output 1.05x the raw error, the R cap keeping it there). The fit takes
+/// the average periodogram's autocovariances where the two noise bounds
+/// disagree, so R stays near the white level and the output well under raw.
+#[test]
+fn a_large_swing_keeps_the_white_level() {
+    let (noise, truth) = record("static", 200.0, 1, 5);
+    let swing: Vec<f64> = (0..noise[0].len())
+        .map(|k| 300.0 * (2.0 * std::f64::consts::PI * 0.2 * k as f64 / 100.0).sin())
+        .collect();
+    let y: Vec<f64> = noise[0]
+        .iter()
+        .zip(&truth[0])
+        .zip(&swing)
+        .map(|((n, t), m)| n - t + m)
+        .collect();
+    let mut s = Stream::new(1, 100.0, &Config::default()).unwrap();
+    let out = per_sample(&mut s, &y);
+    let (_, model) = s.model(0).unwrap();
+    assert!(
+        model.r > 0.04 && model.r < 0.2,
+        "R {} (white 0.088)",
+        model.r
+    );
+    let tail = 10_000..y.len();
+    let raw = rmse(&y[tail.clone()], &swing[tail.clone()]);
+    let got = rmse(&out[tail.clone()], &swing[tail]);
+    assert!(got < 0.8 * raw, "swing at lag 0: {got} vs raw {raw}");
+}
