@@ -348,7 +348,13 @@ class IemdResult:
         two levels are at most 1.5 times "finest_scale"), and "mid_band":
         the least noise density over fs/32 to fs/8 of the stillest windows,
         as a level (records of about 10,000 samples or more; the first two
-        levels are at most 1.5 times it).
+        levels are at most 1.5 times it); "finest_power" and
+        "finest_power_whiteness": the same from the means instead of the
+        medians, outliers and all; and "risk_level": blind, where
+        "finest_power" exceeds 1.12 times "still_windows" and
+        "finest_scale" and the excess is white (spikes, heavy tails, a
+        noise level that rises), the level at which the candidates' risks
+        were weighed, else None.
     drift_variance : float or None
         With ``noise=``: the drift variance the model predicts a tracking
         estimate can follow over the record (input unit squared).

@@ -291,6 +291,32 @@ def test_a_saturated_gyro_and_a_square_wave_come_out_better_than_raw() -> None:
         assert np.sqrt(np.mean((r.denoised - truth) ** 2)) < 0.8 * raw
 
 
+def test_spikes_and_heavy_tailed_noise_are_smoothed_as_noise() -> None:
+    # A robust level understates such noise; the choice weighs its risks at
+    # the finest scale's power (`noise_estimates.risk_level`) and beats a
+    # zero-phase Butterworth low-pass (scipy) as well as raw.
+    from scipy.signal import butter, filtfilt
+
+    n = 30000
+    t = np.arange(n) / FS
+    rng = np.random.default_rng(4)
+    truth = 10 * np.sin(2 * np.pi * 0.4 * t)
+    spiky = rng.normal(0.0, 0.3, n)
+    spiky[rng.random(n) < 0.001] += 20.0
+    heavy = rng.standard_t(3, n) * 0.3 / np.sqrt(3)
+    b, a = butter(4, 5.0 / (FS / 2))
+    for e in (spiky, heavy):
+        x = truth + e
+        r = iemd.iemd(x, fs=FS)
+        est = r.noise_estimates
+        assert est["risk_level"] is not None and est["risk_level"] > 1.12 * est["still_windows"]
+        got = np.sqrt(np.mean((r.denoised - truth) ** 2))
+        assert got < 0.3 * np.sqrt(np.mean(e ** 2))
+        assert got < np.sqrt(np.mean((filtfilt(b, a, x) - truth) ** 2))
+    # Gaussian noise on the same swing: no such level.
+    assert iemd.iemd(truth + rng.normal(0.0, 0.3, n), fs=FS).noise_estimates["risk_level"] is None
+
+
 def test_real_static_noise_reads_as_white() -> None:
     x = np.loadtxt(data_file("fast-foav/gyro2_x.txt")).ravel()[:200000]
     r = iemd.iemd(x - x.mean(), fs=FS)

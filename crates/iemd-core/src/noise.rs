@@ -267,6 +267,15 @@ pub struct FineScale {
     /// where a low-pass filter took noise off the finest scale (as
     /// [`still_whiteness`], whose sums this takes medians of).
     pub whiteness: f64,
+    /// sigma from the mean over the same windows of the mean squared third
+    /// differences, sqrt(mean_w mean_w (D^3 x)^2 / 20): the finest scale's
+    /// power, outliers and all (the medians above leave them out).
+    pub power: f64,
+    /// (mean_w mean_w (D^3 x)^2 / 20) / (mean_w mean_w (D^2 x)^2 / 6): 1
+    /// for white noise and for isolated spikes (a spike puts 6 and 20 times
+    /// its square into the two), 0.9 for jumps (2 and 6 times), less for
+    /// smooth motion.
+    pub power_whiteness: f64,
 }
 
 /// The white level and whiteness of a record `x` from the medians, over
@@ -315,11 +324,15 @@ pub fn finest_scale(x: &[f64]) -> Option<FineScale> {
     if m2.len() < MIN_FINE_WINDOWS {
         return None;
     }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (p2, p3) = (mean(&m2) / 6.0, mean(&m3) / 20.0);
     let median = |v: &mut [f64]| *v.select_nth_unstable_by(v.len() / 2, f64::total_cmp).1;
     let (d2, d3) = (median(&mut m2), median(&mut m3));
-    (d2.is_finite() && d3.is_finite()).then(|| FineScale {
+    (d2.is_finite() && d3.is_finite() && p3.is_finite()).then(|| FineScale {
         level: (d2 / (6.0 * FINE_MEDIAN_D2)).sqrt(),
         whiteness: d3 / d2 / (10.0 / 3.0) / (FINE_MEDIAN_D3 / FINE_MEDIAN_D2),
+        power: p3.sqrt(),
+        power_whiteness: p3 / p2,
     })
 }
 

@@ -107,6 +107,31 @@
 //! from 0.000 to 1.42 times the best peer and the real-noise drive from
 //! 0.916 to 1.078.
 //!
+//! Noise the robust level understates (blind): sigma is read robustly (the
+//! stillest windows), so that motion does not raise it, but Stein's
+//! estimate needs the noise's variance. Where the noise has spikes, heavy
+//! tails or a level that rises during the record, that variance is well
+//! above sigma: every smoother then seems to remove motion, and the gates
+//! and the `wavelet`, whose decisions follow the outliers themselves (a
+//! spike passes a gate as motion, which their degrees of freedom leave
+//! out), get risks far too low. So where the finest scale's power exceeds
+//! the robust levels by a white excess ([`super::level::power_level`],
+//! `risk_level`), sigma is that power and only the linear smoothers
+//! (`ar_rts`, `mean`, `raw`) set the band: their Stein risk (Mallows' C_p)
+//! is unbiased for any white noise of that variance. The others may join the
+//! band, and the cross-validation, which needs neither a level nor Gaussian
+//! noise (a spike in the held-out samples is unpredictable by every
+//! candidate alike, one in the other half is spread by those that keep it),
+//! picks. Measured (`benches/robustness.py`, a swing in noise of 0.3, 3
+//! seeds), as a share of the raw error: 0.1% spikes of 20 deg/s 0.91 ->
+//! 0.08-0.10, Student-t(3) noise 0.57-0.74 -> 0.05-0.07, the noise tripled
+//! halfway 0.76-0.77 -> 0.15-0.18 (the `ar_rts` peer's figures, or
+//! slightly better; before, 8-11x and 4-5x the peer's error). With sigma
+//! raised but the band as before, the spikes came out 0.88x raw (the test).
+//! No record of `benches/quality.py` and no real recording of
+//! `../shared/data` (walks, turns, stills, the fast-foav record) meets the
+//! rule: every row of the former is unchanged.
+//!
 //! The one exception, which only a user's noise model can trigger: without
 //! a model the record's slow wander (bias instability, rate random walk) is
 //! predictable from neighbouring samples and smooth, so both risks keep it
@@ -268,7 +293,12 @@ impl Cand {
     /// doc): no hard decision that the noise can flip wholesale (a kept
     /// interval, a dropped IMF, the slow IMFs' cut), whose jumps the
     /// degrees of freedom leave out.
-    fn sets_the_band(self) -> bool {
+    /// With `linear`, only the linear smoothers (module doc, "Noise the
+    /// robust level understates").
+    fn sets_the_band(self, linear: bool) -> bool {
+        if linear {
+            return matches!(self.kind, Kind::ArRts | Kind::Mean | Kind::Raw);
+        }
         matches!(
             self.kind,
             Kind::Spectral(_)
@@ -820,6 +850,8 @@ pub(crate) struct Risks<'a> {
     /// The outputs kept (the band's), for the noise's standard error of two
     /// Stein risks' difference on records too short for the blocks.
     pub outputs: Option<&'a [Option<&'a [f64]>]>,
+    /// Only the linear smoothers set the band (`risk_level`).
+    pub linear_band: bool,
 }
 
 /// A candidate's cross-validated risk and its share from each block.
@@ -848,9 +880,15 @@ pub(crate) fn paired_se(a: &Shares, b: &Shares, groups: usize) -> f64 {
 
 /// The band's upper limit: [`SURE_BAND`] sigma^2 sqrt(2 / n) above the least
 /// Stein risk of the candidates that set the band, and at most sigma^2.
-fn band_limit(cands: &[Cand], sure_risk: &[Option<f64>], sigma: f64, n: usize) -> f64 {
+fn band_limit(
+    cands: &[Cand],
+    sure_risk: &[Option<f64>],
+    sigma: f64,
+    n: usize,
+    linear: bool,
+) -> f64 {
     let least = (0..cands.len())
-        .filter(|&i| cands[i].sets_the_band())
+        .filter(|&i| cands[i].sets_the_band(linear))
         .filter_map(|i| sure_risk[i])
         .fold(f64::INFINITY, f64::min);
     let var = sigma * sigma;
@@ -886,8 +924,9 @@ pub(crate) fn decide(
         cv,
         blocks,
         outputs,
+        linear_band,
     } = *risks;
-    let limit = band_limit(cands, sure_risk, sigma, n);
+    let limit = band_limit(cands, sure_risk, sigma, n, linear_band);
     let usable = |i: usize| ok[i] && sure_risk[i].is_some() && cv[i].is_finite();
     let argmin_cv = |keep: &dyn Fn(usize) -> bool| {
         (0..cv.len())
@@ -904,7 +943,7 @@ pub(crate) fn decide(
     // Stein risks rank instead (module doc).
     let c = if cv[c] - var - sure_of(c) > CV_EXCESS * var {
         (0..cv.len())
-            .filter(|&i| usable(i) && in_band(i) && cands[i].sets_the_band())
+            .filter(|&i| usable(i) && in_band(i) && cands[i].sets_the_band(linear_band))
             .min_by(|&a, &b| sure_of(a).total_cmp(&sure_of(b)))
             .unwrap_or(c)
     } else {
@@ -924,7 +963,7 @@ pub(crate) fn decide(
     };
     let b = match blocks {
         Some((cvb, sb)) if groups >= MIN_GROUPS => (0..cv.len())
-            .filter(|&i| usable(i) && in_band(i) && (!short || cands[i].sets_the_band()))
+            .filter(|&i| usable(i) && in_band(i) && (!short || cands[i].sets_the_band(linear_band)))
             .filter(|&i| cv[i] - cv[c] <= CV_TIE_SE * paired_se(&cvb[i], &cvb[c], groups))
             .filter(|&i| i == c || sure_of(i) < sure_of(c) - SURE_SWITCH_SE * sure_se(i, sb))
             .min_by(|&a, &b| sure_of(a).total_cmp(&sure_of(b)))
@@ -982,7 +1021,11 @@ pub(crate) fn pick(
         .model
         .map(|m| m.trackable_drift_variance(x.len() as f64 / inp.fs, inp.fs));
     let line_variance = inp.model.map_or(0.0, |m| m.line_variance(inp.fs));
-    let sigma = inp.levels.noise_model.unwrap_or(inp.levels.still_windows);
+    // Blind noise whose power the robust level understates: its power, and
+    // only the linear smoothers set the band (module doc).
+    let linear = inp.levels.risk_level.is_some();
+    let sigma =
+        (inp.levels.risk_level.or(inp.levels.noise_model)).unwrap_or(inp.levels.still_windows);
     let drift = drift_variance.unwrap_or(0.0);
     let raw = Cand {
         kind: Kind::Raw,
@@ -1023,7 +1066,7 @@ pub(crate) fn pick(
                 });
                 if !lean {
                     let risks: Vec<Option<f64>> = out.iter().map(|s| Some(s.risk)).collect();
-                    let limit = band_limit(&mine[..=base + pos], &risks, sigma, x.len());
+                    let limit = band_limit(&mine[..=base + pos], &risks, sigma, x.len(), linear);
                     for s in out.iter_mut() {
                         if s.risk > limit {
                             s.kept = None;
@@ -1053,7 +1096,7 @@ pub(crate) fn pick(
     let ok: Vec<bool> = steins.iter().map(|s| s.ok).collect();
     let mut kept: Vec<Option<Applied>> = steins.into_iter().map(|s| s.kept).collect();
     // The cross-validation ranks only what the rule may pick.
-    let limit = band_limit(&cands, &sure_risk, sigma, x.len());
+    let limit = band_limit(&cands, &sure_risk, sigma, x.len(), linear);
     for (slot, s) in kept.iter_mut().zip(&sure_risk) {
         if !s.is_some_and(|s| s <= limit) {
             *slot = None;
@@ -1088,6 +1131,7 @@ pub(crate) fn pick(
             cv: &risks,
             blocks: Some((&blocks, &sure_blocks)),
             outputs: Some(&outs),
+            linear_band: linear,
         },
         sigma,
         x.len(),

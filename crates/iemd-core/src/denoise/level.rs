@@ -80,6 +80,25 @@
 //! 0.12x and 0.07x raw. On every record of `benches/quality.py` it changes
 //! nothing.
 //!
+//! The finest scale's power ([`power_level`], `risk_level`; blind): the
+//! levels above are robust, medians or the stillest windows, so that motion
+//! does not raise them, and so they also leave out what the noise puts in a
+//! few samples: spikes, heavy tails, a stretch where the noise is louder.
+//! Where the mean of the finest scale's squared third differences,
+//! `finest_power`, exceeds both the stillest windows' level and its own
+//! median over windows (`finest_scale`) by more than [`POWER_EXCESS`] =
+//! 1.25 in power, and the excess is white (its third-to-second difference
+//! ratio e within [`EXCESS_WHITENESS`] of 1: spikes and white noise read
+//! 1, jumps 0.9, smooth motion less, a tone at fs/2 1.2; the median
+//! condition leaves out what fills every window, such a tone or a
+//! vibration, and a record too short to tell e from 0.9 or 1 is left out:
+//! the imucal turns of 717 samples read e = 0.96), the choice weighs its
+//! risks at that power ([`super::choice`]). The candidates' own levels are
+//! not changed. What would break it: motion that puts white, impulsive
+//! energy in the finest scale (knocks, a gyro struck); it is then smoothed
+//! as noise is. On the walks of `../shared/data` the finest scale's power
+//! is 5-10x the levels, but its whiteness is 0.47-0.76: not met.
+//!
 //! With a model both model sources become candidates; without one both
 //! record levels do, and the
 //! cross-validation decides: an over-estimated level over-smooths, which the
@@ -150,6 +169,19 @@ pub struct NoiseEstimates {
     /// (then they are raised to it, `still_band`).
     #[serde(default)]
     pub mid_band: Option<f64>,
+    /// The finest scale's power as a level, outliers and all
+    /// ([`crate::noise::FineScale::power`]), when it can be read.
+    #[serde(default)]
+    pub finest_power: Option<f64>,
+    /// Its whiteness ([`crate::noise::FineScale::power_whiteness`]).
+    #[serde(default)]
+    pub finest_power_whiteness: Option<f64>,
+    /// Blind, where the finest scale's power exceeds `still_windows`
+    /// by a white excess (spikes, heavy tails, a noise level that changes;
+    /// [`power_level`]): `finest_power`, the level at which the choice
+    /// weighs the candidates' risks.
+    #[serde(default)]
+    pub risk_level: Option<f64>,
 }
 
 impl NoiseEstimates {
@@ -194,6 +226,9 @@ pub fn estimates(
         finest_scale: None,
         finest_whiteness: None,
         mid_band: None,
+        finest_power: None,
+        finest_power_whiteness: None,
+        risk_level: None,
     }
 }
 
@@ -210,6 +245,8 @@ pub fn cap_to_finest(levels: &mut NoiseEstimates, x: &[f64]) {
     };
     levels.finest_scale = Some(f.level);
     levels.finest_whiteness = Some(f.whiteness);
+    levels.finest_power = Some(f.power);
+    levels.finest_power_whiteness = Some(f.power_whiteness);
     if f.whiteness >= crate::noise::BAND_LIMITED_WHITENESS {
         let cap = FINE_CAP * f.level;
         levels.imf1_median = levels.imf1_median.min(cap);
@@ -240,6 +277,52 @@ pub fn bound_by_band(
     }
     if band_limited {
         levels.still_band = Some(b);
+    }
+}
+
+/// The finest scale's power may exceed `still_windows`' square by this
+/// factor before the excess is read ([`power_level`]).
+pub const POWER_EXCESS: f64 = 1.25;
+/// The least whiteness of the excess ([`power_level`]): midway between
+/// jumps' 0.9 and white noise's and spikes' 1 (and as far above 1: a tone
+/// at fs/2 reads 1.2).
+pub const EXCESS_WHITENESS: f64 = 0.95;
+/// The standard deviation of the finest scale's `power_whiteness` on white
+/// noise times sqrt(N): 0.32 from seeded Gaussian noise of 1,000 to 60,000
+/// samples (0.0102 at 1,000, 0.0013 at 60,000).
+pub const POWER_WHITENESS_SD: f64 = 0.32;
+
+/// Blind, the level at which the choice weighs risks (`risk_level`,
+/// module doc): `finest_power` where its square P_3 exceeds both s^2 =
+/// `still_windows`^2 and f^2 = `finest_scale`^2 (the same windows' median:
+/// what fills every window, a tone near fs/2, raises it as much) by more
+/// than [`POWER_EXCESS`], and the excess over s^2 is white, |e - 1| <= 1 -
+/// [`EXCESS_WHITENESS`] with e = (P_3 - s^2) / (P_2 - s^2) (P_2 = P_3 /
+/// `finest_power_whiteness`), e's standard error, about
+/// [`POWER_WHITENESS_SD`] / sqrt(n) P_3 / (P_3 - s^2), at most a third of
+/// that margin. `n` is the record's length.
+pub fn power_level(levels: &mut NoiseEstimates, n: usize) {
+    levels.risk_level = None;
+    let (Some(p), Some(w), Some(f)) = (
+        levels.finest_power,
+        levels.finest_power_whiteness,
+        levels.finest_scale,
+    ) else {
+        return;
+    };
+    if levels.noise_model.is_some() || !(w > 0.0) {
+        return;
+    }
+    let (p3, s2) = (p * p, levels.still_windows * levels.still_windows);
+    if !(p3 > POWER_EXCESS * s2.max(f * f)) {
+        return;
+    }
+    let p2 = p3 / w;
+    let e = (p3 - s2) / (p2 - s2);
+    let se = POWER_WHITENESS_SD / (n as f64).sqrt() * p3 / (p3 - s2);
+    let margin = 1.0 - EXCESS_WHITENESS;
+    if (e - 1.0).abs() <= margin && 3.0 * se <= margin {
+        levels.risk_level = Some(p);
     }
 }
 

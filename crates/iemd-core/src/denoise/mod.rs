@@ -316,6 +316,7 @@ pub fn candidate_outputs(
     let t1 = Instant::now();
     let (cal, mut levels) = record_levels(x, &d, cfg, model.as_ref(), fs)?;
     band_limited_levels(x, &d, &mut levels)?;
+    level::power_level(&mut levels, x.len());
     let t2 = Instant::now();
     let mut out = vec![
         (
@@ -456,6 +457,9 @@ fn record_levels(
             finest_scale: None,
             finest_whiteness: None,
             mid_band: None,
+            finest_power: None,
+            finest_power_whiteness: None,
+            risk_level: None,
         };
         return Ok((cal, levels));
     }
@@ -634,6 +638,7 @@ fn denoise_checked(
             };
             let (cal, mut levels) = record_levels(x, &d, cfg, model, fs)?;
             report.noise_whiteness = band_limited_levels(x, &d, &mut levels)?;
+            level::power_level(&mut levels, x.len());
             check_model(x, &levels, axis)?;
             let inp = choice::Inputs {
                 x,

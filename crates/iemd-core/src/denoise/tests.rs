@@ -371,6 +371,7 @@ fn the_rule_ranks_by_cross_validation_within_the_band_of_stein_risks() {
                 cv,
                 blocks: None,
                 outputs: None,
+                linear_band: false,
             },
             1.0,
             200,
@@ -417,6 +418,7 @@ fn with_a_model_drift_rejection_wins_only_within_twice_d_on_both_risks() {
                 cv: &cv,
                 blocks: None,
                 outputs: None,
+                linear_band: false,
             },
             1.0,
             200,
@@ -457,6 +459,7 @@ fn with_lines_a_gate_gives_way_to_its_counterpart_within_twice_their_variance() 
                 cv,
                 blocks: None,
                 outputs: None,
+                linear_band: false,
             },
             1.0,
             200,
@@ -481,6 +484,7 @@ fn with_lines_a_gate_gives_way_to_its_counterpart_within_twice_their_variance() 
             cv: &cv_ar,
             blocks: None,
             outputs: None,
+            linear_band: false,
         },
         1.0,
         200,
@@ -526,6 +530,7 @@ fn a_cross_validation_tie_goes_to_a_significantly_lower_stein_risk() {
             cv: &cv,
             blocks: with_blocks.then_some((&cvb[..], &sb[..])),
             outputs: None,
+            linear_band: false,
         };
         decide(&cands, &risks, 1.0, n, None, 0.0)
     };
@@ -567,6 +572,7 @@ fn where_the_halves_miss_the_motion_the_band_ranks_by_stein_risk() {
             cv: &cv,
             blocks: None,
             outputs: None,
+            linear_band: false,
         };
         decide(&cands, &risks, 2.0, 200, None, 0.0)
     };
@@ -618,6 +624,7 @@ fn on_a_short_record_a_tie_goes_by_the_noises_error_to_a_band_setter() {
             cv: &cv,
             blocks: Some((&cvb[..], &sb[..])),
             outputs: with_outputs.then_some(&outputs[..]),
+            linear_band: false,
         };
         decide(&cands, &risks, 1.0, n, None, 0.0)
     };
@@ -1154,5 +1161,119 @@ fn a_persistent_tone_at_the_finest_scale_is_motion_not_noise() {
         );
         let (err, raw) = (rmse(&d.denoised, &truth), rmse(&x, &truth));
         assert!(err < 0.5 * raw, "{name}: rmse {err} vs raw {raw}");
+    }
+}
+
+/// Deterministic uniform draws in [0, 1) for the tests' spikes and steps.
+fn uniforms(n: usize, seed: u64) -> Vec<f64> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha20Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+        .collect()
+}
+
+/// White noise of 0.3 with 0.1% spikes of 20 (a glitching sensor), and
+/// with its level tripled halfway (motors starting).
+fn spiky_and_louder(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let e = noise(n, seed, 0.3);
+    let u = uniforms(n, seed);
+    let spiky = e
+        .iter()
+        .zip(&u)
+        .map(|(v, &u)| {
+            if u < 0.0005 {
+                v - 20.0
+            } else if u > 0.9995 {
+                v + 20.0
+            } else {
+                *v
+            }
+        })
+        .collect();
+    let louder = e
+        .iter()
+        .enumerate()
+        .map(|(i, v)| if i < n / 2 { *v } else { 3.0 * v })
+        .collect();
+    (spiky, louder)
+}
+
+#[test]
+fn the_risk_level_is_the_power_where_the_robust_level_understates_it() {
+    // The finest scale's power against a robust level of 0.3: white noise
+    // and rate steps (jumps: their excess is 0.9 white) leave the level
+    // alone; spikes and a level tripled halfway are a white excess.
+    let n = 30_000;
+    let level_of = |x: &[f64], model: Option<f64>| {
+        let f = crate::noise::finest_scale(x).unwrap();
+        let mut levels = NoiseEstimates {
+            imf1_median: 0.3,
+            still_windows: 0.3,
+            noise_model: model,
+            still_band: None,
+            finest_scale: Some(f.level),
+            finest_whiteness: Some(f.whiteness),
+            mid_band: None,
+            finest_power: Some(f.power),
+            finest_power_whiteness: Some(f.power_whiteness),
+            risk_level: None,
+        };
+        level::power_level(&mut levels, x.len());
+        levels.risk_level
+    };
+    let white = noise(n, 3, 0.3);
+    assert_eq!(level_of(&white, None), None);
+    let (spiky, louder) = spiky_and_louder(n, 3);
+    let p = level_of(&spiky, None).expect("spikes");
+    assert!(p > 0.5, "spikes: {p}");
+    let p = level_of(&louder, None).expect("a louder half");
+    assert!((p / (0.3 * 5f64.sqrt()) - 1.0).abs() < 0.05, "louder: {p}");
+    assert_eq!(level_of(&spiky, Some(0.3)), None, "with a model");
+    // Rate steps: jumps every 20-200 samples, their power in the third
+    // differences 0.5 and 4 times the noise's.
+    let u = uniforms(n, 4);
+    for share in [0.5, 4.0] {
+        let (mut steps, mut i, mut k) = (vec![0.0; n], 0, 0);
+        while i < n {
+            let hold = 20 + (u[k] * 180.0) as usize;
+            let level = u[k + 1] - 0.5;
+            steps[i..(i + hold).min(n)].fill(level);
+            (i, k) = (i + hold, k + 2);
+        }
+        let jumps = crate::noise::finest_scale(&steps).map_or(0.0, |f| f.power * f.power);
+        let scale = (share * 0.09 / jumps).sqrt();
+        let x: Vec<f64> = steps
+            .iter()
+            .zip(&white)
+            .map(|(s, v)| s * scale + v)
+            .collect();
+        assert_eq!(level_of(&x, None), None, "steps at {share}");
+    }
+}
+
+#[test]
+fn spikes_and_a_louder_half_are_smoothed_as_noise() {
+    // Stein's risks at the robust level took the spikes and the louder half
+    // for motion: 0.91x and 0.76x raw, against 0.1x and 0.2x for an AR
+    // smoother. At the finest scale's power, with the linear smoothers
+    // setting the band, the cross-validation sees them as noise.
+    let n = 30_000;
+    let swing: Vec<f64> = (0..n)
+        .map(|i| 10.0 * (2.0 * PI * 0.4 * i as f64 / 100.0).sin())
+        .collect();
+    let (spiky, louder) = spiky_and_louder(n, 5);
+    for (name, e) in [("spikes", spiky), ("louder half", louder)] {
+        let x: Vec<f64> = swing.iter().zip(&e).map(|(s, v)| s + v).collect();
+        let d = denoise(&x, 100.0, &Config::default()).unwrap();
+        assert!(
+            d.report
+                .noise_estimates
+                .as_ref()
+                .is_some_and(|l| l.risk_level.is_some()),
+            "{name}"
+        );
+        let (got, raw) = (rmse(&d.denoised, &swing), rmse(&x, &swing));
+        assert!(got < 0.35 * raw, "{name}: {got} against raw {raw}");
     }
 }
