@@ -852,6 +852,41 @@ impl Whittle {
         gamma
     }
 
+    /// The mean of the periodogram over the upper half of the band (w >=
+    /// pi / 2), where a gyro's noise falls below its white level behind an
+    /// on-chip low-pass; infinite without such bins.
+    pub fn high_band_mean(&self) -> f64 {
+        let (sum, count) = self
+            .bins
+            .iter()
+            .filter(|b| b.0 <= 0.0)
+            .fold((0.0, 0usize), |(s, c), b| (s + b.2, c + 1));
+        if count == 0 {
+            f64::INFINITY
+        } else {
+            sum / count as f64
+        }
+    }
+
+    /// The autocovariances (lags 0..=`max_lag`) of the periodogram less a
+    /// white level `r`, each bin at least `floor` r: the signal part's
+    /// spectrum where the noise's is below `r` in places (a band-limited
+    /// noise), as [`Whittle::autocovariance`] gives the whole spectrum's.
+    pub fn clipped_autocovariance(&self, r: f64, floor: f64, max_lag: usize) -> Vec<f64> {
+        let n = self.len as f64;
+        let mut gamma = vec![0.0; max_lag + 1];
+        for &(c, s, i) in &self.bins {
+            let v = (i - r).max(floor * r);
+            let (mut ck, mut sk) = (1.0, 0.0);
+            for g in gamma.iter_mut() {
+                *g += v * ck;
+                (ck, sk) = (ck * c - sk * s, sk * c + ck * s);
+            }
+        }
+        gamma.iter_mut().for_each(|g| *g *= 2.0 / n);
+        gamma
+    }
+
     /// Folds in one block of `n` samples given by its real FFT `spec`
     /// (n / 2 + 1 bins), the weight of the older ones multiplied by `keep`.
     /// No allocation.
@@ -1102,7 +1137,8 @@ pub fn fit_spectrum(
         return None;
     }
     if let Some(r) = white {
-        return given_noise(whittle, gamma, mu, pmin, pmax, r);
+        let band_limited = whittle.high_band_mean() < BAND_LIMITED * r;
+        return given_noise(whittle, gamma, mu, pmin, pmax, r, band_limited);
     }
     let fine = |p: usize, r: f64| {
         nc_yule_walker(gamma, r, p).map_or(f64::NEG_INFINITY, |ar| whittle.loglik(&ar, r))
@@ -1146,7 +1182,7 @@ pub fn fit_spectrum(
         }
     }
     match r_cap {
-        Some(cap) if fit.model.r > cap => given_noise(whittle, gamma, mu, pmin, pmax, cap),
+        Some(cap) if fit.model.r > cap => given_noise(whittle, gamma, mu, pmin, pmax, cap, false),
         _ => Some(fit),
     }
 }
@@ -1166,6 +1202,17 @@ const POOLED_BINS: usize = 512;
 /// The lowest bins [`fit_spectrum`]'s order scan takes whole
 /// ([`Whittle::pooled`]).
 const WHOLE_BINS: usize = 128;
+
+/// A given white level R is taken as that of a band-limited noise (an
+/// on-chip low-pass) when the periodogram's mean over the upper half of the
+/// band (fs/4 to fs/2) is below this share of R ([`fit_spectrum`]).
+pub const BAND_LIMITED: f64 = 0.5;
+
+/// The least share of R that each bin of the periodogram less R keeps in
+/// the band-limited fit ([`Whittle::clipped_autocovariance`]): the AR part's
+/// spectrum is positive everywhere, and at a hundredth of R the smoother's
+/// gain there is under 1%.
+const CLIP_FLOOR: f64 = 0.01;
 
 /// Log-likelihood (nats) a smoother model of [`fit_spectrum`] may give up.
 const SMOOTH_TOLERANCE: f64 = 1.0;
@@ -1335,6 +1382,7 @@ fn given_noise(
     pmin: usize,
     pmax: usize,
     r: f64,
+    band_limited: bool,
 ) -> Option<NoiseFit> {
     if !(r >= 0.0) {
         return None;
@@ -1343,10 +1391,23 @@ fn given_noise(
     let top = *alpha_grid(false).last().expect("the grid is not empty");
     let mut best: Option<(f64, f64, f64, ArModel)> = None;
     let mut bics = Vec::new();
+    // Band-limited noise (module doc of `crate::stream`): the AR parts
+    // from the spectrum less R, computed once for every order.
+    let mut clipped: Option<Vec<f64>> = None;
     for p in pmin.clamp(1, pmax)..=pmax {
         let rmax = noise_bound(&gamma[..=p]);
-        let rp = r.min(top * rmax);
-        let Some(ar) = nc_yule_walker(gamma, rp, p) else {
+        let (rp, ar) = match band_limited {
+            true if r > top * rmax => {
+                let g = clipped
+                    .get_or_insert_with(|| whittle.clipped_autocovariance(r, CLIP_FLOOR, pmax));
+                (r, nc_yule_walker(g, 0.0, p))
+            }
+            _ => {
+                let rp = r.min(top * rmax);
+                (rp, nc_yule_walker(gamma, rp, p))
+            }
+        };
+        let Some(ar) = ar else {
             continue;
         };
         let ll = whittle.loglik(&ar, rp);

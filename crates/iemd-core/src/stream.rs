@@ -82,6 +82,11 @@
 //! estimate); margin 3 over 8 samples left 15 and 7; margin 2 over 8
 //! samples cost swings, drives and ramps 0.5-1.7%. With the slower
 //! variants: 6 and 1 left, all at lag 0 on the turns, by 0.5-4.3%.
+//! A steeper shrink past the margin, w = (2 x the expectation / the mean
+//! of d^2)^2, measured and not kept (before the band-limited fit below):
+//! the geometric mean over the cases 0.3-0.4% better at lag 0 and 0.07%
+//! worse at every longer lag, record-lags worse than raw 4 -> 4 blind and
+//! 10 -> 7 with a model.
 //!
 //! A lag the mean square misses: a causal filter follows a ramp, a slow
 //! sweep or the hold after a turn with a steady offset well under the
@@ -159,6 +164,28 @@
 //! for a line it should not follow: a spur in the noise is followed like
 //! the motion).
 //!
+//! A noise behind an on-chip low-pass (a gyro's digital low-pass filter,
+//! set below fs/2) has the model's density below the filter's corner and
+//! far less above it, so the spectrum's least value, R_max, is far below
+//! the model's R, and R lowered to R_max (below) left the output within
+//! 1-10% of the input. So where the average periodogram's mean over the
+//! upper half of the band (fs/4 to fs/2, where a gyro's motion rarely is)
+//! is below [`crate::kalman::BAND_LIMITED`] = 0.5 of the model's R, and R
+//! exceeds an order's R_max, R stays the model's and that order's AR part
+//! is the Yule-Walker fit of the periodogram less R (each bin at least R /
+//! 100, [`Whittle::clipped_autocovariance`]): the smoother keeps the motion
+//! where the spectrum stands above R and removes the rest. Measured
+//! (`benches/stream_quality.py --noise-model model`, 3 seeds, noise
+//! through a 2nd-order low-pass at 20 Hz at 100 Hz): the dlpf static
+//! records 0.31-0.36x the former error (3dm-10a) and 0.82-0.86x
+//! (consumer), swings 0.43-0.61x and 0.80-0.86x, drives 0.40-0.45x and
+//! 0.86-0.89x at every lag; record-lags worse than raw 10 -> 1; no other
+//! case moved (no other record's upper band is that far below its R).
+//! Without a model the white level comes from the fit, which such a noise
+//! leaves near its upper band's: blind, the stream returns those records
+//! about as they came (the offline default raises its level to the band's:
+//! [`crate::noise::still_band_level`]).
+//!
 //! The fitted model takes over `handover` samples after the last sample it
 //! was fitted on: it is first run over the end of the window (up to the
 //! current sample) so that its state, evidence and last L + 1 innovations are
@@ -219,8 +246,8 @@
 //!   more, the same at lag 0, real-noise swings 2.6% worse at lag 0, at a
 //!   third more of the scan's cost.
 //!
-//! With a noise model whose white level exceeds R_max of an order, R is
-//! lowered to 1 - 10^-4.1 of R_max. On a swing the whole record's exact
+//! With a noise model whose white level exceeds R_max of an order (and
+//! a noise not band-limited, above), R is lowered to 1 - 10^-4.1 of R_max. On a swing the whole record's exact
 //! fit sits at 1 - 2.6e-6 (AR(10), q = 1.2e-6 (deg/s)^2: its causal filter 0.054
 //! deg/s against the stream's 0.10), but lowering R only to 1 - 10^-6.1 of
 //! R_max made the stream worse on that swing (lag 0 17%) and on the whole

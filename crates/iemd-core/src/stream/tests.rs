@@ -750,3 +750,52 @@ fn a_large_swing_keeps_the_white_level() {
     let got = rmse(&out[tail.clone()], &swing[tail]);
     assert!(got < 0.8 * raw, "swing at lag 0: {got} vs raw {raw}");
 }
+
+/// A swing in the noise of a gyro behind its on-chip low-pass (3dm-10a
+/// noise through a 2nd-order Butterworth at 20 Hz, 100 Hz), with the
+/// sensor's noise model: the noise density is the model's below the
+/// corner and falls under it above, so the spectrum's least value, R_max,
+/// is far below the model's R. The fit keeps R at the model's level with
+/// the AR part fitted to the spectrum less R (before: R lowered to R_max,
+/// and the output within 10% of the input).
+#[test]
+fn a_band_limited_noise_keeps_the_models_white_level() {
+    let (noise, truth) = record("static", 200.0, 1, 3);
+    // Bilinear-transform Butterworth, corner fc: K = tan(pi fc / fs).
+    let k = (std::f64::consts::PI * 20.0 / 100.0).tan();
+    let norm = 1.0 / (1.0 + std::f64::consts::SQRT_2 * k + k * k);
+    let (b0, a1, a2) = (
+        k * k * norm,
+        2.0 * (k * k - 1.0) * norm,
+        (1.0 - std::f64::consts::SQRT_2 * k + k * k) * norm,
+    );
+    let e: Vec<f64> = noise[0].iter().zip(&truth[0]).map(|(n, t)| n - t).collect();
+    let mut low = vec![0.0; e.len()];
+    for t in 0..e.len() {
+        let x = |j: usize| if t >= j { e[t - j] } else { 0.0 };
+        let y = |j: usize| if t >= j { low[t - j] } else { 0.0 };
+        low[t] = b0 * (x(0) + 2.0 * x(1) + x(2)) - a1 * y(1) - a2 * y(2);
+    }
+    let swing: Vec<f64> = (0..e.len())
+        .map(|k| 10.0 * (2.0 * std::f64::consts::PI * 0.4 * k as f64 / 100.0).sin())
+        .collect();
+    let y: Vec<f64> = low.iter().zip(&swing).map(|(n, m)| n + m).collect();
+    let mut c = Config::default();
+    c.stream.lag = 1.0;
+    let model = crate::noise_model::NoiseModel {
+        n_deg_per_sqrt_h: 1.8,
+        b_deg_per_h: 0.0,
+        k_deg_per_h_1p5: 0.0,
+        lines: Vec::new(),
+    };
+    c.denoise.noise = Some(vec![model.clone()]);
+    let mut s = Stream::new(1, 100.0, &c).unwrap();
+    let out = per_sample(&mut s, &y);
+    let (_, m) = s.model(0).unwrap();
+    let want = model.white_sigma(100.0).powi(2);
+    assert_eq!(m.r, want, "R {} vs the model's {want}", m.r);
+    let tail = 10_000..y.len();
+    let raw = rmse(&y[tail.clone()], &swing[tail.clone()]);
+    let got = rmse(&out[tail.clone()], &swing[tail]);
+    assert!(got < 0.6 * raw, "lag 1 s: {got} vs raw {raw}");
+}
