@@ -697,7 +697,9 @@ class Stream:
         :func:`noise_coefficients` result, a dict with ``n_deg_per_sqrt_h``,
         per-axis lists or a list of dicts, or the path of an
         ``iemd allan --json`` report): the white level R = N^2 fs is then
-        taken from it instead of fitted. Default None (fitted).
+        taken from it instead of fitted. Default None (fitted; where the
+        window's stillest stretches show a band-limited noise, an on-chip
+        low-pass, the level of the band below its corner).
     **options
         The ``stream`` settings by name (their defaults are
         ``iemd.default_config()["stream"]``), times in seconds:

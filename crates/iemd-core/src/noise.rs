@@ -155,6 +155,13 @@ pub fn stillest_windows(x: &[f64], imf1: &[f64]) -> Option<Vec<usize>> {
     if k < MIN_STILL_WINDOWS || x.len() < m * WINDOW {
         return None;
     }
+    Some(stillest_of(&levels, k))
+}
+
+/// The `k` windows (1 <= k <= levels.len()) whose neighbours' `levels` are
+/// least, in window order ([`stillest_windows`]).
+pub fn stillest_of(levels: &[f64], k: usize) -> Vec<usize> {
+    let m = levels.len();
     let around: Vec<f64> = (0..m)
         .map(|w| {
             let before = if w > 0 { levels[w - 1] } else { 0.0 };
@@ -169,7 +176,7 @@ pub fn stillest_windows(x: &[f64], imf1: &[f64]) -> Option<Vec<usize>> {
     // In window order, so the sums do not depend on the selection's order.
     let mut chosen = order[..k].to_vec();
     chosen.sort_unstable();
-    Some(chosen)
+    chosen
 }
 
 /// Bins of the 63-point first differences' spectrum that
@@ -202,6 +209,19 @@ pub const BAND_BINS: std::ops::RangeInclusive<usize> = 2..=8;
 /// taper's leakage from it stays under the noise at these bins. None without
 /// windows or density. Cost O(window samples).
 pub fn still_band_level(x: &[f64], windows: &[usize]) -> Option<f64> {
+    let least = still_band_densities(x, windows)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    (least > 0.0 && least.is_finite()).then(|| least.sqrt())
+}
+
+/// The noise densities (per-sample variances) that [`still_band_level`]
+/// takes the least of, one per bin of [`BAND_BINS`], averaged over
+/// `windows`; empty without windows.
+pub fn still_band_densities(x: &[f64], windows: &[usize]) -> Vec<f64> {
+    if windows.is_empty() {
+        return Vec::new();
+    }
     const L: usize = WINDOW - 1;
     let w: Vec<f64> = (0..L)
         .map(|t| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (t as f64 + 0.5) / L as f64).cos())
@@ -236,8 +256,7 @@ pub fn still_band_level(x: &[f64], windows: &[usize]) -> Option<f64> {
             *sum += (re * re + im * im) / norm;
         }
     }
-    let least = sums.iter().copied().fold(f64::INFINITY, f64::min) / windows.len() as f64;
-    (least > 0.0 && least.is_finite()).then(|| least.sqrt())
+    sums.iter().map(|s| s / windows.len() as f64).collect()
 }
 
 /// Samples of second (and third) differences per window of [`finest_scale`].

@@ -181,10 +181,32 @@
 //! (consumer), swings 0.43-0.61x and 0.80-0.86x, drives 0.40-0.45x and
 //! 0.86-0.89x at every lag; record-lags worse than raw 10 -> 1; no other
 //! case moved (no other record's upper band is that far below its R).
-//! Without a model the white level comes from the fit, which such a noise
-//! leaves near its upper band's: blind, the stream returns those records
-//! about as they came (the offline default raises its level to the band's:
-//! [`crate::noise::still_band_level`]).
+//! Without a model the fit puts R near the upper band's level, and the
+//! output was within 1% of the input. So blind, each fit first reads the
+//! window as the offline default reads a record (`band_level`): where
+//! both the finest scale and the stillest windows' differences are less
+//! white than [`crate::noise::BAND_LIMITED_WHITENESS`] (a low-pass took
+//! noise off the finest scale), and the densities of those windows'
+//! middle band, fs/32 to fs/8 ([`crate::noise::still_band_densities`]),
+//! are flat (the largest at most `BAND_FLATNESS` = 4 times the least) and
+//! their least stands above the spectrum's upper half by 1 /
+//! [`crate::kalman::BAND_LIMITED`], R is that least, taken as a model's
+//! (the rule above). Motion that fills every window (a fast broadband
+//! walk) takes the whiteness down as a filter does, but its band is not
+//! flat, nor is its upper band (its noise) below the middle band's least
+//! (the test `a_band_limited_noise_is_read_without_a_model`; without
+//! both rules a model fitted so had made such a walk 1.6x the raw error).
+//! The windows: 64 samples, the 10% (at
+//! least 16) whose neighbours' first differences are least (the offline
+//! default takes IMF_1's, which the stream has no EMD for); none below 32
+//! windows (2,048 samples). On 90 s windows the level reads low (16
+//! windows' least of 7 bins, 0.066 for 0.09 in the test), the safe side.
+//! Measured (`benches/stream_quality.py`, blind, 3 seeds): the dlpf
+//! static records 0.37-0.40x their former error (3dm-10a) and 0.77x
+//! (consumer), swings 0.45-0.68x and 0.81-0.89x, drives 0.47-0.53x and
+//! 0.78-0.80x; every other record the same bits (none reads as
+//! band-limited). Lag 0 ahead of the causal peers on 13 of 36 cases (11),
+//! lag 1 s within 1.15x of the offline default on 22 of 43 (18).
 //!
 //! The fitted model takes over `handover` samples after the last sample it
 //! was fitted on: it is first run over the end of the window (up to the
@@ -284,6 +306,53 @@ use crate::error::Error;
 use crate::kalman::{NoiseFit, StateSpace, SteadyState, Whittle, fit_spectrum, noise_bound};
 use crate::model::autocovariance;
 use crate::noise_model::{NoiseModel, per_axis};
+
+/// Blind, the white level (variance) of a band-limited noise from the
+/// window `y` (module doc, "band-limited noise"): the least density of the
+/// middle band of its stillest windows ([`crate::noise::still_band_level`]),
+/// where both the whiteness of those windows and that of the finest scale
+/// are below [`crate::noise::BAND_LIMITED_WHITENESS`]; None elsewhere, or
+/// with fewer than [`BAND_WINDOWS`] windows. The windows are chosen by their
+/// neighbours' first differences (the stream has no IMF_1): 10% of them, at
+/// least [`crate::noise::MIN_STILL_WINDOWS`]. O(len y).
+fn band_level(y: &[f64]) -> Option<f64> {
+    use crate::noise::{
+        BAND_LIMITED_WHITENESS, MIN_STILL_WINDOWS, QUANTILE, WINDOW, finest_scale,
+        still_band_densities, still_whiteness, stillest_of, window_levels,
+    };
+    let m = y.len() / WINDOW;
+    if m < BAND_WINDOWS {
+        return None;
+    }
+    if finest_scale(y).is_none_or(|f| f.whiteness >= BAND_LIMITED_WHITENESS) {
+        return None;
+    }
+    // First differences, one per sample (the first window's first is 0).
+    let d: Vec<f64> = std::iter::once(0.0)
+        .chain(y.windows(2).map(|w| w[1] - w[0]))
+        .collect();
+    let k = ((m as f64 * QUANTILE) as usize).max(MIN_STILL_WINDOWS);
+    let windows = stillest_of(&window_levels(&d), k);
+    if still_whiteness(y, &windows).is_none_or(|w| w >= BAND_LIMITED_WHITENESS) {
+        return None;
+    }
+    // A noise's density is flat below the filter's corner; a motion that
+    // fills every window (a walk) is not.
+    let bins = still_band_densities(y, &windows);
+    let least = bins.iter().copied().fold(f64::INFINITY, f64::min);
+    let most = bins.iter().copied().fold(0.0, f64::max);
+    (least > 0.0 && most <= BAND_FLATNESS * least).then_some(least)
+}
+
+/// How far the densities of [`band_level`]'s bins may spread (largest over
+/// least) for a band-limited noise: 16 windows' means scatter by about
+/// +-25% each, and a corner at fs/10, below the band's top bin (fs/8),
+/// takes that bin down by (fs/8 / fs/10)^4 = 2.4 for a 2nd-order filter.
+const BAND_FLATNESS: f64 = 4.0;
+
+/// Fewest windows of [`crate::noise::WINDOW`] samples from which
+/// [`band_level`] reads a level: twice the stillest it takes.
+const BAND_WINDOWS: usize = 2 * crate::noise::MIN_STILL_WINDOWS;
 
 /// The last `cap` values of a series, each written twice so that any run of
 /// the newest m <= cap values is one contiguous slice, oldest first.
@@ -1314,6 +1383,12 @@ impl Axis {
                     (Whittle::new(&yc), (mu, autocovariance(&yc, p)))
                 }
             };
+            // Blind, a band level only where the spectrum's upper half is
+            // below it as a low-pass leaves it (module doc).
+            let white = white.or_else(|| {
+                band_level(y)
+                    .filter(|&r| spectrum.high_band_mean() < crate::kalman::BAND_LIMITED * r)
+            });
             fit_spectrum(&spectrum, &gamma, mu, 1, p, white, r_cap)
         };
         let job = match mode {

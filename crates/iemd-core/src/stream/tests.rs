@@ -751,17 +751,12 @@ fn a_large_swing_keeps_the_white_level() {
     assert!(got < 0.8 * raw, "swing at lag 0: {got} vs raw {raw}");
 }
 
-/// A swing in the noise of a gyro behind its on-chip low-pass (3dm-10a
-/// noise through a 2nd-order Butterworth at 20 Hz, 100 Hz), with the
-/// sensor's noise model: the noise density is the model's below the
-/// corner and falls under it above, so the spectrum's least value, R_max,
-/// is far below the model's R. The fit keeps R at the model's level with
-/// the AR part fitted to the spectrum less R (before: R lowered to R_max,
-/// and the output within 10% of the input).
-#[test]
-fn a_band_limited_noise_keeps_the_models_white_level() {
-    let (noise, truth) = record("static", 200.0, 1, 3);
-    // Bilinear-transform Butterworth, corner fc: K = tan(pi fc / fs).
+/// 3dm-10a static noise (200 s at 100 Hz, truth removed) through a
+/// 2nd-order Butterworth low-pass at 20 Hz (bilinear transform, K = tan(pi
+/// fc / fs)), as a gyro's on-chip filter gives it, plus a 10 deg/s swing
+/// at 0.4 Hz: (record, swing).
+fn low_passed_swing(seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let (noise, truth) = record("static", 200.0, 1, seed);
     let k = (std::f64::consts::PI * 20.0 / 100.0).tan();
     let norm = 1.0 / (1.0 + std::f64::consts::SQRT_2 * k + k * k);
     let (b0, a1, a2) = (
@@ -779,21 +774,67 @@ fn a_band_limited_noise_keeps_the_models_white_level() {
     let swing: Vec<f64> = (0..e.len())
         .map(|k| 10.0 * (2.0 * std::f64::consts::PI * 0.4 * k as f64 / 100.0).sin())
         .collect();
-    let y: Vec<f64> = low.iter().zip(&swing).map(|(n, m)| n + m).collect();
-    let mut c = Config::default();
-    c.stream.lag = 1.0;
-    let model = crate::noise_model::NoiseModel {
-        n_deg_per_sqrt_h: 1.8,
+    let y = low.iter().zip(&swing).map(|(n, m)| n + m).collect();
+    (y, swing)
+}
+
+/// 3dm-10a: N = 1.8 deg/sqrt(h), white variance 0.09 (deg/s)^2 at 100 Hz.
+fn white_only(n_deg_per_sqrt_h: f64) -> crate::noise_model::NoiseModel {
+    crate::noise_model::NoiseModel {
+        n_deg_per_sqrt_h,
         b_deg_per_h: 0.0,
         k_deg_per_h_1p5: 0.0,
         lines: Vec::new(),
-    };
+    }
+}
+
+/// The band-limited swing of [`low_passed_swing`] with the sensor's noise
+/// model: the noise density is the model's below the corner and falls
+/// under it above, so the spectrum's least value, R_max, is far below the
+/// model's R. The fit keeps R at the model's level with the AR part fitted
+/// to the spectrum less R (before: R lowered to R_max, and the output
+/// within 10% of the input).
+#[test]
+fn a_band_limited_noise_keeps_the_models_white_level() {
+    let (y, swing) = low_passed_swing(3);
+    let mut c = Config::default();
+    c.stream.lag = 1.0;
+    let model = white_only(1.8);
     c.denoise.noise = Some(vec![model.clone()]);
     let mut s = Stream::new(1, 100.0, &c).unwrap();
     let out = per_sample(&mut s, &y);
     let (_, m) = s.model(0).unwrap();
     let want = model.white_sigma(100.0).powi(2);
     assert_eq!(m.r, want, "R {} vs the model's {want}", m.r);
+    let tail = 10_000..y.len();
+    let raw = rmse(&y[tail.clone()], &swing[tail.clone()]);
+    let got = rmse(&out[tail.clone()], &swing[tail]);
+    assert!(got < 0.6 * raw, "lag 1 s: {got} vs raw {raw}");
+}
+
+/// Blind, the same record: the window's stillest stretches read a
+/// band-limited noise and its band's level, below the model's 0.09 (the
+/// least of 7 bins' means over 16 windows, and the top bins near the
+/// filter's corner: the safe side), and the
+/// output is well under the input (before: the fit's R near the upper
+/// band's level, the output within 1% of the input). White noise and a
+/// fast motion read no band level.
+#[test]
+fn a_band_limited_noise_is_read_without_a_model() {
+    let (y, swing) = low_passed_swing(4);
+    let r = band_level(&y[..9000]).expect("band-limited");
+    assert!((0.05..0.1).contains(&r), "band level {r} (white 0.09)");
+    let (white, _) = record("swing", 90.0, 1, 4);
+    assert_eq!(band_level(&white[0]), None);
+    // Fast motion in every window takes the finest scale's whiteness down
+    // as a filter does, but its band is far from flat.
+    let walk = |t: f64| 150.0 * (t * 11.0).sin() * (t * 2.3).cos() + 80.0 * (t * 29.0).sin();
+    let (w, _) = still_then(walk, 130.0, 31);
+    assert_eq!(band_level(&w[4000..13_000]), None);
+    let mut c = Config::default();
+    c.stream.lag = 1.0;
+    let mut s = Stream::new(1, 100.0, &c).unwrap();
+    let out = per_sample(&mut s, &y);
     let tail = 10_000..y.len();
     let raw = rmse(&y[tail.clone()], &swing[tail.clone()]);
     let got = rmse(&out[tail.clone()], &swing[tail]);
