@@ -838,13 +838,20 @@ impl Whittle {
     /// is the periodogram, never negative, so the Toeplitz matrix of any
     /// section of them is positive semi-definite. O(n max_lag).
     pub fn autocovariance(&self, max_lag: usize) -> Vec<f64> {
+        self.cosine_sums(max_lag, |i| i)
+    }
+
+    /// gamma_k = (2 / n) sum_j f(I_j) cos(w_j k), k = 0..=`max_lag`: the
+    /// autocovariances of the spectrum f(I).
+    fn cosine_sums(&self, max_lag: usize, f: impl Fn(f64) -> f64) -> Vec<f64> {
         let n = self.len as f64;
         let mut gamma = vec![0.0; max_lag + 1];
         for &(c, s, i) in &self.bins {
+            let v = f(i);
             // cos(k w) by the rotation (cos, sin) of w.
             let (mut ck, mut sk) = (1.0, 0.0);
             for g in gamma.iter_mut() {
-                *g += i * ck;
+                *g += v * ck;
                 (ck, sk) = (ck * c - sk * s, sk * c + ck * s);
             }
         }
@@ -856,16 +863,21 @@ impl Whittle {
     /// pi / 2), where a gyro's noise falls below its white level behind an
     /// on-chip low-pass; infinite without such bins.
     pub fn high_band_mean(&self) -> f64 {
-        let (sum, count) = self
-            .bins
-            .iter()
-            .filter(|b| b.0 <= 0.0)
-            .fold((0.0, 0usize), |(s, c), b| (s + b.2, c + 1));
-        if count == 0 {
-            f64::INFINITY
-        } else {
-            sum / count as f64
+        self.band_mean(0.25, 0.5)
+    }
+
+    /// The mean of the periodogram over the frequencies from `lo` to `hi`
+    /// cycles per sample (bins k with lo <= k / n < hi); infinite without
+    /// such bins. O(bins).
+    pub fn band_mean(&self, lo: f64, hi: f64) -> f64 {
+        let n = self.len as f64;
+        // Bin i stands for k = i + 1 (k = 1..n/2 - 1).
+        let from = ((lo * n).ceil() as usize).max(1) - 1;
+        let to = (((hi * n).ceil() as usize).max(1) - 1).min(self.bins.len());
+        if from >= to {
+            return f64::INFINITY;
         }
+        self.bins[from..to].iter().map(|b| b.2).sum::<f64>() / (to - from) as f64
     }
 
     /// The autocovariances (lags 0..=`max_lag`) of the periodogram less a
@@ -873,18 +885,7 @@ impl Whittle {
     /// spectrum where the noise's is below `r` in places (a band-limited
     /// noise), as [`Whittle::autocovariance`] gives the whole spectrum's.
     pub fn clipped_autocovariance(&self, r: f64, floor: f64, max_lag: usize) -> Vec<f64> {
-        let n = self.len as f64;
-        let mut gamma = vec![0.0; max_lag + 1];
-        for &(c, s, i) in &self.bins {
-            let v = (i - r).max(floor * r);
-            let (mut ck, mut sk) = (1.0, 0.0);
-            for g in gamma.iter_mut() {
-                *g += v * ck;
-                (ck, sk) = (ck * c - sk * s, sk * c + ck * s);
-            }
-        }
-        gamma.iter_mut().for_each(|g| *g *= 2.0 / n);
-        gamma
+        self.cosine_sums(max_lag, |i| (i - r).max(floor * r))
     }
 
     /// Folds in one block of `n` samples given by its real FFT `spec`

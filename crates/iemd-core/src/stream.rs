@@ -189,9 +189,12 @@
 //! noise off the finest scale), and the densities of those windows'
 //! middle band, fs/32 to fs/8 ([`crate::noise::still_band_densities`]),
 //! are flat (the largest at most `BAND_FLATNESS` = 4 times the least) and
-//! their least stands above the spectrum's upper half by 1 /
-//! [`crate::kalman::BAND_LIMITED`], R is that least, taken as a model's
-//! (the rule above). Motion that fills every window (a fast broadband
+//! the third least of the 7 stands above the spectrum's upper half by 1 /
+//! [`crate::kalman::BAND_LIMITED`], R is that third least, taken as a
+//! model's (the rule above): a tone raises at most 4 of the bins (the
+//! taper's main lobe), and over 16 windows the least of 7 read a third
+//! low (the test's noise through the filter, 8 seeds, white level 0.09:
+//! least 0.040-0.072, third least 0.073-0.088, median 0.076-0.103). Motion that fills every window (a fast broadband
 //! walk) takes the whiteness down as a filter does, but its band is not
 //! flat, nor is its upper band (its noise) below the middle band's least
 //! (the test `a_band_limited_noise_is_read_without_a_model`; without
@@ -199,14 +202,19 @@
 //! The windows: 64 samples, the 10% (at
 //! least 16) whose neighbours' first differences are least (the offline
 //! default takes IMF_1's, which the stream has no EMD for); none below 32
-//! windows (2,048 samples). On 90 s windows the level reads low (16
-//! windows' least of 7 bins, 0.066 for 0.09 in the test), the safe side.
-//! Measured (`benches/stream_quality.py`, blind, 3 seeds): the dlpf
-//! static records 0.37-0.40x their former error (3dm-10a) and 0.77x
-//! (consumer), swings 0.45-0.68x and 0.81-0.89x, drives 0.47-0.53x and
-//! 0.78-0.80x; every other record the same bits (none reads as
-//! band-limited). Lag 0 ahead of the causal peers on 13 of 36 cases (11),
-//! lag 1 s within 1.15x of the offline default on 22 of 43 (18).
+//! windows (2,048 samples).
+//! The windows are read only where the spectrum's upper half is below
+//! half its middle band's mean ([`Whittle::band_mean`]). Cost: at 100 Hz
+//! `stream_profile 100 0` (a swing) under callgrind, 1,066.59M
+//! instructions before the band level and 1,066.82M with it.
+//! Measured (`benches/stream_quality.py`, blind, 3 seeds), as a share of
+//! the former error (the raw one): the dlpf static records 0.34 (3dm-10a)
+//! and 0.76 (consumer) at every lag, swings 0.43-0.64 and 0.80-0.88,
+//! drives 0.43-0.51 and 0.78-0.79; every other record the same bits (none
+//! reads as band-limited). Lag 0 ahead of the causal peers on 13 of 36
+//! cases (11), lag 1 s within 1.15x of the offline default on 23 of 43
+//! (18). With the least of the 7 bins instead of the third least, the dlpf
+//! records came out 1-15% worse than this (lag 1 s: 22 of 43).
 //!
 //! The fitted model takes over `handover` samples after the last sample it
 //! was fitted on: it is first run over the end of the window (up to the
@@ -308,8 +316,9 @@ use crate::model::autocovariance;
 use crate::noise_model::{NoiseModel, per_axis};
 
 /// Blind, the white level (variance) of a band-limited noise from the
-/// window `y` (module doc, "band-limited noise"): the least density of the
-/// middle band of its stillest windows ([`crate::noise::still_band_level`]),
+/// window `y` (module doc, "band-limited noise"): the third least of the
+/// densities of the middle band of its stillest windows
+/// ([`crate::noise::still_band_densities`]) where they are flat,
 /// where both the whiteness of those windows and that of the finest scale
 /// are below [`crate::noise::BAND_LIMITED_WHITENESS`]; None elsewhere, or
 /// with fewer than [`BAND_WINDOWS`] windows. The windows are chosen by their
@@ -337,11 +346,13 @@ fn band_level(y: &[f64]) -> Option<f64> {
         return None;
     }
     // A noise's density is flat below the filter's corner; a motion that
-    // fills every window (a walk) is not.
-    let bins = still_band_densities(y, &windows);
-    let least = bins.iter().copied().fold(f64::INFINITY, f64::min);
-    let most = bins.iter().copied().fold(0.0, f64::max);
-    (least > 0.0 && most <= BAND_FLATNESS * least).then_some(least)
+    // fills every window (a walk) is not. Of the flat bins, the third
+    // least: a tone raises up to 4 of the 7 (the taper's main lobe), and
+    // the least of 7 means over 16 windows reads a third low.
+    let mut bins = still_band_densities(y, &windows);
+    bins.sort_by(f64::total_cmp);
+    let (least, most) = (*bins.first()?, *bins.last()?);
+    (least > 0.0 && most <= BAND_FLATNESS * least).then(|| bins[(bins.len() - 1) / 3])
 }
 
 /// How far the densities of [`band_level`]'s bins may spread (largest over
@@ -1384,10 +1395,16 @@ impl Axis {
                 }
             };
             // Blind, a band level only where the spectrum's upper half is
-            // below it as a low-pass leaves it (module doc).
+            // below it as a low-pass leaves it (module doc); the windows are
+            // read only where the spectrum's upper half is so below its
+            // middle band.
             let white = white.or_else(|| {
-                band_level(y)
-                    .filter(|&r| spectrum.high_band_mean() < crate::kalman::BAND_LIMITED * r)
+                let high = spectrum.high_band_mean();
+                let limit = crate::kalman::BAND_LIMITED;
+                (high < limit * spectrum.band_mean(1.0 / 32.0, 1.0 / 8.0))
+                    .then(|| band_level(y))
+                    .flatten()
+                    .filter(|&r| high < limit * r)
             });
             fit_spectrum(&spectrum, &gamma, mu, 1, p, white, r_cap)
         };

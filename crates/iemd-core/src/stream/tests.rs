@@ -813,9 +813,9 @@ fn a_band_limited_noise_keeps_the_models_white_level() {
 }
 
 /// Blind, the same record: the window's stillest stretches read a
-/// band-limited noise and its band's level, below the model's 0.09 (the
-/// least of 7 bins' means over 16 windows, and the top bins near the
-/// filter's corner: the safe side), and the
+/// band-limited noise and its band's level, near the model's 0.09 (the
+/// third least of 7 bins' means over 16 windows reads about a tenth low:
+/// the safe side), and the
 /// output is well under the input (before: the fit's R near the upper
 /// band's level, the output within 1% of the input). White noise and a
 /// fast motion read no band level.
@@ -823,7 +823,7 @@ fn a_band_limited_noise_keeps_the_models_white_level() {
 fn a_band_limited_noise_is_read_without_a_model() {
     let (y, swing) = low_passed_swing(4);
     let r = band_level(&y[..9000]).expect("band-limited");
-    assert!((0.05..0.1).contains(&r), "band level {r} (white 0.09)");
+    assert!((0.07..0.1).contains(&r), "band level {r} (white 0.09)");
     let (white, _) = record("swing", 90.0, 1, 4);
     assert_eq!(band_level(&white[0]), None);
     // Fast motion in every window takes the finest scale's whiteness down
