@@ -454,3 +454,29 @@ def test_a_swing_of_300_deg_per_s_comes_out_better_than_raw_at_lag_0(clip):
     tail = slice(10_000, None)
     assert rmse(y[tail], truth[tail]) < 0.98 * rmse(x[tail], truth[tail])
     assert 0.04 < st.models()[0]["r"] < 0.2
+
+
+@pytest.mark.parametrize("with_model", [False, True])
+def test_a_gyro_behind_its_on_chip_low_pass_comes_out_well_below_raw(with_model):
+    """The sensor's noise through scipy's 2nd-order Butterworth at 20 Hz (a
+    gyro's digital low-pass filter) under a swing: blind, the stream reads
+    the level of the band below the corner from the window's stillest
+    stretches; with the sensor's noise model it keeps the model's level.
+    Either way the output is well below the raw error (it had been within 1%
+    of the input blind, 10% with the model)."""
+    from scipy.signal import butter, lfilter
+
+    noise = iemd.simulate("static", preset="3dm-10a", duration=200.0, fs=FS, seed=6)
+    e = noise["gyro"][:, 0] - noise["truth"][:, 0]
+    b, a = butter(2, 20.0 / (FS / 2.0))
+    t = np.arange(e.size) / FS
+    truth = 10.0 * np.sin(2 * np.pi * 0.4 * t)
+    x = lfilter(b, a, e) + truth
+    kw = {"noise": {"n_deg_per_sqrt_h": 1.8, "b_deg_per_h": 0.0, "k_deg_per_h_1p5": 0.0}} \
+        if with_model else {}
+    st = iemd.Stream(FS, 1, lag=1.0, **kw)
+    y = np.concatenate([st.push(x), st.finish()])[:, 0]
+    tail = slice(10_000, None)
+    assert rmse(y[tail], truth[tail]) < 0.6 * rmse(x[tail], truth[tail])
+    white = (1.8 / 60.0) ** 2 * FS
+    assert 0.6 * white < st.models()[0]["r"] <= white * (1 + 1e-12), (st.models()[0]["r"], white)
