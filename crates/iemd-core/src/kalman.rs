@@ -1117,8 +1117,11 @@ fn fit_with_autocovariance(
 /// [`fit_ar_plus_noise`] with Whittle's
 /// likelihood in place of the exact one in the golden-section refinement;
 /// the AR parts come from `gamma` (lags 0..=pmax). With `white` = Some(R),
-/// R is that; a fitted R above `r_cap` is lowered
-/// to it (the AR part refitted there). The coarse profile of every order
+/// R is that, lowered to an order's R_max where it exceeds it, except for a
+/// band-limited noise (the periodogram's mean over fs/4 to fs/2 below
+/// [`BAND_LIMITED`] R), where R stays and that order's AR part comes from
+/// the spectrum less R ([`Whittle::clipped_autocovariance`]); a fitted R
+/// above `r_cap` is lowered to it (the AR part refitted there). The coarse profile of every order
 /// runs on the periodogram pooled to at least 512 bins above its lowest 128
 /// ([`Whittle::pooled`]); each order's likelihood at its coarse optimum,
 /// which ranks the orders, and the refinement use every bin. Cost O(n p)
