@@ -296,7 +296,9 @@ def test_a_noise_model_sets_the_white_level(tmp_path: Path) -> None:
 
 
 def test_a_large_block_releases_the_gil_and_threads_give_the_same_bits() -> None:
-    x, _ = record(seconds=120.0, axes=3, seed=9)
+    # Long enough that a push takes well over the 0.05 s the stall check
+    # needs (120 s x 3 axes took 0.05-0.07 s on a 2-core machine).
+    x, _ = record(seconds=600.0, axes=3, seed=9)
     want = [whole(iemd.Stream(FS, 3, lag=lag), x) for lag in (0.0, 0.2)]
     got: dict[float, np.ndarray] = {}
     spent: list[float] = []
