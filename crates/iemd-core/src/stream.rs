@@ -211,7 +211,9 @@
 //! the former error (the raw one): the dlpf static records 0.34 (3dm-10a)
 //! and 0.76 (consumer) at every lag, swings 0.43-0.64 and 0.80-0.88,
 //! drives 0.43-0.51 and 0.78-0.79; every other record the same bits (none
-//! reads as band-limited). Lag 0 ahead of the causal peers on 13 of 36
+//! reads as band-limited), and so are the real recordings of `../shared/data`
+//! through the stream (the Gait-Tracking walks at 400 Hz, Fusion, imucal,
+//! fast-foav; lags 0 and 1 s). Lag 0 ahead of the causal peers on 13 of 36
 //! cases (11), lag 1 s within 1.15x of the offline default on 23 of 43
 //! (18). With the least of the 7 bins instead of the third least, the dlpf
 //! records came out 1-15% worse than this (lag 1 s: 22 of 43).
