@@ -86,7 +86,12 @@
 //! of d^2)^2, measured and not kept (before the band-limited fit below):
 //! the geometric mean over the cases 0.3-0.4% better at lag 0 and 0.07%
 //! worse at every longer lag, record-lags worse than raw 4 -> 4 blind and
-//! 10 -> 7 with a model.
+//! 10 -> 7 with a model. Nor w = E / (mean d^2 - E) (E the expectation:
+//! 1 at the margin, Stein's optimum E / mean d^2 far above it), after the
+//! band-limited fit: 0.3% better at lag 0, 0.05% worse at every longer
+//! lag, the same record-lags worse than raw (4 blind, 1 with a model; the
+//! imucal turns' excess comes while the turn lasts, 1.09-1.13x raw per
+//! second, not from the shrink).
 //!
 //! A lag the mean square misses: a causal filter follows a ramp, a slow
 //! sweep or the hold after a turn with a steady offset well under the
