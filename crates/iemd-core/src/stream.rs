@@ -199,17 +199,17 @@
 //! model's (the rule above): a tone raises at most 4 of the bins (the
 //! taper's main lobe), and over 16 windows the least of 7 read a third
 //! low (the test's noise through the filter, 8 seeds, white level 0.09:
-//! least 0.040-0.072, third least 0.073-0.088, median 0.076-0.103). Motion that fills every window (a fast broadband
-//! walk) takes the whiteness down as a filter does, but its band is not
-//! flat, nor is its upper band (its noise) below the middle band's least
-//! (the test `a_band_limited_noise_is_read_without_a_model`; without
-//! both rules a model fitted so had made such a walk 1.6x the raw error).
-//! The windows: 64 samples, the 10% (at
-//! least 16) whose neighbours' first differences are least (the offline
-//! default takes IMF_1's, which the stream has no EMD for); none below 32
-//! windows (2,048 samples).
-//! The windows are read only where the spectrum's upper half is below
-//! half its middle band's mean ([`Whittle::band_mean`]). Cost: at 100 Hz
+//! least 0.040-0.072, third least 0.073-0.088, median 0.076-0.103).
+//! Motion that fills every window (a fast broadband walk) takes the
+//! whiteness down as a filter does, but its band is not flat, nor is its
+//! upper band (its noise) below the middle band's level (the test
+//! `a_band_limited_noise_is_read_without_a_model`; without both rules a
+//! model fitted so had made such a walk 1.6x the raw error). The windows:
+//! 64 samples, the 10% (at least 16) whose neighbours' first differences
+//! are least (the offline default takes IMF_1's, which the stream has no
+//! EMD for); none below 32 windows (2,048 samples). The windows are read
+//! only where the spectrum's upper half is below half its middle band's
+//! mean ([`Whittle::band_mean`]). Cost: at 100 Hz
 //! `stream_profile 100 0` (a swing) under callgrind, 1,066.59M
 //! instructions before the band level and 1,066.82M with it.
 //! Measured (`benches/stream_quality.py`, blind, 3 seeds), as a share of
@@ -284,7 +284,8 @@
 //!   third more of the scan's cost.
 //!
 //! With a noise model whose white level exceeds R_max of an order (and
-//! a noise not band-limited, above), R is lowered to 1 - 10^-4.1 of R_max. On a swing the whole record's exact
+//! a noise not band-limited, above), R is lowered to 1 - 10^-4.1 of
+//! R_max. On a swing the whole record's exact
 //! fit sits at 1 - 2.6e-6 (AR(10), q = 1.2e-6 (deg/s)^2: its causal filter 0.054
 //! deg/s against the stream's 0.10), but lowering R only to 1 - 10^-6.1 of
 //! R_max made the stream worse on that swing (lag 0 17%) and on the whole
