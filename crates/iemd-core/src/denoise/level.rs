@@ -185,6 +185,23 @@ pub struct NoiseEstimates {
 }
 
 impl NoiseEstimates {
+    /// The two record levels and the model's, before the finest scale, the
+    /// band and the power have been read (every other field None).
+    pub fn new(imf1_median: f64, still_windows: f64, noise_model: Option<f64>) -> Self {
+        NoiseEstimates {
+            imf1_median,
+            still_windows,
+            noise_model,
+            still_band: None,
+            finest_scale: None,
+            finest_whiteness: None,
+            mid_band: None,
+            finest_power: None,
+            finest_power_whiteness: None,
+            risk_level: None,
+        }
+    }
+
     pub fn of(&self, s: Source) -> f64 {
         match s {
             Source::Imf1Median => self.imf1_median,
@@ -218,18 +235,7 @@ pub fn estimates(
     } else {
         imf1_median
     };
-    NoiseEstimates {
-        imf1_median,
-        still_windows,
-        noise_model: model.map(|m| m.white_sigma(fs)),
-        still_band: None,
-        finest_scale: None,
-        finest_whiteness: None,
-        mid_band: None,
-        finest_power: None,
-        finest_power_whiteness: None,
-        risk_level: None,
-    }
+    NoiseEstimates::new(imf1_median, still_windows, model.map(|m| m.white_sigma(fs)))
 }
 
 /// How far above the finest scale's level a record level may lie where that

@@ -449,18 +449,7 @@ fn record_levels(
         &cfg.emd,
     );
     if d.imfs.is_empty() {
-        let levels = NoiseEstimates {
-            imf1_median: 0.0,
-            still_windows: 0.0,
-            noise_model: model.map(|m| m.white_sigma(fs)),
-            still_band: None,
-            finest_scale: None,
-            finest_whiteness: None,
-            mid_band: None,
-            finest_power: None,
-            finest_power_whiteness: None,
-            risk_level: None,
-        };
+        let levels = NoiseEstimates::new(0.0, 0.0, model.map(|m| m.white_sigma(fs)));
         return Ok((cal, levels));
     }
     let mut levels = level::estimates(&d.imfs.get(0)?, &cal, model, fs);

@@ -1208,16 +1208,11 @@ fn the_risk_level_is_the_power_where_the_robust_level_understates_it() {
     let level_of = |x: &[f64], model: Option<f64>| {
         let f = crate::noise::finest_scale(x).unwrap();
         let mut levels = NoiseEstimates {
-            imf1_median: 0.3,
-            still_windows: 0.3,
-            noise_model: model,
-            still_band: None,
             finest_scale: Some(f.level),
             finest_whiteness: Some(f.whiteness),
-            mid_band: None,
             finest_power: Some(f.power),
             finest_power_whiteness: Some(f.power_whiteness),
-            risk_level: None,
+            ..NoiseEstimates::new(0.3, 0.3, model)
         };
         level::power_level(&mut levels, x.len());
         levels.risk_level
